@@ -1,0 +1,119 @@
+//! Plain data that leaves the simulation: per-step frames, wire snapshots, contact-loss
+//! events and the final summary. Nothing here knows about Rerun or files; the recorder and
+//! the metrics consume these values.
+//!
+//! All quantities are SI. Vertical displacements (`*_m` on wires and stages) are measured
+//! from the static equilibrium state, positive upwards.
+
+/// Largest number of pantographs one run can carry (each adds a column to the contact solve).
+pub const MAX_PANTOGRAPHS: usize = 4;
+/// Largest number of lumped-mass stages in one pantograph.
+pub const MAX_STAGES: usize = 6;
+
+/// Static description of the line, built once from the model, for display.
+#[derive(Clone, Debug)]
+pub struct LineGeometry {
+    /// Position along the track of every wire node (m); both wires share the mesh.
+    pub node_x_m: Vec<f64>,
+    /// Static height of the contact wire at every node (m above rail level).
+    pub contact_wire_z_m: Vec<f64>,
+    /// Static height of the messenger wire at every node (m above rail level).
+    pub messenger_z_m: Vec<f64>,
+    /// Position of every support (mast) along the track (m).
+    pub support_x_m: Vec<f64>,
+    /// Node index of every dropper (same index on both wires).
+    pub dropper_node: Vec<usize>,
+    /// Static (preload) tension of every dropper (N).
+    pub dropper_static_force_n: Vec<f64>,
+    /// The analysis window [start, end] along the track (m).
+    pub analysis_window_m: [f64; 2],
+    /// Per pantograph: number of stages (stage 0 is the head).
+    pub pantograph_stages: Vec<usize>,
+    /// Per pantograph and stage: a display name ("head", "upper frame", ...).
+    pub pantograph_stage_names: Vec<Vec<String>>,
+}
+
+/// The state of one pantograph at one step.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct PantographState {
+    /// Position of the contact point along the track (m).
+    pub x_m: f64,
+    /// Contact force, raw (N); zero while the head is separated.
+    pub contact_force_n: f64,
+    /// Contact-wire displacement under the head (m).
+    pub wire_displacement_m: f64,
+    /// Displacement of every stage (m), stage 0 = head; entries past the stage count are 0.
+    pub stage_displacement_m: [f64; MAX_STAGES],
+    /// Index of the support nearest to the head.
+    pub nearest_support: usize,
+    /// Contact-wire displacement (uplift) at that support (m).
+    pub nearest_support_uplift_m: f64,
+}
+
+/// One time step.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct StepFrame {
+    /// Step number, 0 = the static initial state.
+    pub step: u64,
+    /// Simulated time (s).
+    pub time_s: f64,
+    /// How many entries of `pantographs` are used.
+    pub pantograph_count: usize,
+    pub pantographs: [PantographState; MAX_PANTOGRAPHS],
+}
+
+/// The deformed shape of the whole line at one instant.
+#[derive(Clone, Debug, Default)]
+pub struct Snapshot {
+    pub step: u64,
+    pub time_s: f64,
+    /// Contact-wire displacement at every node (m).
+    pub contact_wire_m: Vec<f64>,
+    /// Messenger-wire displacement at every node (m).
+    pub messenger_m: Vec<f64>,
+    /// Force in every dropper (N, tension positive, 0 when slack).
+    pub dropper_force_n: Vec<f64>,
+    /// Which droppers are slack.
+    pub dropper_slack: Vec<bool>,
+}
+
+/// One interval of contact loss (raw force ≤ 0).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ContactLossEvent {
+    pub pantograph: usize,
+    pub start_s: f64,
+    pub end_s: f64,
+    pub start_m: f64,
+    pub end_m: f64,
+}
+
+impl ContactLossEvent {
+    pub fn duration_s(&self) -> f64 {
+        self.end_s - self.start_s
+    }
+}
+
+/// What flows from the simulation (and, at the end, from the metrics) to a recorder.
+#[derive(Clone, Debug)]
+pub enum Frame {
+    Step(StepFrame),
+    Snapshot(Snapshot),
+    /// Sent when a contact-loss interval ends (or the run ends during one).
+    ContactLoss(ContactLossEvent),
+    /// Sent once after the run: the statistics and the filtered force, for the recording.
+    Finished(Box<FinishedRun>),
+}
+
+/// The results a recorder shows at the end of a run.
+#[derive(Clone, Debug)]
+pub struct FinishedRun {
+    /// The report table as text (what `pantocat run` prints).
+    pub report_text: String,
+    /// Per pantograph: the 0–20 Hz filtered contact force at every step (N), aligned with
+    /// `time_s`.
+    pub filtered_force_n: Vec<Vec<f64>>,
+    /// Simulated time of every step (s).
+    pub time_s: Vec<f64>,
+    /// Whether the run stopped early (divergence, Ctrl-C) and why.
+    pub stopped_early: Option<String>,
+}

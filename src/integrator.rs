@@ -1,0 +1,310 @@
+//! Implicit time integration: Newmark-β and HHT-α on `M ü + C u̇ + K u = f`, with the
+//! damping split as `C = D + β_R·K` (D mass-like: Rayleigh α·M or distributed wire damping).
+//!
+//! HHT-α (α ∈ [−⅓, 0]) balances the internal forces at t_{n+1+α}:
+//! `M a₁ + (1+α)(C v₁ + K u₁) − α(C v₀ + K u₀) = f`, with β = (1−α)²/4, γ = ½ − α; α = 0 is
+//! Newmark with the given β, γ. Eliminating a₁, v₁ by the Newmark relations gives
+//! `K_eff u₁ = M p + D q + K r + f` with `K_eff = a₀M + c_D·D + c_K·K` and
+//!
+//! ```text
+//! p = a₀u + a₂v + a₃a,   q = (1+α)(a₁u + a₄v + a₅a) + αv,   r = β_R q + αu,
+//! c_D = (1+α)a₁,         c_K = (1+α)(1 + a₁β_R).
+//! ```
+//!
+//! Since `K r = (K_eff r − a₀M r − c_D D r)/c_K`, the solution needs one product with M and D
+//! (which share a pattern) and none with K:
+//! `u₁ = r/c_K + K_eff⁻¹[M(p − a₀r/c_K) + D(q − c_D r/c_K) + f]`.
+//!
+//! The factor of K_eff is computed once. Forces that change every step (the moving contact,
+//! slack droppers) enter as `f = Σ λᵢ sᵢ`: the step solves for `x₀` (f = 0) and the columns
+//! `zᵢ = K_eff⁻¹ sᵢ` in one multi-column solve, and `u₁ = x₀ + Σ λᵢ zᵢ` once the λᵢ are known
+//! (a Schur complement on the fixed factor; exact for the linear scheme).
+
+use crate::case::{Integration, Scheme};
+use crate::linalg::{Csr2, Factor, NotPositiveDefinite, Triplets, combine_upper};
+
+/// Newmark/HHT constants for one time step.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Coefficients {
+    pub dt: f64,
+    pub alpha: f64,
+    pub beta: f64,
+    pub gamma: f64,
+    pub a0: f64,
+    pub a1: f64,
+    pub a2: f64,
+    pub a3: f64,
+    pub a4: f64,
+    pub a5: f64,
+}
+
+impl Coefficients {
+    pub fn new(dt: f64, alpha: f64, beta: f64, gamma: f64) -> Self {
+        Coefficients {
+            dt,
+            alpha,
+            beta,
+            gamma,
+            a0: 1.0 / (beta * dt * dt),
+            a1: gamma / (beta * dt),
+            a2: 1.0 / (beta * dt),
+            a3: 1.0 / (2.0 * beta) - 1.0,
+            a4: gamma / beta - 1.0,
+            a5: dt * (gamma / (2.0 * beta) - 1.0),
+        }
+    }
+
+    pub fn from_case(it: &Integration) -> Self {
+        match it.scheme {
+            Scheme::Newmark => Self::new(it.dt_s, 0.0, it.newmark_beta, it.newmark_gamma),
+            Scheme::Hht => {
+                let a = it.hht_alpha;
+                Self::new(it.dt_s, a, 0.25 * (1.0 - a) * (1.0 - a), 0.5 - a)
+            }
+        }
+    }
+
+    /// Weights of M, D and K in K_eff for a stiffness-proportional damping β_R.
+    pub fn effective_weights(&self, beta_r: f64) -> (f64, f64, f64) {
+        let c_d = (1.0 + self.alpha) * self.a1;
+        let c_k = (1.0 + self.alpha) * (1.0 + self.a1 * beta_r);
+        (self.a0, c_d, c_k)
+    }
+
+    /// Predictor vectors `p`, `q`, `r` of one DOF (see the module docs).
+    #[inline(always)]
+    pub fn predictor(&self, beta_r: f64, u: f64, v: f64, a: f64) -> (f64, f64, f64) {
+        let p = self.a0 * u + self.a2 * v + self.a3 * a;
+        let q = (1.0 + self.alpha) * (self.a1 * u + self.a4 * v + self.a5 * a) + self.alpha * v;
+        let r = beta_r * q + self.alpha * u;
+        (p, q, r)
+    }
+
+    /// New acceleration and velocity from the new displacement (Newmark relations).
+    #[inline(always)]
+    pub fn correct(&self, u_new: f64, u: f64, v: f64, a: f64) -> (f64, f64) {
+        let a_new = self.a0 * (u_new - u) - self.a2 * v - self.a3 * a;
+        let v_new = v + self.dt * ((1.0 - self.gamma) * a + self.gamma * a_new);
+        (v_new, a_new)
+    }
+}
+
+/// A sparse vector on at most 4 DOFs (a Hermite contact vector, or e_i − e_j).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Load4 {
+    pub dofs: [usize; 4],
+    pub vals: [f64; 4],
+}
+
+impl Load4 {
+    pub fn dot(&self, x: &[f64]) -> f64 {
+        (0..4).map(|k| self.vals[k] * x[self.dofs[k]]).sum()
+    }
+}
+
+/// The time stepper of one linear sparse system, with its fixed factor and all buffers.
+pub struct Stepper {
+    pub coeffs: Coefficients,
+    beta_r: f64,
+    c_k: f64,
+    factor: Factor,
+    md: Csr2,
+    n: usize,
+    max_columns: usize,
+    pub u: Vec<f64>,
+    pub v: Vec<f64>,
+    pub a: Vec<f64>,
+    pbar: Vec<f64>,
+    qbar: Vec<f64>,
+    s: Vec<f64>,
+    /// Column 0: x₀ (then u₁); columns 1..: K_eff⁻¹ sᵢ.
+    cols: Vec<f64>,
+}
+
+impl Stepper {
+    /// Assembles and factorises K_eff; `max_columns` load columns per step.
+    pub fn new(
+        mass: &Triplets,
+        damping_d: &Triplets,
+        beta_r: f64,
+        stiffness: &Triplets,
+        coeffs: Coefficients,
+        max_columns: usize,
+    ) -> Result<Stepper, NotPositiveDefinite> {
+        let n = mass.n;
+        let (c_m, c_d, c_k) = coeffs.effective_weights(beta_r);
+        let k_eff = combine_upper(&[(c_m, mass), (c_d, damping_d), (c_k, stiffness)]);
+        let factor = Factor::new(&k_eff, max_columns + 1)?;
+        Ok(Stepper {
+            coeffs,
+            beta_r,
+            c_k,
+            factor,
+            md: Csr2::new(mass, damping_d),
+            n,
+            max_columns,
+            u: vec![0.0; n],
+            v: vec![0.0; n],
+            a: vec![0.0; n],
+            pbar: vec![0.0; n],
+            qbar: vec![0.0; n],
+            s: vec![0.0; n],
+            cols: vec![0.0; n * (max_columns + 1)],
+        })
+    }
+
+    pub fn n(&self) -> usize {
+        self.n
+    }
+
+    pub fn factor_nnz(&self) -> usize {
+        self.factor.factor_nnz()
+    }
+
+    pub fn mass_nnz(&self) -> usize {
+        self.md.nnz()
+    }
+
+    /// Computes x₀ (the new displacement without the step's loads) and zᵢ = K_eff⁻¹ sᵢ for
+    /// every load vector, in one solve.
+    pub fn predict(&mut self, loads: &[Load4]) {
+        assert!(loads.len() <= self.max_columns);
+        let n = self.n;
+        let (a0, c_d, _) = self.coeffs.effective_weights(self.beta_r);
+        let inv_ck = 1.0 / self.c_k;
+        for i in 0..n {
+            let (p, q, r) = self
+                .coeffs
+                .predictor(self.beta_r, self.u[i], self.v[i], self.a[i]);
+            let s = r * inv_ck;
+            self.s[i] = s;
+            self.pbar[i] = p - a0 * s;
+            self.qbar[i] = q - c_d * s;
+        }
+        let k = loads.len() + 1;
+        let (x0, rest) = self.cols[..n * k].split_at_mut(n);
+        self.md.mul2(&self.pbar, &self.qbar, x0);
+        rest.iter_mut().for_each(|v| *v = 0.0);
+        for (j, l) in loads.iter().enumerate() {
+            for m in 0..4 {
+                rest[j * n + l.dofs[m]] += l.vals[m];
+            }
+        }
+        self.factor.solve_in_place(&mut self.cols[..n * k], k);
+        for i in 0..n {
+            self.cols[i] += self.s[i];
+        }
+    }
+
+    /// x₀ after `predict` (plus whatever was added since).
+    pub fn x(&self) -> &[f64] {
+        &self.cols[..self.n]
+    }
+
+    /// Column zᵢ of load i (0-based) of the last `predict`.
+    pub fn column(&self, i: usize) -> &[f64] {
+        &self.cols[(i + 1) * self.n..(i + 2) * self.n]
+    }
+
+    /// K_eff⁻¹·s into `out` (for cached influence columns).
+    pub fn solve_load(&mut self, load: &Load4, out: &mut [f64]) {
+        out.iter_mut().for_each(|v| *v = 0.0);
+        for m in 0..4 {
+            out[load.dofs[m]] += load.vals[m];
+        }
+        self.factor.solve_in_place(out, 1);
+    }
+
+    /// x += λ·(column i).
+    pub fn add_column(&mut self, lambda: f64, i: usize) {
+        let n = self.n;
+        let (x, rest) = self.cols.split_at_mut(n);
+        let z = &rest[i * n..(i + 1) * n];
+        for k in 0..n {
+            x[k] += lambda * z[k];
+        }
+    }
+
+    /// x += λ·z for an external column.
+    pub fn add_vector(&mut self, lambda: f64, z: &[f64]) {
+        for (x, &zk) in self.cols[..self.n].iter_mut().zip(z) {
+            *x += lambda * zk;
+        }
+    }
+
+    /// Accepts x as u₁ and updates v, a (Newmark relations).
+    pub fn update(&mut self) {
+        let c = self.coeffs;
+        for i in 0..self.n {
+            let x = self.cols[i];
+            let (v1, a1) = c.correct(x, self.u[i], self.v[i], self.a[i]);
+            self.u[i] = x;
+            self.v[i] = v1;
+            self.a[i] = a1;
+        }
+    }
+}
+
+/// Flushes subnormal numbers to zero on this thread (x86-64 MXCSR FTZ | DAZ). The decaying
+/// far field of the implicit solution underflows into subnormals, which made the same loop
+/// 2–4× slower on this project's machines; values below 1e-308 carry no physics here.
+pub fn flush_denormals() {
+    #[cfg(target_arch = "x86_64")]
+    unsafe {
+        let mut csr: u32 = 0;
+        std::arch::asm!("stmxcsr [{}]", in(reg) &mut csr, options(nostack));
+        csr |= 0x8040;
+        std::arch::asm!("ldmxcsr [{}]", in(reg) &csr, options(nostack));
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn hht_with_zero_alpha_is_average_acceleration() {
+        let c = Coefficients::new(1e-3, 0.0, 0.25, 0.5);
+        assert!((c.a0 - 4e6).abs() < 1e-6);
+        assert!((c.a1 - 2e3).abs() < 1e-9);
+        assert_eq!(c.a4, 1.0);
+        assert_eq!(c.a5, 0.0);
+    }
+
+    /// One undamped oscillator: average acceleration has no amplitude error and the period
+    /// error 1 + (ωΔt)²/12 of the closed form.
+    #[test]
+    fn single_oscillator_period_and_amplitude() {
+        let (m, k) = (2.0, 800.0);
+        let mut mt = Triplets::new(1);
+        mt.add_sym(0, 0, m);
+        let mut kt = Triplets::new(1);
+        kt.add_sym(0, 0, k);
+        let d = Triplets::new(1);
+        let w = (k / m).sqrt();
+        let dt = 0.01;
+        let mut s = Stepper::new(&mt, &d, 0.0, &kt, Coefficients::new(dt, 0.0, 0.25, 0.5), 0)
+            .unwrap();
+        s.u[0] = 1.0;
+        s.a[0] = -k / m;
+        let mut peak: f64 = 0.0;
+        let mut crossings = Vec::new();
+        let mut prev = 1.0;
+        for step in 1..=2000 {
+            s.predict(&[]);
+            s.update();
+            peak = peak.max(s.u[0].abs());
+            if prev > 0.0 && s.u[0] <= 0.0 {
+                let t = (step as f64 - 1.0 + prev / (prev - s.u[0])) * dt;
+                crossings.push(t);
+            }
+            prev = s.u[0];
+        }
+        assert!((peak - 1.0).abs() < 1e-3, "{peak}");
+        let period = (crossings[crossings.len() - 1] - crossings[0]) / (crossings.len() - 1) as f64;
+        let t_exact = 2.0 * std::f64::consts::PI / w;
+        // average acceleration: period elongation ≈ (ωΔt)²/12
+        let expected = t_exact * (1.0 + (w * dt).powi(2) / 12.0);
+        assert!((period - expected).abs() < 2e-3 * t_exact, "{period} vs {expected}");
+    }
+}

@@ -1,0 +1,18 @@
+//! pantocat: dynamic interaction of a railway pantograph with the overhead contact line.
+//!
+//! Data flows one way: case → model → simulation → frames → (recorder, metrics) → report.
+//! The computational core (`case` … `metrics`, `report`) knows nothing of Rerun, files or the
+//! command line; `record` (feature `record`) and the binary are the edges.
+
+pub mod case;
+pub mod catenary;
+pub mod fem;
+pub mod frames;
+pub mod integrator;
+pub mod linalg;
+pub mod metrics;
+pub mod pantograph;
+#[cfg(feature = "record")]
+pub mod record;
+pub mod report;
+pub mod simulation;

@@ -1,0 +1,446 @@
+//! From a run's time series to the results an engineer reads: EN 50317/50318 contact-force
+//! statistics over the analysis window, contact-loss events, uplift at the supports, dropper
+//! forces and wire stresses; as a text table, JSON and CSV.
+
+use crate::metrics::{self, ForceStatistics};
+use crate::simulation::{Model, RunResult};
+use serde::Serialize;
+use std::fmt::Write as _;
+
+/// Order of the Butterworth low-pass applied forward and backward (zero phase).
+pub const FILTER_ORDER: usize = 4;
+
+#[derive(Clone, Debug, Serialize)]
+pub struct EventSummary {
+    pub start_s: f64,
+    pub end_s: f64,
+    pub start_m: f64,
+    pub end_m: f64,
+    pub duration_s: f64,
+    /// Whether the event starts inside the analysis window.
+    pub in_window: bool,
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct PantographSummary {
+    pub name: String,
+    /// Statistics of the 0–20 Hz filtered force over the window; loss from the raw force.
+    pub contact_force: ForceStatistics,
+    /// Statistics of the raw (unfiltered) force over the window.
+    pub contact_force_raw: ForceStatistics,
+    /// Largest contact-wire uplift at a support inside the window (mm).
+    pub uplift_max_mm: f64,
+    /// Largest head displacement above its static position inside the window (mm).
+    pub head_uplift_max_mm: f64,
+    /// Static contact force P₀ = F₀ + F_aero (N).
+    pub static_contact_force_n: f64,
+    /// Every contact-loss interval of the run (raw force ≤ 0).
+    pub contact_loss_events: Vec<EventSummary>,
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct SupportUplift {
+    pub x_m: f64,
+    pub uplift_max_mm: f64,
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct SpanStress {
+    pub span: usize,
+    pub contact_wire_max_mpa: f64,
+    pub messenger_max_mpa: f64,
+    pub contact_wire_static_mpa: f64,
+    pub messenger_static_mpa: f64,
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct CatenarySummary {
+    pub support_uplift: Vec<SupportUplift>,
+    pub dropper_force_max_n: f64,
+    pub dropper_force_min_n: f64,
+    pub dropper_static_force_min_n: f64,
+    pub dropper_static_force_max_n: f64,
+    /// Droppers that went slack at least once (positions, m).
+    pub slack_droppers_m: Vec<f64>,
+    pub stress: Vec<SpanStress>,
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct Summary {
+    pub case: String,
+    pub speed_kmh: f64,
+    pub dofs: usize,
+    pub elements: usize,
+    pub steps: u64,
+    pub dt_s: f64,
+    pub scheme: String,
+    pub simulated_time_s: f64,
+    pub wall_time_s: f64,
+    pub analysis_window_m: [f64; 2],
+    pub stopped_early: Option<String>,
+    pub pantographs: Vec<PantographSummary>,
+    pub catenary: CatenarySummary,
+}
+
+/// Everything computed after a run.
+pub struct Analysis {
+    pub summary: Summary,
+    /// Filtered force per pantograph, one sample per step.
+    pub filtered_force_n: Vec<Vec<f64>>,
+}
+
+/// Computes the statistics of a run.
+pub fn analyse(model: &Model, result: &RunResult) -> Analysis {
+    let case = &model.case;
+    let dt = case.integration.dt_s;
+    let [a, b] = case.analysis_window_m();
+    let mut pans = Vec::new();
+    let mut filtered_all = Vec::new();
+    let cat = &model.catenary;
+    let support_uplift: Vec<SupportUplift> = cat
+        .supports
+        .iter()
+        .zip(&result.extremes.support_uplift_max_m)
+        .filter(|(s, _)| s.x_m >= a - 1e-9 && s.x_m <= b + 1e-9)
+        .map(|(s, &u)| SupportUplift {
+            x_m: s.x_m,
+            uplift_max_mm: u * 1e3,
+        })
+        .collect();
+    let uplift_max_mm = support_uplift
+        .iter()
+        .map(|s| s.uplift_max_mm)
+        .fold(0.0, f64::max);
+    for (i, h) in result.pantographs.iter().enumerate() {
+        let pan = &model.pantographs[i];
+        let filtered = if h.contact_force_n.len() > 3 * 2 * FILTER_ORDER {
+            metrics::lowpass_zero_phase(
+                &h.contact_force_n,
+                1.0 / dt,
+                case.run.filter_cutoff_hz,
+                FILTER_ORDER,
+            )
+        } else {
+            h.contact_force_n.clone()
+        };
+        let w = metrics::window_indices(&h.x_m, a, b);
+        let stats = metrics::force_statistics(&h.contact_force_n, &filtered, w.clone());
+        let raw_stats =
+            metrics::force_statistics(&h.contact_force_n, &h.contact_force_n, w.clone());
+        let head_uplift_max_mm = h.head_m[w.clone()]
+            .iter()
+            .zip(&h.x_m[w.clone()])
+            .map(|(y, &x)| y - cat.static_contact_wire_at(x))
+            .fold(f64::NEG_INFINITY, f64::max)
+            * 1e3;
+        let events = result
+            .events
+            .iter()
+            .filter(|e| e.pantograph == i)
+            .map(|e| EventSummary {
+                start_s: e.start_s,
+                end_s: e.end_s,
+                start_m: e.start_m,
+                end_m: e.end_m,
+                duration_s: e.duration_s(),
+                in_window: e.start_m >= a && e.start_m <= b,
+            })
+            .collect();
+        pans.push(PantographSummary {
+            name: pan.name.clone(),
+            contact_force: stats,
+            contact_force_raw: raw_stats,
+            uplift_max_mm,
+            head_uplift_max_mm: if head_uplift_max_mm.is_finite() {
+                head_uplift_max_mm
+            } else {
+                0.0
+            },
+            static_contact_force_n: pan.static_contact_force_n,
+            contact_loss_events: events,
+        });
+        filtered_all.push(filtered);
+    }
+    let ex = &result.extremes;
+    let stress = (0..case.line.spans)
+        .map(|s| SpanStress {
+            span: s + 1,
+            contact_wire_max_mpa: ex.contact_wire_stress_max_pa[s] * 1e-6,
+            messenger_max_mpa: ex.messenger_stress_max_pa[s] * 1e-6,
+            contact_wire_static_mpa: ex.contact_wire_stress_static_pa[s] * 1e-6,
+            messenger_static_mpa: ex.messenger_stress_static_pa[s] * 1e-6,
+        })
+        .collect();
+    let fold_max = |v: &[f64]| v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let fold_min = |v: &[f64]| v.iter().copied().fold(f64::INFINITY, f64::min);
+    let statics: Vec<f64> = cat.droppers.iter().map(|d| d.static_force_n).collect();
+    let catenary = CatenarySummary {
+        support_uplift,
+        dropper_force_max_n: fold_max(&ex.dropper_force_max_n),
+        dropper_force_min_n: fold_min(&ex.dropper_force_min_n),
+        dropper_static_force_min_n: fold_min(&statics),
+        dropper_static_force_max_n: fold_max(&statics),
+        slack_droppers_m: cat
+            .droppers
+            .iter()
+            .zip(&ex.dropper_slack_steps)
+            .filter(|(_, s)| **s > 0)
+            .map(|(d, _)| d.x_m)
+            .collect(),
+        stress,
+    };
+    let scheme = match case.integration.scheme {
+        crate::case::Scheme::Newmark => format!(
+            "Newmark (beta {}, gamma {})",
+            case.integration.newmark_beta, case.integration.newmark_gamma
+        ),
+        crate::case::Scheme::Hht => format!("HHT (alpha {})", case.integration.hht_alpha),
+    };
+    Analysis {
+        summary: Summary {
+            case: case.name.clone(),
+            speed_kmh: case.run.speed_kmh,
+            dofs: model.dofs(),
+            elements: model.element_count(),
+            steps: result.steps_done,
+            dt_s: dt,
+            scheme,
+            simulated_time_s: result.simulated_time_s(),
+            wall_time_s: result.wall_time_s,
+            analysis_window_m: [a, b],
+            stopped_early: result.stopped_early.clone(),
+            pantographs: pans,
+            catenary,
+        },
+        filtered_force_n: filtered_all,
+    }
+}
+
+/// The report table printed by `pantocat run`.
+pub fn table(s: &Summary) -> String {
+    let mut o = String::new();
+    let _ = writeln!(
+        o,
+        "pantocat: {} at {} km/h  ({} DOFs, {} elements, {} steps of {} ms, {})",
+        s.case,
+        s.speed_kmh,
+        s.dofs,
+        s.elements,
+        s.steps,
+        s.dt_s * 1e3,
+        s.scheme
+    );
+    let _ = writeln!(
+        o,
+        "simulated {:.3} s in {:.3} s wall ({:.1}x real time); statistics over {} m to {} m",
+        s.simulated_time_s,
+        s.wall_time_s,
+        s.simulated_time_s / s.wall_time_s.max(1e-12),
+        s.analysis_window_m[0],
+        s.analysis_window_m[1]
+    );
+    if let Some(r) = &s.stopped_early {
+        let _ = writeln!(o, "STOPPED EARLY: {r}");
+    }
+    for (i, p) in s.pantographs.iter().enumerate() {
+        let f = &p.contact_force;
+        let _ = writeln!(
+            o,
+            "\npantograph {}: {} (static force {:.1} N)",
+            i + 1,
+            p.name,
+            p.static_contact_force_n
+        );
+        let _ = writeln!(o, "  contact force, 0-{} Hz filtered       value", 20);
+        let rows = [
+            ("mean Fm", f.mean_n, "N"),
+            ("standard deviation", f.std_n, "N"),
+            ("statistical max Fm+3s", f.stat_max_n, "N"),
+            ("statistical min Fm-3s", f.stat_min_n, "N"),
+            ("actual max", f.max_n, "N"),
+            ("actual min", f.min_n, "N"),
+            ("contact loss (raw F <= 0)", f.loss_percent, "%"),
+            ("max uplift at a support", p.uplift_max_mm, "mm"),
+            ("max pan-head uplift", p.head_uplift_max_mm, "mm"),
+            ("raw force: std deviation", p.contact_force_raw.std_n, "N"),
+            ("raw force: max", p.contact_force_raw.max_n, "N"),
+        ];
+        for (name, v, unit) in rows {
+            let _ = writeln!(o, "  {name:<34}{v:>10.2} {unit}");
+        }
+        let n_in = p.contact_loss_events.iter().filter(|e| e.in_window).count();
+        let _ = writeln!(
+            o,
+            "  contact-loss events: {} in the run, {} in the window",
+            p.contact_loss_events.len(),
+            n_in
+        );
+        for e in p.contact_loss_events.iter().take(10) {
+            let _ = writeln!(
+                o,
+                "    t {:.4}-{:.4} s  x {:.2}-{:.2} m  ({:.1} ms){}",
+                e.start_s,
+                e.end_s,
+                e.start_m,
+                e.end_m,
+                e.duration_s * 1e3,
+                if e.in_window { "" } else { "  (outside window)" }
+            );
+        }
+    }
+    let c = &s.catenary;
+    let _ = writeln!(o, "\ncatenary");
+    for u in &c.support_uplift {
+        let _ = writeln!(
+            o,
+            "  uplift at support x = {:>7.1} m {:>10.2} mm",
+            u.x_m, u.uplift_max_mm
+        );
+    }
+    let _ = writeln!(
+        o,
+        "  dropper force: static {:.1}..{:.1} N, dynamic {:.1}..{:.1} N; {} droppers went slack",
+        c.dropper_static_force_min_n,
+        c.dropper_static_force_max_n,
+        c.dropper_force_min_n,
+        c.dropper_force_max_n,
+        c.slack_droppers_m.len()
+    );
+    let _ = writeln!(
+        o,
+        "  max stress per span (MPa, axial + bending): span: contact wire / messenger (static)"
+    );
+    for st in &c.stress {
+        let _ = writeln!(
+            o,
+            "    {:>3}: {:>7.2} / {:>7.2}   ({:.2} / {:.2})",
+            st.span,
+            st.contact_wire_max_mpa,
+            st.messenger_max_mpa,
+            st.contact_wire_static_mpa,
+            st.messenger_static_mpa
+        );
+    }
+    o
+}
+
+/// The per-step CSV: pantograph 0 in the named columns, further pantographs after them.
+pub fn csv(result: &RunResult, filtered: &[Vec<f64>]) -> String {
+    let mut o = String::with_capacity(result.time_s.len() * 120);
+    o.push_str("step,time_s,x_m,contact_force_raw_n,contact_force_filtered_n,head_displacement_m,wire_displacement_m");
+    for p in 1..result.pantographs.len() {
+        let k = p + 1;
+        let _ = write!(
+            o,
+            ",x{k}_m,contact_force{k}_raw_n,contact_force{k}_filtered_n,head{k}_displacement_m,wire{k}_displacement_m"
+        );
+    }
+    o.push('\n');
+    for (i, t) in result.time_s.iter().enumerate() {
+        let _ = write!(o, "{i},{t}");
+        for (p, h) in result.pantographs.iter().enumerate() {
+            let _ = write!(
+                o,
+                ",{},{},{},{},{}",
+                h.x_m[i], h.contact_force_n[i], filtered[p][i], h.head_m[i], h.wire_m[i]
+            );
+        }
+        o.push('\n');
+    }
+    o
+}
+
+/// EN 50318:2002 acceptance ranges (reference notes §1), at 250 and 300 km/h.
+pub struct Range {
+    pub name: &'static str,
+    pub unit: &'static str,
+    pub at_250: (f64, f64),
+    pub at_300: (f64, f64),
+}
+
+pub const EN50318_RANGES: [Range; 8] = [
+    Range {
+        name: "mean contact force Fm",
+        unit: "N",
+        at_250: (110.0, 120.0),
+        at_300: (110.0, 120.0),
+    },
+    Range {
+        name: "standard deviation",
+        unit: "N",
+        at_250: (26.0, 31.0),
+        at_300: (32.0, 40.0),
+    },
+    Range {
+        name: "statistical maximum Fm+3s",
+        unit: "N",
+        at_250: (190.0, 210.0),
+        at_300: (210.0, 230.0),
+    },
+    Range {
+        name: "statistical minimum Fm-3s",
+        unit: "N",
+        at_250: (20.0, 40.0),
+        at_300: (-5.0, 20.0),
+    },
+    Range {
+        name: "actual maximum",
+        unit: "N",
+        at_250: (175.0, 210.0),
+        at_300: (190.0, 225.0),
+    },
+    Range {
+        name: "actual minimum",
+        unit: "N",
+        at_250: (50.0, 75.0),
+        at_300: (30.0, 55.0),
+    },
+    Range {
+        name: "maximum uplift at support",
+        unit: "mm",
+        at_250: (48.0, 55.0),
+        at_300: (55.0, 65.0),
+    },
+    Range {
+        name: "contact loss",
+        unit: "%",
+        at_250: (0.0, 0.0),
+        at_300: (0.0, 0.0),
+    },
+];
+
+/// The eight EN 50318 quantities of pantograph 0, in the order of `EN50318_RANGES`.
+pub fn en50318_values(s: &Summary) -> [f64; 8] {
+    let p = &s.pantographs[0];
+    let f = &p.contact_force;
+    [
+        f.mean_n,
+        f.std_n,
+        f.stat_max_n,
+        f.stat_min_n,
+        f.max_n,
+        f.min_n,
+        p.uplift_max_mm,
+        f.loss_percent,
+    ]
+}
+
+/// Checks the values against the range for a speed (250 or 300 km/h): (value, lo, hi, ok).
+pub fn en50318_check(s: &Summary) -> Option<Vec<(&'static str, &'static str, f64, f64, f64, bool)>> {
+    let at_300 = (s.speed_kmh - 300.0).abs() < 1e-9;
+    let at_250 = (s.speed_kmh - 250.0).abs() < 1e-9;
+    if !at_300 && !at_250 {
+        return None;
+    }
+    let v = en50318_values(s);
+    Some(
+        EN50318_RANGES
+            .iter()
+            .zip(v)
+            .map(|(r, x)| {
+                let (lo, hi) = if at_300 { r.at_300 } else { r.at_250 };
+                (r.name, r.unit, x, lo, hi, x >= lo - 1e-12 && x <= hi + 1e-12)
+            })
+            .collect(),
+    )
+}
