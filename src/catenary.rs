@@ -12,6 +12,7 @@
 
 use crate::case::{Case, Damping, GRAVITY};
 use crate::fem;
+use crate::integrator::MassDamping;
 use crate::linalg::{Factor, Triplets, combine_upper};
 
 /// DOF within a station: contact wire (w, θ), messenger (w, θ).
@@ -81,10 +82,10 @@ pub struct Catenary {
     /// Full DOF (4 per station) → free DOF, or `u32::MAX` where fixed.
     dof_map: Vec<u32>,
     pub n_free: usize,
-    /// Mass, mass-like damping `D` and stiffness `K` (all droppers taut), free DOFs, full
-    /// symmetric triplets. Damping is `C = D + beta_s·K`.
+    /// Mass and stiffness `K` (all droppers taut), free DOFs, full symmetric triplets.
+    /// Damping is `C = D + beta_s·K` with the mass-like `D = S·(M − E)`.
     pub mass: Triplets,
-    pub damping_d: Triplets,
+    pub damping: MassDamping,
     pub stiffness: Triplets,
     pub damping_beta_s: f64,
     pub droppers: Vec<Dropper>,
@@ -261,7 +262,7 @@ impl Catenary {
             lumped_fixed[d.cw_dof] += case.droppers.contact_clamp_mass_kg;
             lumped_fixed[d.mw_dof] += case.droppers.messenger_clamp_mass_kg;
         }
-        let mut static_factor = Factor::new(&combine_upper(&[(1.0, &stiffness)]), 1)
+        let mut static_factor = Factor::new(&combine_upper(&[(1.0, &stiffness)]), 1, true)
             .map_err(|_| StaticsError("the static stiffness matrix is singular".into()))?;
 
         // Unknown preloads π: dropper shortenings s (F = k(s + w_m − w_c)), messenger-support
@@ -389,39 +390,36 @@ impl Catenary {
         for (i, &m) in lumped.iter().enumerate() {
             mass.add_sym(i, i, m);
         }
-        let (damping_d, damping_beta_s) = match case.damping {
+        let (damping, damping_beta_s) = match case.damping {
             Damping::Rayleigh {
                 alpha_per_s,
                 beta_s,
-            } => {
-                let mut d = Triplets::new(n_free);
-                d.entries = mass
-                    .entries
-                    .iter()
-                    .map(|e| crate::linalg::Entry {
-                        val: alpha_per_s * e.val,
-                        ..*e
-                    })
-                    .collect();
-                (d, beta_s)
-            }
+            } => (MassDamping::rayleigh(n_free, alpha_per_s), beta_s),
             Damping::Distributed {
                 coefficient_ns_per_m2,
                 beta_s,
             } => {
-                // c (N s/m²) on a wire of ρ (kg/m) is (c/ρ)·M_wire.
-                let mut d = Triplets::new(n_free);
-                for (t, rho) in [
-                    (&mass_wire_cw, cw.linear_density_kg_per_m),
-                    (&mass_wire_mw, mw.linear_density_kg_per_m),
-                ] {
-                    let s = coefficient_ns_per_m2 / rho;
-                    d.entries.extend(t.entries.iter().map(|e| crate::linalg::Entry {
-                        val: s * e.val,
-                        ..*e
-                    }));
+                // c (N s/m²) on a wire of ρ (kg/m) is (c/ρ)·M_wire; lumped masses undamped.
+                let mut scale = vec![0.0; n_free];
+                for node in 0..n_nodes {
+                    for (local, rho) in [
+                        (CW_W, cw.linear_density_kg_per_m),
+                        (CW_T, cw.linear_density_kg_per_m),
+                        (MW_W, mw.linear_density_kg_per_m),
+                        (MW_T, mw.linear_density_kg_per_m),
+                    ] {
+                        if let Some(d) = map(node, local) {
+                            scale[d] = coefficient_ns_per_m2 / rho;
+                        }
+                    }
                 }
-                (d, beta_s)
+                (
+                    MassDamping {
+                        scale,
+                        undamped_mass: lumped.clone(),
+                    },
+                    beta_s,
+                )
             }
         };
 
@@ -431,7 +429,7 @@ impl Catenary {
             dof_map,
             n_free,
             mass,
-            damping_d,
+            damping,
             stiffness,
             damping_beta_s,
             droppers,

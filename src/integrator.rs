@@ -11,9 +11,11 @@
 //! c_D = (1+α)a₁,         c_K = (1+α)(1 + a₁β_R).
 //! ```
 //!
-//! Since `K r = (K_eff r − a₀M r − c_D D r)/c_K`, the solution needs one product with M and D
-//! (which share a pattern) and none with K:
-//! `u₁ = r/c_K + K_eff⁻¹[M(p − a₀r/c_K) + D(q − c_D r/c_K) + f]`.
+//! Since `K r = (K_eff r − a₀M r − c_D D r)/c_K`, the solution needs products with M and D
+//! only, none with K: `u₁ = r/c_K + K_eff⁻¹[M(p − a₀r/c_K) + D(q − c_D r/c_K) + f]`.
+//! The mass-like damping is `D = S·(M − E)` with S a diagonal scale per DOF (α for Rayleigh,
+//! c/ρ of its wire for distributed damping) and E the lumped masses left undamped; since M
+//! couples no DOFs of different scale, `M p + D q = M(p + S q) − S E q`: one product with M.
 //!
 //! The factor of K_eff is computed once. Forces that change every step (the moving contact,
 //! slack droppers) enter as `f = Σ λᵢ sᵢ`: the step solves for `x₀` (f = 0) and the columns
@@ -21,7 +23,7 @@
 //! (a Schur complement on the fixed factor; exact for the linear scheme).
 
 use crate::case::{Integration, Scheme};
-use crate::linalg::{Csr2, Factor, NotPositiveDefinite, Triplets, combine_upper};
+use crate::linalg::{BandLdlt, Dia, Factor, NotPositiveDefinite, Triplets, combine_upper};
 
 /// Newmark/HHT constants for one time step.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -89,6 +91,48 @@ impl Coefficients {
     }
 }
 
+/// Mass-like damping `D = S·(M − E)`: a scale per DOF and a diagonal of undamped mass.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MassDamping {
+    pub scale: Vec<f64>,
+    pub undamped_mass: Vec<f64>,
+}
+
+impl MassDamping {
+    /// No mass-proportional damping.
+    pub fn none(n: usize) -> Self {
+        Self::rayleigh(n, 0.0)
+    }
+
+    /// Rayleigh `D = α·M`.
+    pub fn rayleigh(n: usize, alpha_per_s: f64) -> Self {
+        MassDamping {
+            scale: vec![alpha_per_s; n],
+            undamped_mass: vec![0.0; n],
+        }
+    }
+
+    /// D as triplets (to assemble K_eff). Requires that M couples only DOFs of equal scale.
+    pub fn matrix(&self, mass: &Triplets) -> Triplets {
+        let mut d = Triplets::new(mass.n);
+        for e in &mass.entries {
+            let (i, j) = (e.row as usize, e.col as usize);
+            assert!(
+                self.scale[i] == self.scale[j],
+                "mass couples DOFs of different damping scale"
+            );
+            d.entries.push(crate::linalg::Entry {
+                val: self.scale[i] * e.val,
+                ..*e
+            });
+        }
+        for (i, &m) in self.undamped_mass.iter().enumerate() {
+            d.add_sym(i, i, -self.scale[i] * m);
+        }
+        d
+    }
+}
+
 /// A sparse vector on at most 4 DOFs (a Hermite contact vector, or e_i − e_j).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Load4 {
@@ -102,18 +146,47 @@ impl Load4 {
     }
 }
 
+/// Band solver up to this half-bandwidth, faer's sparse Cholesky (AMD) beyond.
+const BAND_LIMIT: usize = 16;
+
+/// The fixed factor of K_eff.
+enum Solver {
+    Band(BandLdlt),
+    Sparse(Factor),
+}
+
+impl Solver {
+    fn solve_in_place(&mut self, b: &mut [f64], k: usize) {
+        match self {
+            Solver::Band(f) => f.solve_in_place(b, k),
+            Solver::Sparse(f) => f.solve_in_place(b, k),
+        }
+    }
+
+    fn factor_nnz(&self) -> usize {
+        match self {
+            Solver::Band(f) => f.factor_nnz(),
+            Solver::Sparse(f) => f.factor_nnz(),
+        }
+    }
+}
+
 /// The time stepper of one linear sparse system, with its fixed factor and all buffers.
 pub struct Stepper {
     pub coeffs: Coefficients,
     beta_r: f64,
     c_k: f64,
-    factor: Factor,
-    md: Csr2,
+    factor: Solver,
+    mass: Dia,
+    /// S and S·E of the damping.
+    scale: Vec<f64>,
+    scale_undamped: Vec<f64>,
     n: usize,
     max_columns: usize,
     pub u: Vec<f64>,
     pub v: Vec<f64>,
     pub a: Vec<f64>,
+    /// Operands p − a₀s and q − c_D s of the M/D product.
     pbar: Vec<f64>,
     qbar: Vec<f64>,
     s: Vec<f64>,
@@ -125,7 +198,7 @@ impl Stepper {
     /// Assembles and factorises K_eff; `max_columns` load columns per step.
     pub fn new(
         mass: &Triplets,
-        damping_d: &Triplets,
+        damping: &MassDamping,
         beta_r: f64,
         stiffness: &Triplets,
         coeffs: Coefficients,
@@ -133,14 +206,26 @@ impl Stepper {
     ) -> Result<Stepper, NotPositiveDefinite> {
         let n = mass.n;
         let (c_m, c_d, c_k) = coeffs.effective_weights(beta_r);
-        let k_eff = combine_upper(&[(c_m, mass), (c_d, damping_d), (c_k, stiffness)]);
-        let factor = Factor::new(&k_eff, max_columns + 1)?;
+        let damping_d = damping.matrix(mass);
+        let k_eff = combine_upper(&[(c_m, mass), (c_d, &damping_d), (c_k, stiffness)]);
+        let factor = if BandLdlt::bandwidth(&k_eff) <= BAND_LIMIT {
+            Solver::Band(BandLdlt::new(&k_eff)?)
+        } else {
+            Solver::Sparse(Factor::new(&k_eff, max_columns + 1, false)?)
+        };
         Ok(Stepper {
             coeffs,
             beta_r,
             c_k,
             factor,
-            md: Csr2::new(mass, damping_d),
+            mass: Dia::new(mass),
+            scale: damping.scale.clone(),
+            scale_undamped: damping
+                .scale
+                .iter()
+                .zip(&damping.undamped_mass)
+                .map(|(s, e)| s * e)
+                .collect(),
             n,
             max_columns,
             u: vec![0.0; n],
@@ -161,29 +246,63 @@ impl Stepper {
         self.factor.factor_nnz()
     }
 
-    pub fn mass_nnz(&self) -> usize {
-        self.md.nnz()
+    /// Diagonals and remainder entries of the stored mass matrix.
+    pub fn mass_shape(&self) -> (usize, usize) {
+        self.mass.shape()
     }
 
     /// Computes x₀ (the new displacement without the step's loads) and zᵢ = K_eff⁻¹ sᵢ for
     /// every load vector, in one solve.
     pub fn predict(&mut self, loads: &[Load4]) {
+        #[cfg(target_arch = "x86_64")]
+        if std::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2 (checked above).
+            return unsafe { self.predict_avx2(loads) };
+        }
+        self.predict_portable(loads)
+    }
+
+    /// The vector loops compiled for AVX2: the same IEEE operations in the same order, so
+    /// the results are bit-identical to the portable path.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn predict_avx2(&mut self, loads: &[Load4]) {
+        self.predict_portable(loads)
+    }
+
+    #[inline(always)]
+    fn predict_portable(&mut self, loads: &[Load4]) {
         assert!(loads.len() <= self.max_columns);
         let n = self.n;
         let (a0, c_d, _) = self.coeffs.effective_weights(self.beta_r);
         let inv_ck = 1.0 / self.c_k;
-        for i in 0..n {
-            let (p, q, r) = self
-                .coeffs
-                .predictor(self.beta_r, self.u[i], self.v[i], self.a[i]);
-            let s = r * inv_ck;
-            self.s[i] = s;
-            self.pbar[i] = p - a0 * s;
-            self.qbar[i] = q - c_d * s;
+        let c = self.coeffs;
+        let beta_r = self.beta_r;
+        for (((((u, v), a), s), pb), qb) in self
+            .u
+            .iter()
+            .zip(&self.v)
+            .zip(&self.a)
+            .zip(self.s.iter_mut())
+            .zip(self.pbar.iter_mut())
+            .zip(self.qbar.iter_mut())
+        {
+            let (p, q, r) = c.predictor(beta_r, *u, *v, *a);
+            let si = r * inv_ck;
+            *s = si;
+            *pb = p - a0 * si;
+            *qb = q - c_d * si;
+        }
+        // M p̄ + D q̄ = M(p̄ + S q̄) − S E q̄: fold S q̄ into p̄
+        for ((pb, qb), sc) in self.pbar.iter_mut().zip(&self.qbar).zip(&self.scale) {
+            *pb += sc * qb;
         }
         let k = loads.len() + 1;
         let (x0, rest) = self.cols[..n * k].split_at_mut(n);
-        self.md.mul2(&self.pbar, &self.qbar, x0);
+        self.mass.mul(&self.pbar, x0);
+        for ((x, qb), se) in x0.iter_mut().zip(&self.qbar).zip(&self.scale_undamped) {
+            *x -= se * qb;
+        }
         rest.iter_mut().for_each(|v| *v = 0.0);
         for (j, l) in loads.iter().enumerate() {
             for m in 0..4 {
@@ -191,8 +310,8 @@ impl Stepper {
             }
         }
         self.factor.solve_in_place(&mut self.cols[..n * k], k);
-        for i in 0..n {
-            self.cols[i] += self.s[i];
+        for (x, s) in self.cols[..n].iter_mut().zip(&self.s) {
+            *x += s;
         }
     }
 
@@ -234,13 +353,33 @@ impl Stepper {
 
     /// Accepts x as u₁ and updates v, a (Newmark relations).
     pub fn update(&mut self) {
+        #[cfg(target_arch = "x86_64")]
+        if std::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2 (checked above).
+            return unsafe { self.update_avx2() };
+        }
+        self.update_portable()
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn update_avx2(&mut self) {
+        self.update_portable()
+    }
+
+    #[inline(always)]
+    fn update_portable(&mut self) {
         let c = self.coeffs;
-        for i in 0..self.n {
-            let x = self.cols[i];
-            let (v1, a1) = c.correct(x, self.u[i], self.v[i], self.a[i]);
-            self.u[i] = x;
-            self.v[i] = v1;
-            self.a[i] = a1;
+        for (((x, u), v), a) in self.cols[..self.n]
+            .iter()
+            .zip(self.u.iter_mut())
+            .zip(self.v.iter_mut())
+            .zip(self.a.iter_mut())
+        {
+            let (v1, a1) = c.correct(*x, *u, *v, *a);
+            *u = *x;
+            *v = v1;
+            *a = a1;
         }
     }
 }
@@ -280,7 +419,7 @@ mod tests {
         mt.add_sym(0, 0, m);
         let mut kt = Triplets::new(1);
         kt.add_sym(0, 0, k);
-        let d = Triplets::new(1);
+        let d = MassDamping::none(1);
         let w = (k / m).sqrt();
         let dt = 0.01;
         let mut s = Stepper::new(&mt, &d, 0.0, &kt, Coefficients::new(dt, 0.0, 0.25, 0.5), 0)
@@ -306,5 +445,21 @@ mod tests {
         // average acceleration: period elongation ≈ (ωΔt)²/12
         let expected = t_exact * (1.0 + (w * dt).powi(2) / 12.0);
         assert!((period - expected).abs() < 2e-3 * t_exact, "{period} vs {expected}");
+    }
+}
+
+#[cfg(all(test, target_arch = "x86_64"))]
+mod ftz_tests {
+    #[test]
+    fn flush_denormals_makes_subnormal_results_zero() {
+        std::thread::spawn(|| {
+            let tiny = std::hint::black_box(f64::MIN_POSITIVE);
+            assert!(tiny / 4.0 > 0.0, "subnormals exist before the flush");
+            super::flush_denormals();
+            let tiny = std::hint::black_box(f64::MIN_POSITIVE);
+            assert_eq!(tiny / 4.0, 0.0);
+        })
+        .join()
+        .unwrap();
     }
 }

@@ -90,12 +90,24 @@ pub struct Factor {
 
 impl Factor {
     /// Factorises the SPD matrix given by its upper triangle, for up to `max_rhs` columns.
-    pub fn new(a: &SparseColMat<u32, f64>, max_rhs: usize) -> Result<Factor, NotPositiveDefinite> {
+    /// With `keep_order` the DOF order is kept (the catenary's interleaved order is already
+    /// banded: no fill-reducing permutation is needed and the solve skips the gather/scatter);
+    /// otherwise AMD orders it. faer needs the upper triangle with `Side::Upper` for a
+    /// caller-given order.
+    pub fn new(
+        a: &SparseColMat<u32, f64>,
+        max_rhs: usize,
+        keep_order: bool,
+    ) -> Result<Factor, NotPositiveDefinite> {
         let n = a.nrows();
         let symbolic = cholesky::factorize_symbolic_cholesky(
             a.symbolic(),
             Side::Upper,
-            SymmetricOrdering::Amd,
+            if keep_order {
+                SymmetricOrdering::Identity
+            } else {
+                SymmetricOrdering::Amd
+            },
             CholeskySymbolicParams::default(),
         )
         .map_err(|_| NotPositiveDefinite)?;
@@ -146,64 +158,286 @@ impl Factor {
     }
 }
 
-/// Compressed sparse rows of a symmetric pattern with two value arrays (e.g. mass and
-/// mass-like damping), so that `y = A·p + B·q` reads the indices once.
-pub struct Csr2 {
-    row_ptr: Vec<u32>,
-    col: Vec<u32>,
-    /// Interleaved values (a, b) per entry.
-    val: Vec<[f64; 2]>,
+/// LDLᵀ factor of a symmetric positive-definite band matrix (half-bandwidth `b`), in the
+/// matrix's own order. The catenary's interleaved DOFs give b = 5, so L has 5 sub-diagonals:
+/// the factor is as thin as faer's AMD one, and the solve is a plain recurrence over
+/// contiguous memory without a permutation. The update of row i subtracts its far terms
+/// first and the term of row i−1 last, so the loop-carried dependency is one multiply-add.
+pub struct BandLdlt {
+    n: usize,
+    b: usize,
+    /// Row-major band: `l[i*b + (k-1)] = L[i][i-k]`, k = 1..=b (0 outside the matrix).
+    l: Vec<f64>,
+    /// 1/d_i.
+    inv_d: Vec<f64>,
 }
 
-impl Csr2 {
-    /// Builds the union pattern of `a` and `b` (full symmetric triplets), summing duplicates.
-    pub fn new(a: &Triplets, b: &Triplets) -> Csr2 {
-        let n = a.n;
-        let mut rows: Vec<Vec<(u32, [f64; 2])>> = vec![Vec::new(); n];
-        for e in &a.entries {
-            rows[e.row as usize].push((e.col, [e.val, 0.0]));
+impl BandLdlt {
+    /// Half-bandwidth of a symmetric matrix given by (any triangle of) its triplets.
+    pub fn bandwidth(a: &SparseColMat<u32, f64>) -> usize {
+        let mut b = 0;
+        for j in 0..a.ncols() {
+            for &i in a.row_idx_of_col_raw(j) {
+                b = b.max((j as i64 - i as i64).unsigned_abs() as usize);
+            }
         }
-        for e in &b.entries {
-            rows[e.row as usize].push((e.col, [0.0, e.val]));
-        }
-        let mut row_ptr = Vec::with_capacity(n + 1);
-        let mut col = Vec::new();
-        let mut val: Vec<[f64; 2]> = Vec::new();
-        row_ptr.push(0);
-        for r in rows.iter_mut() {
-            r.sort_by_key(|(c, _)| *c);
-            let mut last: Option<u32> = None;
-            for &(c, v) in r.iter() {
-                if last == Some(c) {
-                    let x = val.last_mut().expect("entry");
-                    x[0] += v[0];
-                    x[1] += v[1];
+        b
+    }
+
+    /// Factorises the matrix given by its upper triangle (CSC).
+    pub fn new(a: &SparseColMat<u32, f64>) -> Result<BandLdlt, NotPositiveDefinite> {
+        let n = a.nrows();
+        let b = Self::bandwidth(a).max(1);
+        // dense band of A: row i, column i−k for k = 0..=b (lower part, by symmetry)
+        let mut band = vec![0.0; n * (b + 1)];
+        for j in 0..n {
+            let rows = a.row_idx_of_col_raw(j);
+            let vals = a.val_of_col(j);
+            for (&i, &v) in rows.iter().zip(vals) {
+                let (r, c) = if (i as usize) <= j {
+                    (j, i as usize)
                 } else {
-                    col.push(c);
-                    val.push(v);
-                    last = Some(c);
+                    (i as usize, j)
+                };
+                band[r * (b + 1) + (r - c)] += v;
+            }
+        }
+        let mut l = vec![0.0; n * b];
+        let mut d = vec![0.0; n];
+        for i in 0..n {
+            let lo = i.saturating_sub(b);
+            for j in lo..i {
+                // L[i][j] = (A[i][j] − Σ_{k<j} L[i][k] d_k L[j][k]) / d_j
+                let mut s = band[i * (b + 1) + (i - j)];
+                for k in lo.max(j.saturating_sub(b))..j {
+                    s -= l[i * b + (i - k - 1)] * d[k] * l[j * b + (j - k - 1)];
+                }
+                l[i * b + (i - j - 1)] = s / d[j];
+            }
+            let mut s = band[i * (b + 1)];
+            for k in lo..i {
+                let lik = l[i * b + (i - k - 1)];
+                s -= lik * lik * d[k];
+            }
+            if !(s > 0.0) || !s.is_finite() {
+                return Err(NotPositiveDefinite);
+            }
+            d[i] = s;
+        }
+        Ok(BandLdlt {
+            n,
+            b,
+            l,
+            inv_d: d.iter().map(|x| 1.0 / x).collect(),
+        })
+    }
+
+    pub fn n(&self) -> usize {
+        self.n
+    }
+
+    pub fn bandwidth_of_factor(&self) -> usize {
+        self.b
+    }
+
+    /// Non-zeros of L (band storage).
+    pub fn factor_nnz(&self) -> usize {
+        self.n * self.b + self.n
+    }
+
+    /// Solves A·X = B in place; `x` holds `k` columns of length n, column-major. The columns
+    /// advance together row by row, so their independent recurrences overlap in the pipeline.
+    pub fn solve_in_place(&self, x: &mut [f64], k: usize) {
+        assert!(x.len() == self.n * k);
+        match (self.b, k) {
+            (5, 1) => self.solve_bk::<5, 1>(x),
+            (5, 2) => self.solve_bk::<5, 2>(x),
+            (5, 3) => self.solve_bk::<5, 3>(x),
+            (5, 4) => self.solve_bk::<5, 4>(x),
+            (5, 5) => self.solve_bk::<5, 5>(x),
+            _ => self.solve_general(x, k),
+        }
+    }
+
+    fn solve_bk<const B: usize, const K: usize>(&self, x: &mut [f64]) {
+        let n = self.n;
+        if n <= 2 * B {
+            return self.solve_general(x, K);
+        }
+        assert!(x.len() == n * K && self.l.len() == n * B && self.inv_d.len() == n);
+        let l = self.l.as_ptr();
+        let xp = x.as_mut_ptr();
+        // SAFETY: every index below is < n·B into `l` and < n·K into `x` (asserted lengths):
+        // rows i ∈ [0, n), band offsets kk ∈ [1, B] with i − kk ≥ 0 (forward) or
+        // i + kk < n (backward).
+        unsafe {
+            for i in 1..B {
+                for c in 0..K {
+                    let col = xp.add(c * n);
+                    let mut s = *col.add(i);
+                    for kk in 1..=i {
+                        s -= *l.add(i * B + kk - 1) * *col.add(i - kk);
+                    }
+                    *col.add(i) = s;
                 }
             }
-            row_ptr.push(col.len() as u32);
-        }
-        Csr2 { row_ptr, col, val }
-    }
-
-    pub fn nnz(&self) -> usize {
-        self.col.len()
-    }
-
-    /// y = A·p + B·q.
-    pub fn mul2(&self, p: &[f64], q: &[f64], y: &mut [f64]) {
-        for (i, yi) in y.iter_mut().enumerate() {
-            let (s, e) = (self.row_ptr[i] as usize, self.row_ptr[i + 1] as usize);
-            let mut acc = 0.0;
-            for k in s..e {
-                let j = self.col[k] as usize;
-                let [a, b] = self.val[k];
-                acc += a * p[j] + b * q[j];
+            for i in B..n {
+                let row = l.add(i * B);
+                for c in 0..K {
+                    let col = xp.add(c * n);
+                    let mut far = 0.0;
+                    for kk in 2..=B {
+                        far += *row.add(kk - 1) * *col.add(i - kk);
+                    }
+                    *col.add(i) = (*col.add(i) - far) - *row * *col.add(i - 1);
+                }
             }
-            *yi = acc;
+            for c in 0..K {
+                let col = xp.add(c * n);
+                for i in 0..n {
+                    *col.add(i) *= *self.inv_d.as_ptr().add(i);
+                }
+            }
+            for i in (n - B..n - 1).rev() {
+                for c in 0..K {
+                    let col = xp.add(c * n);
+                    let mut s = *col.add(i);
+                    for kk in 1..n - i {
+                        s -= *l.add((i + kk) * B + kk - 1) * *col.add(i + kk);
+                    }
+                    *col.add(i) = s;
+                }
+            }
+            for i in (0..n - B).rev() {
+                for c in 0..K {
+                    let col = xp.add(c * n);
+                    let mut far = 0.0;
+                    for kk in 2..=B {
+                        far += *l.add((i + kk) * B + kk - 1) * *col.add(i + kk);
+                    }
+                    *col.add(i) = (*col.add(i) - far) - *l.add((i + 1) * B) * *col.add(i + 1);
+                }
+            }
+        }
+    }
+
+    fn solve_general(&self, x: &mut [f64], k: usize) {
+        let (n, b) = (self.n, self.b);
+        for c in 0..k {
+            let x = &mut x[c * n..(c + 1) * n];
+            for i in 0..n {
+                let mut s = x[i];
+                for kk in 1..=b.min(i) {
+                    s -= self.l[i * b + kk - 1] * x[i - kk];
+                }
+                x[i] = s;
+            }
+            for (xi, id) in x.iter_mut().zip(&self.inv_d) {
+                *xi *= id;
+            }
+            for i in (0..n).rev() {
+                let mut s = x[i];
+                for kk in 1..=b {
+                    if i + kk < n {
+                        s -= self.l[(i + kk) * b + kk - 1] * x[i + kk];
+                    }
+                }
+                x[i] = s;
+            }
+        }
+    }
+}
+
+/// A symmetric sparse matrix stored by its upper diagonals (DIA), so that `y = A·x` streams
+/// through contiguous arrays and vectorises. The catenary's interleaved DOF order puts the
+/// mass matrix on 5 upper diagonals; entries on rarely used diagonals (near the anchored ends,
+/// where fixed DOFs shift the numbering) are kept as a short list instead.
+pub struct Dia {
+    n: usize,
+    /// Offsets ≥ 0 of the stored upper diagonals.
+    offsets: Vec<usize>,
+    /// Per diagonal d: `diag[d][i] = A[i][i + offsets[d]]` for i < n − offset.
+    diag: Vec<Vec<f64>>,
+    /// Upper entries (i < j) not on a stored diagonal.
+    rest: Vec<(u32, u32, f64)>,
+}
+
+impl Dia {
+    /// Builds from full symmetric triplets (duplicates summed).
+    pub fn new(a: &Triplets) -> Dia {
+        use std::collections::BTreeMap;
+        let n = a.n;
+        let mut count: BTreeMap<usize, usize> = BTreeMap::new();
+        for e in a.entries.iter().filter(|e| e.col >= e.row) {
+            *count.entry((e.col - e.row) as usize).or_insert(0) += 1;
+        }
+        let offsets: Vec<usize> = count
+            .iter()
+            .filter(|(o, c)| **o == 0 || **c >= n / 16)
+            .map(|(o, _)| *o)
+            .collect();
+        let mut diag: Vec<Vec<f64>> = offsets.iter().map(|o| vec![0.0; n - o]).collect();
+        let mut rest: BTreeMap<(u32, u32), f64> = BTreeMap::new();
+        for e in a.entries.iter().filter(|e| e.col >= e.row) {
+            let off = (e.col - e.row) as usize;
+            match offsets.binary_search(&off) {
+                Ok(d) => diag[d][e.row as usize] += e.val,
+                Err(_) => *rest.entry((e.row, e.col)).or_insert(0.0) += e.val,
+            }
+        }
+        Dia {
+            n,
+            offsets,
+            diag,
+            rest: rest.into_iter().map(|((i, j), v)| (i, j, v)).collect(),
+        }
+    }
+
+    /// Stored diagonals and remainder entries.
+    pub fn shape(&self) -> (usize, usize) {
+        (self.offsets.len(), self.rest.len())
+    }
+
+    /// y = A·x.
+    pub fn mul(&self, x: &[f64], y: &mut [f64]) {
+        #[cfg(target_arch = "x86_64")]
+        if std::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2 (checked above).
+            return unsafe { self.mul_avx2(x, y) };
+        }
+        self.mul_portable(x, y)
+    }
+
+    /// The same loops compiled for AVX2 (same IEEE operations in the same order, so the
+    /// result is bit-identical to the portable path).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn mul_avx2(&self, x: &[f64], y: &mut [f64]) {
+        self.mul_portable(x, y)
+    }
+
+    #[inline(always)]
+    fn mul_portable(&self, x: &[f64], y: &mut [f64]) {
+        let n = self.n;
+        assert!(x.len() == n && y.len() == n);
+        y.iter_mut().for_each(|v| *v = 0.0);
+        for (d, &off) in self.offsets.iter().enumerate() {
+            let a = &self.diag[d];
+            let m = n - off;
+            // upper part: y[i] += a[i]·x[i+off]
+            for ((y, a), x) in y[..m].iter_mut().zip(a).zip(&x[off..]) {
+                *y += a * x;
+            }
+            // lower (mirrored) part: y[i+off] += a[i]·x[i]
+            if off > 0 {
+                for ((y, a), x) in y[off..].iter_mut().zip(a).zip(&x[..m]) {
+                    *y += a * x;
+                }
+            }
+        }
+        for &(i, j, a) in &self.rest {
+            y[i as usize] += a * x[j as usize];
+            y[j as usize] += a * x[i as usize];
         }
     }
 }
@@ -223,7 +457,7 @@ mod tests {
             }
         }
         let a = combine_upper(&[(1.0, &t)]);
-        let mut f = Factor::new(&a, 2).unwrap();
+        let mut f = Factor::new(&a, 2, true).unwrap();
         let x: Vec<f64> = (0..2 * n).map(|i| (i as f64 * 0.37).sin()).collect();
         let mut b = vec![0.0; 2 * n];
         t.mul(&x[..n], &mut b[..n]);
@@ -234,26 +468,60 @@ mod tests {
         }
     }
 
+    /// The band factor against faer's sparse Cholesky on a banded SPD matrix shaped like the
+    /// catenary's (interleaved two-wire stencil, half-bandwidth 5).
     #[test]
-    fn csr2_product_matches_triplets() {
-        let n = 6;
+    fn band_ldlt_matches_faer() {
+        let n = 403;
+        let mut t = Triplets::new(n);
+        for i in 0..n {
+            t.add_sym(i, i, 10.0 + (i % 7) as f64);
+            for (off, v) in [(1, -1.5), (2, 0.7), (4, -2.0), (5, 0.3)] {
+                if i + off < n {
+                    t.add_sym(i, i + off, v * (1.0 + 0.01 * (i % 3) as f64));
+                }
+            }
+        }
+        let a = combine_upper(&[(1.0, &t)]);
+        let band = BandLdlt::new(&a).unwrap();
+        assert_eq!(band.bandwidth_of_factor(), 5);
+        let mut f = Factor::new(&a, 3, false).unwrap();
+        let b: Vec<f64> = (0..3 * n).map(|i| ((i * 7919) % 113) as f64 - 50.0).collect();
+        let mut x1 = b.clone();
+        let mut x2 = b.clone();
+        band.solve_in_place(&mut x1, 3);
+        f.solve_in_place(&mut x2, 3);
+        for i in 0..3 * n {
+            assert!((x1[i] - x2[i]).abs() < 1e-10 * (1.0 + x2[i].abs()), "{i}");
+        }
+        let mut r = vec![0.0; n];
+        t.mul(&x1[..n], &mut r);
+        for i in 0..n {
+            assert!((r[i] - b[i]).abs() < 1e-9);
+        }
+    }
+
+    #[test]
+    fn dia_product_matches_triplets() {
+        let n = 40;
         let mut a = Triplets::new(n);
-        let mut b = Triplets::new(n);
         for i in 0..n {
             a.add_sym(i, i, 2.0 + i as f64);
-            b.add_sym(i, (i + 2) % n, 0.5);
+            if i + 3 < n {
+                a.add_sym(i, i + 3, 0.5 + 0.1 * i as f64);
+            }
         }
-        let c = Csr2::new(&a, &b);
-        let p: Vec<f64> = (0..n).map(|i| i as f64).collect();
-        let q: Vec<f64> = (0..n).map(|i| 1.0 - i as f64).collect();
+        // a rare far entry goes to the remainder list
+        a.add_sym(1, 30, 0.25);
+        let d = Dia::new(&a);
+        assert_eq!(d.shape(), (2, 1));
+        let x: Vec<f64> = (0..n).map(|i| (i as f64).sin()).collect();
         let mut y = vec![0.0; n];
-        c.mul2(&p, &q, &mut y);
-        let mut ya = vec![0.0; n];
-        let mut yb = vec![0.0; n];
-        a.mul(&p, &mut ya);
-        b.mul(&q, &mut yb);
+        d.mul(&x, &mut y);
+        let mut yt = vec![0.0; n];
+        a.mul(&x, &mut yt);
         for i in 0..n {
-            assert!((y[i] - ya[i] - yb[i]).abs() < 1e-14);
+            assert!((y[i] - yt[i]).abs() < 1e-13);
         }
     }
 }

@@ -212,7 +212,7 @@ pub fn run(model: &Model, observer: &mut dyn Observer) -> RunResult {
     let kc = case.contact.stiffness_n_per_m;
     let mut stepper = Stepper::new(
         &cat.mass,
-        &cat.damping_d,
+        &cat.damping,
         cat.damping_beta_s,
         &cat.stiffness,
         coeffs,
