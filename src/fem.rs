@@ -106,14 +106,21 @@ mod tests {
     fn stiffness_has_rigid_body_null_space_and_string_energy() {
         let l = 0.5;
         let t = 1000.0;
+        // translation gives no force; a rigid rotation none in bending alone, while under
+        // tension it stores the string energy T/2·∫θ² ds = T·L/2 (unit rotation)
         let k = beam_stiffness(100.0, t, l);
-        // translation and rotation give no force
-        for mode in [[1.0, 0.0, 1.0, 0.0], [0.0, 1.0, l, 1.0]] {
-            for row in &k {
+        let kb = beam_stiffness(100.0, 0.0, l);
+        let rot = [0.0, 1.0, l, 1.0];
+        for (mat, mode) in [(&k, [1.0, 0.0, 1.0, 0.0]), (&kb, rot)] {
+            for row in mat.iter() {
                 let f: f64 = (0..4).map(|j| row[j] * mode[j]).sum();
                 assert!(f.abs() < 1e-9, "{f}");
             }
         }
+        let e_rot: f64 = (0..4)
+            .map(|i| (0..4).map(|j| rot[i] * k[i][j] * rot[j]).sum::<f64>())
+            .sum();
+        assert!((e_rot - t * l).abs() < 1e-9 * t * l, "{e_rot}");
         // a parabola w = s²: bending energy EI·4·L/2·... and string energy T/2 ∫(2s)² ds
         let ei = 0.0;
         let k = beam_stiffness(ei, t, l);
