@@ -1,0 +1,129 @@
+//! Speed of the simulation core: `cargo run --release --example bench [CASE] [--speed KMH]`.
+//!
+//! Prints, for the case (default en50318 at 300 km/h, 0.25 m elements, dt = 0.5 ms): DOFs,
+//! steps, wall time, µs per step, the real-time factor and the peak memory of the process,
+//! then the per-step pieces measured on the same K_eff: the band LDLᵀ solve used by the
+//! stepper against faer's sparse Cholesky (AMD), and the mass product. Best of 3 runs.
+
+use pantocat::case::Case;
+use pantocat::integrator::Coefficients;
+use pantocat::linalg::{BandLdlt, Dia, Factor, combine_upper};
+use pantocat::simulation::{self, Model, NoObserver};
+use std::time::Instant;
+
+fn peak_rss_mb() -> f64 {
+    std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("VmHWM:"))
+                .and_then(|l| l.split_whitespace().nth(1)?.parse::<f64>().ok())
+        })
+        .map_or(f64::NAN, |kb| kb / 1024.0)
+}
+
+fn best_of<F: FnMut()>(reps: usize, inner: usize, mut f: F) -> f64 {
+    let mut best = f64::INFINITY;
+    for _ in 0..reps {
+        let t = Instant::now();
+        for _ in 0..inner {
+            f();
+        }
+        best = best.min(t.elapsed().as_secs_f64() / inner as f64);
+    }
+    best
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let name = args
+        .iter()
+        .find(|a| !a.starts_with("--") && a.parse::<f64>().is_err())
+        .cloned()
+        .unwrap_or_else(|| "en50318".into());
+    let (mut case, _) = Case::load(&name).expect("case");
+    if let Some(i) = args.iter().position(|a| a == "--speed") {
+        case.run.speed_kmh = args[i + 1].parse().expect("speed");
+    } else if name == "en50318" {
+        case.run.speed_kmh = 300.0;
+    }
+    case.validate().expect("valid case");
+    let model = Model::build(&case).expect("model");
+    println!(
+        "pantocat bench: {} at {} km/h, h = {} m, dt = {} ms, {}",
+        case.name,
+        case.run.speed_kmh,
+        case.line.element_length_m,
+        case.integration.dt_s * 1e3,
+        if std::is_x86_feature_detected!("avx2") {
+            "AVX2 paths on"
+        } else {
+            "portable paths"
+        }
+    );
+    let mut best: Option<simulation::RunResult> = None;
+    for _ in 0..3 {
+        let r = simulation::run(&model, &mut NoObserver);
+        if best.as_ref().is_none_or(|b| r.wall_time_s < b.wall_time_s) {
+            best = Some(r);
+        }
+    }
+    let r = best.expect("ran");
+    let us = r.wall_time_s / r.steps_done as f64 * 1e6;
+    println!("| quantity | value |");
+    println!("|---|---|");
+    println!("| DOFs (catenary + pantograph) | {} |", model.dofs());
+    println!("| steps | {} |", r.steps_done);
+    println!("| simulated time | {:.3} s |", r.simulated_time_s());
+    println!("| wall time (best of 3) | {:.3} s |", r.wall_time_s);
+    println!("| per step | {us:.1} µs |");
+    println!(
+        "| real-time factor | {:.2}× |",
+        r.simulated_time_s() / r.wall_time_s
+    );
+    println!("| peak memory (process) | {:.1} MB |", peak_rss_mb());
+
+    // The pieces, on the same matrices.
+    let cat = &model.catenary;
+    let c = Coefficients::from_case(&case.integration);
+    let (cm, cd, ck) = c.effective_weights(cat.damping_beta_s);
+    let d = cat.damping.matrix(&cat.mass);
+    let k_eff = combine_upper(&[(cm, &cat.mass), (cd, &d), (ck, &cat.stiffness)]);
+    let n = k_eff.nrows();
+    let band = BandLdlt::new(&k_eff).expect("SPD");
+    let mut sparse = Factor::new(&k_eff, 2, false).expect("SPD");
+    let rhs: Vec<f64> = (0..2 * n).map(|i| ((i * 37) % 101) as f64 * 1e-3).collect();
+    let mut x = rhs.clone();
+    let t_band = best_of(5, 200, || {
+        x.copy_from_slice(&rhs);
+        band.solve_in_place(&mut x, 2);
+    });
+    let mut x2 = rhs.clone();
+    let t_faer = best_of(5, 200, || {
+        x2.copy_from_slice(&rhs);
+        sparse.solve_in_place(&mut x2, 2);
+    });
+    let err = x
+        .iter()
+        .zip(&x2)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    let mass = Dia::new(&cat.mass);
+    let mut y = vec![0.0; n];
+    let t_mass = best_of(5, 500, || mass.mul(&rhs[..n], &mut y));
+    println!();
+    println!("| per-step piece (n = {n}) | µs |");
+    println!("|---|---|");
+    println!(
+        "| 2-column solve, band LDLᵀ (used; half-bandwidth {}) | {:.1} |",
+        band.bandwidth_of_factor(),
+        t_band * 1e6
+    );
+    println!(
+        "| 2-column solve, faer sparse Cholesky, AMD (nnz L = {}) | {:.1} |",
+        sparse.factor_nnz(),
+        t_faer * 1e6
+    );
+    println!("| mass product M·x (DIA) | {:.1} |", t_mass * 1e6);
+    println!("max |band − faer| over the two solutions: {err:.2e}");
+}
