@@ -14,7 +14,10 @@ pub const BUILTIN: &[(&str, &str)] = &[
         "zhou-zhang-2011",
         include_str!("../assets/cases/zhou-zhang-2011.toml"),
     ),
-    ("benchmark-55m", include_str!("../assets/cases/benchmark-55m.toml")),
+    (
+        "benchmark-55m",
+        include_str!("../assets/cases/benchmark-55m.toml"),
+    ),
 ];
 
 /// Standard gravity (m/s²).
@@ -321,7 +324,7 @@ impl Case {
         }
         let n = self.line.spans;
         let l = self.line.span_length_m;
-        if n % 2 == 0 {
+        if n.is_multiple_of(2) {
             let c = n / 2;
             [(c - 1) as f64 * l, (c + 1) as f64 * l]
         } else {
@@ -476,7 +479,10 @@ impl Case {
             positive(&format!("{name}.tension_n"), w.tension_n)?;
             positive(&format!("{name}.cross_section_m2"), w.cross_section_m2)?;
         }
-        positive("droppers.stiffness_n_per_m", self.droppers.stiffness_n_per_m)?;
+        positive(
+            "droppers.stiffness_n_per_m",
+            self.droppers.stiffness_n_per_m,
+        )?;
         non_negative(
             "droppers.linear_density_kg_per_m",
             self.droppers.linear_density_kg_per_m,
@@ -493,7 +499,10 @@ impl Case {
             "supports.messenger_stiffness_n_per_m",
             self.supports.messenger_stiffness_n_per_m,
         )?;
-        non_negative("supports.messenger_mass_kg", self.supports.messenger_mass_kg)?;
+        non_negative(
+            "supports.messenger_mass_kg",
+            self.supports.messenger_mass_kg,
+        )?;
         positive(
             "supports.steady_arm_stiffness_n_per_m",
             self.supports.steady_arm_stiffness_n_per_m,
@@ -518,8 +527,7 @@ impl Case {
                 non_negative("damping.beta_s", beta_s)?;
             }
         }
-        if self.pantographs.is_empty() || self.pantographs.len() > crate::frames::MAX_PANTOGRAPHS
-        {
+        if self.pantographs.is_empty() || self.pantographs.len() > crate::frames::MAX_PANTOGRAPHS {
             return Err(err(
                 "pantograph",
                 format!(

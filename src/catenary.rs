@@ -319,10 +319,8 @@ impl Catenary {
             }
             let mut ug = f.clone();
             static_factor.solve_in_place(&mut ug, 1);
-            let rhs = nalgebra::DVector::from_iterator(
-                np,
-                targets.iter().map(|&(dof, t)| t - ug[dof]),
-            );
+            let rhs =
+                nalgebra::DVector::from_iterator(np, targets.iter().map(|&(dof, t)| t - ug[dof]));
             let sol = a_lu
                 .solve(&rhs)
                 .ok_or_else(|| StaticsError("the shape-finding system is singular".into()))?;
@@ -362,7 +360,8 @@ impl Catenary {
                 let m = map(s.node, MW_W).expect("interior");
                 let c = map(s.node, CW_W).expect("interior");
                 s.messenger_reaction_n = sup.messenger_stiffness_n_per_m * (preload[nd + k] - u[m]);
-                s.contact_reaction_n = sup.steady_arm_stiffness_n_per_m * (preload[nd + k + 1] - u[c]);
+                s.contact_reaction_n =
+                    sup.steady_arm_stiffness_n_per_m * (preload[nd + k + 1] - u[c]);
             } else {
                 let e = if s.node == 0 { 0 } else { n_el - 1 };
                 let a = if s.node == 0 { 0 } else { 2 };
@@ -379,8 +378,7 @@ impl Catenary {
         }
         let total_lumped: f64 = lumped.iter().sum();
         let total_weight_n = GRAVITY
-            * (case.line_length_m()
-                * (cw.linear_density_kg_per_m + mw.linear_density_kg_per_m)
+            * (case.line_length_m() * (cw.linear_density_kg_per_m + mw.linear_density_kg_per_m)
                 + total_lumped);
 
         // Mass (wires consistent + lumped) and mass-like damping.

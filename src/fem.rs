@@ -56,7 +56,12 @@ pub fn beam_mass(rho: f64, l: f64) -> Mat4 {
 
 /// Consistent nodal load of a uniform line load `q` (N/m, positive upwards).
 pub fn uniform_load(q: f64, l: f64) -> [f64; 4] {
-    [q * l / 2.0, q * l * l / 12.0, q * l / 2.0, -q * l * l / 12.0]
+    [
+        q * l / 2.0,
+        q * l * l / 12.0,
+        q * l / 2.0,
+        -q * l * l / 12.0,
+    ]
 }
 
 /// Hermite shape functions at `xi = s/L ∈ [0, 1]`: w(s) = N·[w₁, θ₁, w₂, θ₂].

@@ -94,7 +94,9 @@ impl ContactLossEvent {
 }
 
 /// What flows from the simulation (and, at the end, from the metrics) to a recorder.
+/// `Step` is sent every step and stays unboxed so that sending it never allocates.
 #[derive(Clone, Debug)]
+#[allow(clippy::large_enum_variant)]
 pub enum Frame {
     Step(StepFrame),
     Snapshot(Snapshot),

@@ -152,7 +152,7 @@ const BAND_LIMIT: usize = 16;
 /// The fixed factor of K_eff.
 enum Solver {
     Band(BandLdlt),
-    Sparse(Factor),
+    Sparse(Box<Factor>),
 }
 
 impl Solver {
@@ -211,7 +211,7 @@ impl Stepper {
         let factor = if BandLdlt::bandwidth(&k_eff) <= BAND_LIMIT {
             Solver::Band(BandLdlt::new(&k_eff)?)
         } else {
-            Solver::Sparse(Factor::new(&k_eff, max_columns + 1, false)?)
+            Solver::Sparse(Box::new(Factor::new(&k_eff, max_columns + 1, false)?))
         };
         Ok(Stepper {
             coeffs,
@@ -422,8 +422,8 @@ mod tests {
         let d = MassDamping::none(1);
         let w = (k / m).sqrt();
         let dt = 0.01;
-        let mut s = Stepper::new(&mt, &d, 0.0, &kt, Coefficients::new(dt, 0.0, 0.25, 0.5), 0)
-            .unwrap();
+        let mut s =
+            Stepper::new(&mt, &d, 0.0, &kt, Coefficients::new(dt, 0.0, 0.25, 0.5), 0).unwrap();
         s.u[0] = 1.0;
         s.a[0] = -k / m;
         let mut peak: f64 = 0.0;
@@ -444,7 +444,10 @@ mod tests {
         let t_exact = 2.0 * std::f64::consts::PI / w;
         // average acceleration: period elongation ≈ (ωΔt)²/12
         let expected = t_exact * (1.0 + (w * dt).powi(2) / 12.0);
-        assert!((period - expected).abs() < 2e-3 * t_exact, "{period} vs {expected}");
+        assert!(
+            (period - expected).abs() < 2e-3 * t_exact,
+            "{period} vs {expected}"
+        );
     }
 }
 

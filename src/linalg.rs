@@ -3,11 +3,11 @@
 //! scratch memory (no allocation per solve), and a CSR mat-vec fused over two value arrays.
 
 use dyn_stack::{MemBuffer, MemStack};
+use faer::linalg::cholesky::llt::factor::LltRegularization;
 use faer::sparse::linalg::cholesky::{
     self, CholeskySymbolicParams, LltRef, SymbolicCholesky, SymmetricOrdering,
 };
 use faer::sparse::{SparseColMat, Triplet};
-use faer::linalg::cholesky::llt::factor::LltRegularization;
 use faer::{Conj, MatMut, Par, Side};
 
 /// A matrix entry (row, column, value) in the free-DOF numbering.
@@ -219,7 +219,7 @@ impl BandLdlt {
                 let lik = l[i * b + (i - k - 1)];
                 s -= lik * lik * d[k];
             }
-            if !(s > 0.0) || !s.is_finite() {
+            if s.is_nan() || s <= 0.0 || s.is_infinite() {
                 return Err(NotPositiveDefinite);
             }
             d[i] = s;
@@ -486,7 +486,9 @@ mod tests {
         let band = BandLdlt::new(&a).unwrap();
         assert_eq!(band.bandwidth_of_factor(), 5);
         let mut f = Factor::new(&a, 3, false).unwrap();
-        let b: Vec<f64> = (0..3 * n).map(|i| ((i * 7919) % 113) as f64 - 50.0).collect();
+        let b: Vec<f64> = (0..3 * n)
+            .map(|i| ((i * 7919) % 113) as f64 - 50.0)
+            .collect();
         let mut x1 = b.clone();
         let mut x2 = b.clone();
         band.solve_in_place(&mut x1, 3);

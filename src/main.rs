@@ -256,7 +256,7 @@ struct Forward {
 
 impl Observer for Forward {
     fn step(&mut self, frame: &StepFrame) {
-        if frame.step % 64 == 0 {
+        if frame.step.is_multiple_of(64) {
             self.progress.store(frame.step, Ordering::Relaxed);
         }
         if let Some(tx) = &self.tx
@@ -411,7 +411,10 @@ fn run(args: RunArgs) -> Result<u8, Failure> {
     if !(args.exaggerate.is_finite() && args.exaggerate > 0.0) {
         return Err(fail(
             2,
-            format!("`--exaggerate`: {} is not allowed: must be > 0", args.exaggerate),
+            format!(
+                "`--exaggerate`: {} is not allowed: must be > 0",
+                args.exaggerate
+            ),
         ));
     }
     let (case, source) = load(&args.case, args.speed, &args.set)?;
@@ -425,7 +428,10 @@ fn run(args: RunArgs) -> Result<u8, Failure> {
     {
         let _ = &source;
         if args.spawn || args.connect.is_some() || args.serve || args.save.is_some() {
-            return Err(fail(2, "this build has no recording: rebuild with the default feature `record`"));
+            return Err(fail(
+                2,
+                "this build has no recording: rebuild with the default feature `record`",
+            ));
         }
     }
     #[cfg(feature = "record")]
@@ -500,8 +506,8 @@ fn validate(json: Option<PathBuf>) -> Result<u8, Failure> {
     let mut summaries = Vec::new();
     println!("EN 50318:2002 validation of the reference model (case en50318)");
     println!(
-        "{:<28}{:>6}  {:>9}  {:>15}  {}",
-        "quantity", "km/h", "pantocat", "EN 50318 range", ""
+        "{:<32}{:>6}  {:>9}  {:>15}",
+        "quantity", "km/h", "pantocat", "EN 50318 range"
     );
     for ((v, model), result) in runs.iter().zip(&results) {
         let a = report::analyse(model, result);
@@ -511,7 +517,7 @@ fn validate(json: Option<PathBuf>) -> Result<u8, Failure> {
         for (name, unit, x, lo, hi, ok) in report::en50318_check(&a.summary).expect("250/300") {
             all_ok &= ok;
             println!(
-                "{:<28}{:>6}  {:>9.2}  {:>15}  {}",
+                "{:<32}{:>6}  {:>9.2}  {:>15}  {}",
                 format!("{name} ({unit})"),
                 v,
                 x,
@@ -554,7 +560,7 @@ fn parse_speeds(s: &str) -> Result<Vec<f64>, Failure> {
             .map(|x| x.trim().parse::<f64>())
             .collect::<Result<_, _>>()
             .map_err(|_| bad())?;
-        if p.len() != 3 || !(p[2] > 0.0) || p[1] < p[0] {
+        if p.len() != 3 || p[2].is_nan() || p[2] <= 0.0 || p[1] < p[0] {
             return Err(bad());
         }
         let n = ((p[1] - p[0]) / p[2] + 1e-9).floor() as usize;
@@ -576,7 +582,11 @@ fn sweep(name: &str, speeds: &str, set: &[String], csv: Option<PathBuf>) -> Resu
             Ok((v, build(&c)?))
         })
         .collect::<Result<_, Failure>>()?;
-    eprintln!("running {} speeds on {} threads", models.len(), rayon::current_num_threads());
+    eprintln!(
+        "running {} speeds on {} threads",
+        models.len(),
+        rayon::current_num_threads()
+    );
     let rows: Vec<(f64, report::Summary)> = models
         .par_iter()
         .map(|(v, m)| {
@@ -587,7 +597,16 @@ fn sweep(name: &str, speeds: &str, set: &[String], csv: Option<PathBuf>) -> Resu
     let header = "speed_kmh,mean_n,std_n,stat_max_n,stat_min_n,max_n,min_n,loss_percent,uplift_max_mm,loss_events";
     println!(
         "{:>8} {:>8} {:>8} {:>9} {:>9} {:>8} {:>8} {:>7} {:>9} {:>7}",
-        "km/h", "Fm N", "σ N", "Fm+3σ N", "Fm−3σ N", "max N", "min N", "loss %", "uplift mm", "events"
+        "km/h",
+        "Fm N",
+        "σ N",
+        "Fm+3σ N",
+        "Fm−3σ N",
+        "max N",
+        "min N",
+        "loss %",
+        "uplift mm",
+        "events"
     );
     let mut out = String::from(header);
     out.push('\n');
@@ -597,12 +616,26 @@ fn sweep(name: &str, speeds: &str, set: &[String], csv: Option<PathBuf>) -> Resu
         let ev = p.contact_loss_events.iter().filter(|e| e.in_window).count();
         println!(
             "{:>8.1} {:>8.2} {:>8.2} {:>9.2} {:>9.2} {:>8.2} {:>8.2} {:>7.3} {:>9.2} {:>7}",
-            v, f.mean_n, f.std_n, f.stat_max_n, f.stat_min_n, f.max_n, f.min_n, f.loss_percent,
-            p.uplift_max_mm, ev
+            v,
+            f.mean_n,
+            f.std_n,
+            f.stat_max_n,
+            f.stat_min_n,
+            f.max_n,
+            f.min_n,
+            f.loss_percent,
+            p.uplift_max_mm,
+            ev
         );
         out.push_str(&format!(
             "{v},{},{},{},{},{},{},{},{},{ev}\n",
-            f.mean_n, f.std_n, f.stat_max_n, f.stat_min_n, f.max_n, f.min_n, f.loss_percent,
+            f.mean_n,
+            f.std_n,
+            f.stat_max_n,
+            f.stat_min_n,
+            f.max_n,
+            f.min_n,
+            f.loss_percent,
             p.uplift_max_mm
         ));
         if let Some(r) = &s.stopped_early {

@@ -79,8 +79,7 @@ impl Pantograph {
         let mut a = DMatrix::zeros(n, n);
         for i in 0..n {
             for j in 0..n {
-                a[(i, j)] =
-                    self.stiffness[(i, j)] / (self.mass[(i, i)] * self.mass[(j, j)]).sqrt();
+                a[(i, j)] = self.stiffness[(i, j)] / (self.mass[(i, i)] * self.mass[(j, j)]).sqrt();
             }
         }
         let mut w: Vec<f64> = a

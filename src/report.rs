@@ -284,7 +284,11 @@ pub fn table(s: &Summary) -> String {
                 e.start_m,
                 e.end_m,
                 e.duration_s * 1e3,
-                if e.in_window { "" } else { "  (outside window)" }
+                if e.in_window {
+                    ""
+                } else {
+                    "  (outside window)"
+                }
             );
         }
     }
@@ -425,8 +429,11 @@ pub fn en50318_values(s: &Summary) -> [f64; 8] {
     ]
 }
 
-/// Checks the values against the range for a speed (250 or 300 km/h): (value, lo, hi, ok).
-pub fn en50318_check(s: &Summary) -> Option<Vec<(&'static str, &'static str, f64, f64, f64, bool)>> {
+/// One row of the EN 50318 check: (quantity, unit, value, lower limit, upper limit, inside).
+pub type CheckRow = (&'static str, &'static str, f64, f64, f64, bool);
+
+/// Checks the values against the range for a speed (250 or 300 km/h).
+pub fn en50318_check(s: &Summary) -> Option<Vec<CheckRow>> {
     let at_300 = (s.speed_kmh - 300.0).abs() < 1e-9;
     let at_250 = (s.speed_kmh - 250.0).abs() < 1e-9;
     if !at_300 && !at_250 {
@@ -439,7 +446,14 @@ pub fn en50318_check(s: &Summary) -> Option<Vec<(&'static str, &'static str, f64
             .zip(v)
             .map(|(r, x)| {
                 let (lo, hi) = if at_300 { r.at_300 } else { r.at_250 };
-                (r.name, r.unit, x, lo, hi, x >= lo - 1e-12 && x <= hi + 1e-12)
+                (
+                    r.name,
+                    r.unit,
+                    x,
+                    lo,
+                    hi,
+                    x >= lo - 1e-12 && x <= hi + 1e-12,
+                )
             })
             .collect(),
     )

@@ -309,7 +309,16 @@ pub fn run(model: &Model, observer: &mut dyn Observer) -> RunResult {
         messenger_stress_static_pa: vec![0.0; spans],
     };
     let zero = vec![0.0; n];
-    track_stress(cat, &cat.static_u, &zero, 0, per_span * spans, per_span, &mut ex, true);
+    track_stress(
+        cat,
+        &cat.static_u,
+        &zero,
+        0,
+        per_span * spans,
+        per_span,
+        &mut ex,
+        true,
+    );
     ex.contact_wire_stress_max_pa
         .copy_from_slice(&ex.contact_wire_stress_static_pa);
     ex.messenger_stress_max_pa
@@ -345,7 +354,13 @@ pub fn run(model: &Model, observer: &mut dyn Observer) -> RunResult {
         ..Default::default()
     };
     record_step(
-        cat, &stepper.u, &mut pans, &mut hist, &mut frame, &mut time_s, 0.0,
+        cat,
+        &stepper.u,
+        &mut pans,
+        &mut hist,
+        &mut frame,
+        &mut time_s,
+        0.0,
     );
     observer.step(&frame);
     if let Some(k) = snap_every {
@@ -402,8 +417,8 @@ pub fn run(model: &Model, observer: &mut dyn Observer) -> RunResult {
                 m += 1;
             }
         }
-        for j in 0..nd {
-            if dropper_lambda_prev[j] > 0.0 && m < MAX_ACTIVE {
+        for (j, &prev) in dropper_lambda_prev.iter().enumerate() {
+            if prev > 0.0 && m < MAX_ACTIVE {
                 active[m] = Constraint {
                     id: MAX_PANTOGRAPHS + j,
                     lambda: 0.0,
@@ -419,7 +434,8 @@ pub fn run(model: &Model, observer: &mut dyn Observer) -> RunResult {
                 if a.id >= MAX_PANTOGRAPHS {
                     let j = a.id - MAX_PANTOGRAPHS;
                     if !dropper_col_ready[j] {
-                        stepper.solve_load(&dropper_loads[j], &mut dropper_cols[j * n..(j + 1) * n]);
+                        stepper
+                            .solve_load(&dropper_loads[j], &mut dropper_cols[j * n..(j + 1) * n]);
                         dropper_col_ready[j] = true;
                     }
                 }
@@ -530,7 +546,15 @@ pub fn run(model: &Model, observer: &mut dyn Observer) -> RunResult {
         }
         frame.step = step;
         frame.time_s = t;
-        record_step(cat, &stepper.u, &mut pans, &mut hist, &mut frame, &mut time_s, t);
+        record_step(
+            cat,
+            &stepper.u,
+            &mut pans,
+            &mut hist,
+            &mut frame,
+            &mut time_s,
+            t,
+        );
         steps_done = step;
 
         // extremes
@@ -555,7 +579,16 @@ pub fn run(model: &Model, observer: &mut dyn Observer) -> RunResult {
             let lo = (e - stress_reach as isize).max(0) as usize;
             let hi = ((e + stress_reach as isize).max(0) as usize).min(per_span * spans);
             if lo < hi {
-                track_stress(cat, &cat.static_u, &stepper.u, lo, hi, per_span, &mut ex, false);
+                track_stress(
+                    cat,
+                    &cat.static_u,
+                    &stepper.u,
+                    lo,
+                    hi,
+                    per_span,
+                    &mut ex,
+                    false,
+                );
             }
         }
 
@@ -639,7 +672,12 @@ fn constraint_vector(a: &Constraint, pans: &[PantographRun], dl: &[Load4]) -> (L
     }
 }
 
-fn column<'a>(a: &Constraint, stepper: &'a Stepper, dropper_cols: &'a [f64], n: usize) -> &'a [f64] {
+fn column<'a>(
+    a: &Constraint,
+    stepper: &'a Stepper,
+    dropper_cols: &'a [f64],
+    n: usize,
+) -> &'a [f64] {
     if a.id < MAX_PANTOGRAPHS {
         stepper.column(a.id)
     } else {
@@ -649,6 +687,7 @@ fn column<'a>(a: &Constraint, stepper: &'a Stepper, dropper_cols: &'a [f64], n: 
 }
 
 /// Gaussian elimination with partial pivoting on the leading m×m block; solution in `b`.
+#[allow(clippy::needless_range_loop)]
 fn solve_dense(a: &mut [[f64; MAX_ACTIVE]; MAX_ACTIVE], b: &mut [f64; MAX_ACTIVE], m: usize) {
     for k in 0..m {
         let mut piv = k;
@@ -725,7 +764,8 @@ fn fill_snapshot(cat: &Catenary, u: &[f64], snap: &mut Snapshot, step: u64, t: f
         snap.messenger_m[i] = cat.value(u, i, MW_W);
     }
     for (j, d) in cat.droppers.iter().enumerate() {
-        snap.dropper_force_n[j] = d.static_force_n + d.stiffness_n_per_m * (u[d.mw_dof] - u[d.cw_dof]);
+        snap.dropper_force_n[j] =
+            d.static_force_n + d.stiffness_n_per_m * (u[d.mw_dof] - u[d.cw_dof]);
         snap.dropper_slack[j] = false;
     }
 }

@@ -1,0 +1,165 @@
+//! Dynamics of full runs: the pantograph's force balance over whole spans, convergence in the
+//! time step and the mesh, and determinism.
+
+mod common;
+
+use pantocat::case::Case;
+use pantocat::pantograph::Pantograph;
+use pantocat::report;
+use pantocat::simulation::{Model, RunResult};
+use std::sync::OnceLock;
+
+/// en50318 at 300 km/h with the shipped discretisation, run once for the tests of this file.
+fn baseline() -> &'static (Model, RunResult) {
+    static RUN: OnceLock<(Model, RunResult)> = OnceLock::new();
+    RUN.get_or_init(|| common::run_case(&en50318_300(|_| {})))
+}
+
+fn en50318_300(edit: impl FnOnce(&mut Case)) -> Case {
+    common::builtin_with("en50318", |c| {
+        c.run.speed_kmh = 300.0;
+        edit(c);
+    })
+}
+
+/// σ of the 0–20 Hz filtered contact force over the analysis window.
+fn sigma(model: &Model, result: &RunResult) -> f64 {
+    report::analyse(model, result).summary.pantographs[0]
+        .contact_force
+        .std_n
+}
+
+/// Over a whole number of spans (quasi-periodic motion, inertia and damper terms average out),
+/// the pantograph's momentum balance gives mean(P) = P₀ − k_ground·mean(y_last).
+fn check_force_balance(model: &Model, result: &RunResult) {
+    let case = &model.case;
+    let [a, b] = case.analysis_window_m();
+    let l = case.line.span_length_m;
+    let spans = (b - a) / l;
+    assert!(
+        (spans - spans.round()).abs() < 1e-9 && spans >= 1.0,
+        "the window is whole spans"
+    );
+    let pan = &model.pantographs[0];
+    let h = &result.pantographs[0];
+    let w = common::window(&h.x_m, a, b);
+    assert!(w.len() > 1000);
+    let mean_p = common::mean_at(&h.contact_force_n, &w);
+    let y_last = common::mean_at(&h.last_stage_m, &w);
+    // the ground damper's mean force over the window, c_g·Δy_last/T, known exactly
+    let c_g = pan.damping[(pan.stages() - 1, pan.stages() - 1)];
+    let (i0, i1) = (w[0], w[w.len() - 1]);
+    let damper =
+        c_g * (h.last_stage_m[i1] - h.last_stage_m[i0]) / (result.time_s[i1] - result.time_s[i0]);
+    let expected = pan.static_contact_force_n - pan.ground_stiffness() * y_last;
+    let err = common::rel(mean_p, expected);
+    println!(
+        "{} at {} km/h: mean P {mean_p:.3} N over {a}-{b} m, P0 {:.3} N − k_g {} N/m × ȳ_last {:.2} mm = {expected:.3} N; difference {:.3} % (with the ground damper's mean {damper:.3} N: {:.3} N, {:.3} %)",
+        case.name,
+        case.run.speed_kmh,
+        pan.static_contact_force_n,
+        pan.ground_stiffness(),
+        y_last * 1e3,
+        err * 100.0,
+        expected - damper,
+        common::rel(mean_p, expected - damper) * 100.0
+    );
+    assert!(
+        err < 0.01,
+        "{}: force balance off by {:.3} %",
+        case.name,
+        err * 100.0
+    );
+}
+
+#[test]
+fn mean_contact_force_balance_en50318() {
+    let (model, result) = baseline();
+    assert_eq!(model.pantographs[0].static_contact_force_n, 120.0);
+    assert_eq!(model.pantographs[0].ground_stiffness(), 50.0);
+    check_force_balance(model, result);
+}
+
+#[test]
+fn mean_contact_force_balance_zhou_zhang_with_aerodynamic_uplift() {
+    let case = common::builtin("zhou-zhang-2011");
+    let v = case.run.speed_kmh;
+    // reference notes §4: F0 = 70 N, F_aero = 0.00095 v² + 0.0017 v − 0.2 N (v in km/h)
+    let p0 = 70.0 + 0.00095 * v * v + 0.0017 * v - 0.2;
+    let pan = Pantograph::new(&case, &case.pantographs[0]);
+    assert!(
+        (pan.static_contact_force_n - p0).abs() < 1e-9,
+        "P0 {} N vs {p0} N at {v} km/h",
+        pan.static_contact_force_n
+    );
+    let (model, result) = common::run_case(&case);
+    check_force_balance(&model, &result);
+}
+
+#[test]
+fn sigma_converges_in_the_time_step() {
+    let (model, result) = baseline();
+    let s0 = sigma(model, result);
+    let case = en50318_300(|c| c.integration.dt_s = 0.25e-3);
+    let (m1, r1) = common::run_case(&case);
+    let s1 = sigma(&m1, &r1);
+    let d = common::rel(s1, s0);
+    println!(
+        "σ: dt 0.5 ms {s0:.3} N, dt 0.25 ms {s1:.3} N, change {:.3} %",
+        d * 100.0
+    );
+    assert!(d < 0.02, "halving dt changes σ by {:.2} %", d * 100.0);
+}
+
+#[test]
+fn sigma_converges_in_the_element_length() {
+    let (model, result) = baseline();
+    let s0 = sigma(model, result);
+    let case = en50318_300(|c| c.line.element_length_m = 0.125);
+    let (m1, r1) = common::run_case(&case);
+    assert_eq!(
+        m1.catenary.n_nodes(),
+        2 * (model.catenary.n_nodes() - 1) + 1
+    );
+    let s1 = sigma(&m1, &r1);
+    let d = common::rel(s1, s0);
+    println!(
+        "σ: h 0.25 m {s0:.3} N, h 0.125 m {s1:.3} N, change {:.3} %",
+        d * 100.0
+    );
+    assert!(
+        d < 0.02,
+        "halving the element length changes σ by {:.2} %",
+        d * 100.0
+    );
+}
+
+#[test]
+fn runs_are_deterministic() {
+    let (_, first) = baseline();
+    let (_, second) = common::run_case(&en50318_300(|_| {}));
+    let a = &first.pantographs[0];
+    let b = &second.pantographs[0];
+    assert_eq!(a.contact_force_n.len(), b.contact_force_n.len());
+    for (series_a, series_b, what) in [
+        (&a.contact_force_n, &b.contact_force_n, "contact force"),
+        (&a.head_m, &b.head_m, "head displacement"),
+        (&a.wire_m, &b.wire_m, "wire displacement"),
+    ] {
+        for (i, (x, y)) in series_a.iter().zip(series_b).enumerate() {
+            assert_eq!(
+                x.to_bits(),
+                y.to_bits(),
+                "{what} differs at step {i}: {x} vs {y}"
+            );
+        }
+    }
+    // the history is not trivially constant
+    let (lo, hi) = a
+        .contact_force_n
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), &v| {
+            (l.min(v), h.max(v))
+        });
+    assert!(hi - lo > 10.0);
+}
