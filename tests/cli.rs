@@ -384,3 +384,33 @@ fn good_run_writes_json_and_csv() {
         assert!(!Path::new(&format!("{}.partial", p.display())).exists());
     }
 }
+
+/// A runaway run (an absurd aerodynamic uplift of 200 kN lifts the wire metres) stops with a
+/// message naming time and position, exit 1, and still writes what it computed.
+#[test]
+fn diverging_run_stops_with_time_and_position_and_keeps_results() {
+    let json = common::tmp_path("diverged.json");
+    let csv = common::tmp_path("diverged.csv");
+    let out = common::pantocat(&[
+        "run",
+        "en50318",
+        "--set",
+        "pantograph[0].aerodynamic={stage=1,a=0,b=0,c=200000}",
+        "--no-save",
+        "-q",
+        "--json",
+        json.to_str().unwrap(),
+        "--csv",
+        csv.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("diverged at t ="), "{err}");
+    assert!(err.contains(", x ="), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert!(summary["stopped_early"].as_str().unwrap().contains("diverged"));
+    let rows = std::fs::read_to_string(&csv).unwrap().lines().count();
+    assert_eq!(rows as u64, 1 + 1 + summary["steps"].as_u64().unwrap());
+}
