@@ -225,7 +225,8 @@ pub struct Run {
     /// Start of the trailing pantograph (m); default: the start of the line.
     #[serde(default)]
     pub start_m: Option<f64>,
-    /// End of the leading pantograph (m); default: the end of the line.
+    /// End of the leading pantograph (m); default: the last support before the far anchor
+    /// (running onto the anchored wire end is not part of any line's operation).
     #[serde(default)]
     pub end_m: Option<f64>,
     /// Statistics window along the track (m); default: the central span(s) (EN 50318: the
@@ -343,7 +344,8 @@ impl Case {
     /// Start of the trailing pantograph and end of the leading one (m).
     pub fn run_range_m(&self) -> [f64; 2] {
         let start = self.run.start_m.unwrap_or(0.0);
-        let end = self.run.end_m.unwrap_or(self.line_length_m());
+        let last_support = (self.line.spans.max(2) - 1) as f64 * self.line.span_length_m;
+        let end = self.run.end_m.unwrap_or(last_support);
         [start, end]
     }
 

@@ -1,0 +1,204 @@
+//! End-to-end: recordings checked with the real Rerun tools (pinned to the crate's version).
+//!
+//! The Python side (`rerun-sdk[catalog]==0.36.3`) lives in a venv: `$PANTOCAT_RERUN_VENV`
+//! if set (CI makes it), else `target/rerun-venv`, created here on first use (needs PyPI).
+
+#![cfg(feature = "record")]
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::sync::OnceLock;
+use std::time::{Duration, Instant};
+
+const RERUN_VERSION: &str = "0.36.3";
+
+fn bin() -> &'static str {
+    env!("CARGO_BIN_EXE_pantocat")
+}
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// The venv with the pinned Rerun SDK, created once per test binary.
+fn venv() -> &'static Path {
+    static VENV: OnceLock<PathBuf> = OnceLock::new();
+    VENV.get_or_init(|| {
+        let dir = std::env::var_os("PANTOCAT_RERUN_VENV")
+            .map(PathBuf::from)
+            .unwrap_or_else(|| root().join("target/rerun-venv"));
+        let rerun = dir.join("bin/rerun");
+        let ok = rerun.exists()
+            && Command::new(&rerun)
+                .arg("--version")
+                .env("CI", "1")
+                .output()
+                .is_ok_and(|o| String::from_utf8_lossy(&o.stdout).contains(RERUN_VERSION));
+        if !ok {
+            let st = Command::new("python3")
+                .args(["-m", "venv"])
+                .arg(&dir)
+                .status()
+                .expect("python3 -m venv");
+            assert!(
+                st.success(),
+                "could not create the venv at {}",
+                dir.display()
+            );
+            let st = Command::new(dir.join("bin/pip"))
+                .args([
+                    "install",
+                    "-q",
+                    &format!("rerun-sdk[catalog]=={RERUN_VERSION}"),
+                ])
+                .status()
+                .expect("pip install");
+            assert!(
+                st.success(),
+                "pip install rerun-sdk[catalog]=={RERUN_VERSION} failed"
+            );
+        }
+        dir
+    })
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = root().join("target/e2e");
+    std::fs::create_dir_all(&d).unwrap();
+    d.join(name)
+}
+
+fn rrd_verify(file: &Path) -> String {
+    let out = Command::new(venv().join("bin/rerun"))
+        .args(["rrd", "verify"])
+        .arg(file)
+        .env("CI", "1")
+        .output()
+        .expect("rerun rrd verify");
+    let text = format!(
+        "{}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    text
+}
+
+fn check_rrd(args: &[&std::ffi::OsStr]) {
+    let out = Command::new(venv().join("bin/python"))
+        .arg(root().join("tests/e2e/check_rrd.py"))
+        .args(args)
+        .env("CI", "1")
+        .output()
+        .expect("python check_rrd.py");
+    let text = format!(
+        "{}{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    println!("{text}");
+    assert!(out.status.success(), "check_rrd.py failed:\n{text}");
+}
+
+/// A short en50318 run at 300 km/h: its start-up transient lifts the head off the wire near
+/// x = 76 m, so the recording has contact-loss events to compare with the JSON summary.
+#[test]
+fn recording_matches_csv_and_json_and_verifies() {
+    let rrd = tmp("run.rrd");
+    let csv = tmp("run.csv");
+    let json = tmp("run.json");
+    let _ = std::fs::remove_file(&rrd);
+    let out = Command::new(bin())
+        .args([
+            "run",
+            "en50318",
+            "--speed",
+            "300",
+            "--set",
+            "run.end_m=150",
+            "-q",
+        ])
+        .arg("--save")
+        .arg(&rrd)
+        .arg("--csv")
+        .arg(&csv)
+        .arg("--json")
+        .arg(&json)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let events = summary["pantographs"][0]["contact_loss_events"]
+        .as_array()
+        .unwrap()
+        .len();
+    assert!(events >= 1, "the case provokes at least one contact loss");
+    let v = rrd_verify(&rrd);
+    println!("{v}");
+    assert!(
+        v.lines()
+            .any(|l| l.starts_with("1 file verified without error")),
+        "rerun rrd verify: {v}"
+    );
+    // the mesh of en50318: 600 m of 0.25 m elements
+    let line_nodes = (600.0f64 / 0.25).round() as usize + 1;
+    check_rrd(&[
+        rrd.as_os_str(),
+        "--csv".as_ref(),
+        csv.as_os_str(),
+        "--json".as_ref(),
+        json.as_os_str(),
+        "--nodes".as_ref(),
+        line_nodes.to_string().as_ref(),
+    ]);
+}
+
+/// Ctrl-C during a `--save` run stops the simulation, keeps what was recorded, and leaves a
+/// file the Python reader opens.
+#[test]
+fn sigint_keeps_a_readable_recording() {
+    let rrd = tmp("sigint.rrd");
+    let _ = std::fs::remove_file(&rrd);
+    let mut child = Command::new(bin())
+        .args(["run", "en50318", "--speed", "250", "-q"])
+        .arg("--save")
+        .arg(&rrd)
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(1200));
+    let st = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(st.success());
+    let started = Instant::now();
+    let status = loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            break s;
+        }
+        assert!(
+            started.elapsed() < Duration::from_secs(60),
+            "no exit after SIGINT"
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    };
+    let mut err = String::new();
+    use std::io::Read;
+    child
+        .stderr
+        .take()
+        .unwrap()
+        .read_to_string(&mut err)
+        .unwrap();
+    println!("{err}");
+    assert_eq!(status.code(), Some(130), "interrupted runs exit 130: {err}");
+    assert!(err.contains("interrupted"), "{err}");
+    assert!(rrd.exists(), "the recording is kept");
+    check_rrd(&[rrd.as_os_str()]);
+}
