@@ -410,7 +410,12 @@ fn diverging_run_stops_with_time_and_position_and_keeps_results() {
     assert!(!err.contains("panicked"), "{err}");
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
-    assert!(summary["stopped_early"].as_str().unwrap().contains("diverged"));
+    assert!(
+        summary["stopped_early"]
+            .as_str()
+            .unwrap()
+            .contains("diverged")
+    );
     let rows = std::fs::read_to_string(&csv).unwrap().lines().count();
     assert_eq!(rows as u64, 1 + 1 + summary["steps"].as_u64().unwrap());
 }
