@@ -36,6 +36,19 @@ pub struct Dropper {
     pub length_m: f64,
 }
 
+impl Dropper {
+    /// Force of the dropper as a linear spring (N, tension positive; negative = it would push)
+    /// for messenger and contact-wire displacements `wm`, `wc` from the static state.
+    pub fn force_at_n(&self, wm: f64, wc: f64) -> f64 {
+        self.static_force_n + self.stiffness_n_per_m * (wm - wc)
+    }
+
+    /// The same for a displacement vector of free DOFs.
+    pub fn linear_force_n(&self, u: &[f64]) -> f64 {
+        self.force_at_n(u[self.mw_dof], u[self.cw_dof])
+    }
+}
+
 #[derive(Clone, Debug)]
 pub struct Support {
     pub node: usize,

@@ -227,7 +227,8 @@ pub fn run(model: &Model, observer: &mut dyn Observer) -> RunResult {
     let mut pans: Vec<PantographRun> = model
         .pantographs
         .iter()
-        .map(|p| {
+        .enumerate()
+        .map(|(index, p)| {
             let m = p.stages();
             let c = &coeffs;
             let p_eff = &p.mass * c.a0
@@ -258,14 +259,11 @@ pub fn run(model: &Model, observer: &mut dyn Observer) -> RunResult {
                 on_line: true,
                 load: Load4::default(),
                 gap_m: 0.0,
-                loss: LossDetector::new(0),
+                loss: LossDetector::new(index),
                 speed_mps: speed,
             }
         })
         .collect();
-    for (i, p) in pans.iter_mut().enumerate() {
-        p.loss = LossDetector::new(i);
-    }
 
     let steps = model.steps();
     let cap = steps as usize + 1;
@@ -505,7 +503,7 @@ pub fn run(model: &Model, observer: &mut dyn Observer) -> RunResult {
                 }
                 let wc = value_at(d.cw_dof, &active[..m], &stepper);
                 let wm = value_at(d.mw_dof, &active[..m], &stepper);
-                let force = d.static_force_n + d.stiffness_n_per_m * (wm - wc);
+                let force = d.force_at_n(wm, wc);
                 if force < 0.0 && m < MAX_ACTIVE {
                     active[m] = Constraint { id, lambda: 0.0 };
                     m += 1;
@@ -568,7 +566,7 @@ pub fn run(model: &Model, observer: &mut dyn Observer) -> RunResult {
                 ex.dropper_slack_steps[j] += 1;
                 0.0
             } else {
-                d.static_force_n + d.stiffness_n_per_m * (stepper.u[d.mw_dof] - stepper.u[d.cw_dof])
+                d.linear_force_n(&stepper.u)
             };
             ex.dropper_force_max_n[j] = ex.dropper_force_max_n[j].max(f);
             ex.dropper_force_min_n[j] = ex.dropper_force_min_n[j].min(f);
@@ -611,8 +609,7 @@ pub fn run(model: &Model, observer: &mut dyn Observer) -> RunResult {
                 snap.dropper_force_n[j] = if slack {
                     0.0
                 } else {
-                    d.static_force_n
-                        + d.stiffness_n_per_m * (stepper.u[d.mw_dof] - stepper.u[d.cw_dof])
+                    d.linear_force_n(&stepper.u)
                 };
             }
             observer.snapshot(&snap);
@@ -764,8 +761,7 @@ fn fill_snapshot(cat: &Catenary, u: &[f64], snap: &mut Snapshot, step: u64, t: f
         snap.messenger_m[i] = cat.value(u, i, MW_W);
     }
     for (j, d) in cat.droppers.iter().enumerate() {
-        snap.dropper_force_n[j] =
-            d.static_force_n + d.stiffness_n_per_m * (u[d.mw_dof] - u[d.cw_dof]);
+        snap.dropper_force_n[j] = d.linear_force_n(u);
         snap.dropper_slack[j] = false;
     }
 }
