@@ -278,7 +278,8 @@ impl Stepper {
         let inv_ck = 1.0 / self.c_k;
         let c = self.coeffs;
         let beta_r = self.beta_r;
-        for (((((u, v), a), s), pb), qb) in self
+        // M p̄ + D q̄ = M(p̄ + S q̄) − S E q̄: S q̄ is folded into p̄ here
+        for ((((((u, v), a), s), pb), qb), sc) in self
             .u
             .iter()
             .zip(&self.v)
@@ -286,16 +287,14 @@ impl Stepper {
             .zip(self.s.iter_mut())
             .zip(self.pbar.iter_mut())
             .zip(self.qbar.iter_mut())
+            .zip(&self.scale)
         {
             let (p, q, r) = c.predictor(beta_r, *u, *v, *a);
             let si = r * inv_ck;
             *s = si;
-            *pb = p - a0 * si;
-            *qb = q - c_d * si;
-        }
-        // M p̄ + D q̄ = M(p̄ + S q̄) − S E q̄: fold S q̄ into p̄
-        for ((pb, qb), sc) in self.pbar.iter_mut().zip(&self.qbar).zip(&self.scale) {
-            *pb += sc * qb;
+            let qbar = q - c_d * si;
+            *qb = qbar;
+            *pb = (p - a0 * si) + sc * qbar;
         }
         let k = loads.len() + 1;
         let (x0, rest) = self.cols[..n * k].split_at_mut(n);

@@ -421,19 +421,40 @@ impl Dia {
         let n = self.n;
         assert!(x.len() == n && y.len() == n);
         y.iter_mut().for_each(|v| *v = 0.0);
-        for (d, &off) in self.offsets.iter().enumerate() {
-            let a = &self.diag[d];
-            let m = n - off;
-            // upper part: y[i] += a[i]·x[i+off]
-            for ((y, a), x) in y[..m].iter_mut().zip(a).zip(&x[off..]) {
-                *y += a * x;
-            }
-            // lower (mirrored) part: y[i+off] += a[i]·x[i]
-            if off > 0 {
-                for ((y, a), x) in y[off..].iter_mut().zip(a).zip(&x[..m]) {
-                    *y += a * x;
+        // Blocks of rows, so that the block of y stays in L1 while every diagonal passes.
+        const BLOCK: usize = 512;
+        let mut lo = 0;
+        while lo < n {
+            let hi = (lo + BLOCK).min(n);
+            for (d, &off) in self.offsets.iter().enumerate() {
+                let a = &self.diag[d];
+                let m = n - off;
+                // upper part: y[i] += a[i]·x[i+off], rows i < m
+                let (u0, u1) = (lo, hi.min(m));
+                if u0 < u1 {
+                    for ((y, a), x) in y[u0..u1]
+                        .iter_mut()
+                        .zip(&a[u0..u1])
+                        .zip(&x[u0 + off..u1 + off])
+                    {
+                        *y += a * x;
+                    }
+                }
+                // lower (mirrored) part: y[i] += a[i−off]·x[i−off], rows i ≥ off
+                if off > 0 {
+                    let (l0, l1) = (lo.max(off), hi);
+                    if l0 < l1 {
+                        for ((y, a), x) in y[l0..l1]
+                            .iter_mut()
+                            .zip(&a[l0 - off..l1 - off])
+                            .zip(&x[l0 - off..l1 - off])
+                        {
+                            *y += a * x;
+                        }
+                    }
                 }
             }
+            lo = hi;
         }
         for &(i, j, a) in &self.rest {
             y[i as usize] += a * x[j as usize];
