@@ -188,6 +188,19 @@ pub struct Integration {
     pub newmark_gamma: f64,
     #[serde(default = "default_hht_alpha")]
     pub hht_alpha: f64,
+    /// Factorisation of the effective matrix (computed once per run).
+    #[serde(default)]
+    pub linear_solver: LinearSolver,
+}
+
+/// How K_eff is factorised: a band LDLᵀ in the catenary's interleaved DOF order (fast, the
+/// default), or faer's sparse Cholesky with AMD ordering (general; the reference).
+#[derive(Deserialize, Serialize, Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum LinearSolver {
+    #[default]
+    Band,
+    SparseCholesky,
 }
 
 fn default_scheme() -> Scheme {
@@ -214,6 +227,7 @@ impl Default for Integration {
             newmark_beta: default_beta(),
             newmark_gamma: default_gamma(),
             hht_alpha: default_hht_alpha(),
+            linear_solver: LinearSolver::default(),
         }
     }
 }

@@ -22,7 +22,7 @@
 //! `zᵢ = K_eff⁻¹ sᵢ` in one multi-column solve, and `u₁ = x₀ + Σ λᵢ zᵢ` once the λᵢ are known
 //! (a Schur complement on the fixed factor; exact for the linear scheme).
 
-use crate::case::{Integration, Scheme};
+use crate::case::{Integration, LinearSolver, Scheme};
 use crate::linalg::{BandLdlt, Dia, Factor, NotPositiveDefinite, Triplets, combine_upper};
 
 /// Newmark/HHT constants for one time step.
@@ -195,7 +195,8 @@ pub struct Stepper {
 }
 
 impl Stepper {
-    /// Assembles and factorises K_eff; `max_columns` load columns per step.
+    /// Assembles and factorises K_eff; `max_columns` load columns per step. The band factor
+    /// is used when the matrix is narrow, faer's sparse Cholesky otherwise.
     pub fn new(
         mass: &Triplets,
         damping: &MassDamping,
@@ -204,11 +205,33 @@ impl Stepper {
         coeffs: Coefficients,
         max_columns: usize,
     ) -> Result<Stepper, NotPositiveDefinite> {
+        Self::with_solver(
+            mass,
+            damping,
+            beta_r,
+            stiffness,
+            coeffs,
+            max_columns,
+            LinearSolver::Band,
+        )
+    }
+
+    /// As `new`, with the factorisation chosen: `Band` (falls back to faer beyond a
+    /// half-bandwidth of 16) or faer's `SparseCholesky` (AMD ordering) always.
+    pub fn with_solver(
+        mass: &Triplets,
+        damping: &MassDamping,
+        beta_r: f64,
+        stiffness: &Triplets,
+        coeffs: Coefficients,
+        max_columns: usize,
+        solver: LinearSolver,
+    ) -> Result<Stepper, NotPositiveDefinite> {
         let n = mass.n;
         let (c_m, c_d, c_k) = coeffs.effective_weights(beta_r);
         let damping_d = damping.matrix(mass);
         let k_eff = combine_upper(&[(c_m, mass), (c_d, &damping_d), (c_k, stiffness)]);
-        let factor = if BandLdlt::bandwidth(&k_eff) <= BAND_LIMIT {
+        let factor = if solver == LinearSolver::Band && BandLdlt::bandwidth(&k_eff) <= BAND_LIMIT {
             Solver::Band(BandLdlt::new(&k_eff)?)
         } else {
             Solver::Sparse(Box::new(Factor::new(&k_eff, max_columns + 1, false)?))

@@ -461,6 +461,16 @@ fn run(args: RunArgs) -> Result<u8, Failure> {
             stopped_early: result.stopped_early.clone(),
         };
         let _ = rec.sender().send(Frame::Finished(Box::new(fin)));
+        if args.serve && result.stopped_early.is_none() {
+            // the servers live as long as the recorder: keep them up until Ctrl-C
+            eprintln!(
+                "serving the web viewer at http://127.0.0.1:9090 (gRPC rerun+http://127.0.0.1:9876/proxy); Ctrl-C to stop"
+            );
+            let stop = stop_flag();
+            while !stop.load(Ordering::Relaxed) {
+                std::thread::sleep(std::time::Duration::from_millis(100));
+            }
+        }
         let stats = match &result.stopped_early {
             Some(msg) => rec.fail(msg),
             None => rec.finish(),

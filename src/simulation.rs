@@ -210,13 +210,14 @@ pub fn run(model: &Model, observer: &mut dyn Observer) -> RunResult {
     let speed = case.speed_mps();
     let n_pan = model.pantographs.len();
     let kc = case.contact.stiffness_n_per_m;
-    let mut stepper = Stepper::new(
+    let mut stepper = Stepper::with_solver(
         &cat.mass,
         &cat.damping,
         cat.damping_beta_s,
         &cat.stiffness,
         coeffs,
         n_pan,
+        case.integration.linear_solver,
     )
     .expect("K_eff of a tensioned, supported catenary is positive definite");
     let n = stepper.n();

@@ -163,3 +163,74 @@ fn runs_are_deterministic() {
         });
     assert!(hi - lo > 10.0);
 }
+
+/// Two identical pantographs at the same place are, by linearity, one pantograph with every
+/// mass, spring, damper, uplift and contact stiffness doubled: each must carry exactly half of
+/// the doubled one's contact force, step by step. This exercises the multi-contact active set.
+#[test]
+fn two_coincident_pantographs_equal_one_doubled() {
+    let short = |c: &mut pantocat::case::Case| {
+        c.run.speed_kmh = 300.0;
+        c.run.end_m = Some(150.0);
+        c.run.analysis_window_m = Some([60.0, 120.0]);
+    };
+    let pair = common::builtin_with("en50318", |c| {
+        short(c);
+        let twin = c.pantographs[0].clone();
+        c.pantographs.push(twin);
+    });
+    let single = common::builtin_with("en50318", |c| {
+        short(c);
+        c.contact.stiffness_n_per_m *= 2.0;
+        let p = &mut c.pantographs[0];
+        p.static_force_n *= 2.0;
+        for s in &mut p.stages {
+            s.mass_kg *= 2.0;
+            s.stiffness_n_per_m *= 2.0;
+            s.damping_ns_per_m *= 2.0;
+        }
+    });
+    let (_, r2) = common::run_case(&pair);
+    let (_, r1) = common::run_case(&single);
+    let f1 = &r1.pantographs[0].contact_force_n;
+    let peak = f1.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let mut worst = 0.0f64;
+    for k in 0..2 {
+        let f = &r2.pantographs[k].contact_force_n;
+        assert_eq!(f.len(), f1.len());
+        for (a, b) in f.iter().zip(f1) {
+            worst = worst.max((a - 0.5 * b).abs());
+        }
+    }
+    println!(
+        "two coincident pantographs vs one doubled: max |P − P₂/2| = {worst:.3e} N (peak {peak:.1} N)"
+    );
+    assert!(worst < 1e-6 * peak, "{worst} N");
+}
+
+/// The band factor and faer's sparse Cholesky (AMD) give the same run: the contact force of
+/// a short en50318 run agrees to round-off.
+#[test]
+fn band_and_sparse_cholesky_give_the_same_run() {
+    let short = |c: &mut pantocat::case::Case| {
+        c.run.speed_kmh = 300.0;
+        c.run.end_m = Some(150.0);
+        c.run.analysis_window_m = Some([60.0, 120.0]);
+    };
+    let band = common::builtin_with("en50318", short);
+    let sparse = common::builtin_with("en50318", |c| {
+        short(c);
+        c.integration.linear_solver = pantocat::case::LinearSolver::SparseCholesky;
+    });
+    let (_, rb) = common::run_case(&band);
+    let (_, rs) = common::run_case(&sparse);
+    let fb = &rb.pantographs[0].contact_force_n;
+    let fs = &rs.pantographs[0].contact_force_n;
+    let worst = fb
+        .iter()
+        .zip(fs)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    println!("band vs faer sparse Cholesky: max |ΔP| = {worst:.3e} N");
+    assert!(worst < 1e-6, "{worst} N");
+}
