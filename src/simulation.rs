@@ -12,7 +12,8 @@
 //! 4. u₁ = x₀ + Σ λ_b z_b, y₁ = y₀ − P·w, Newmark update.
 //!
 //! Dropper columns K_eff⁻¹(e_c − e_m) are computed the first time a dropper goes slack and kept
-//! (the buffer is allocated before the loop), so nothing allocates per step.
+//! in a fixed set of slots allocated before the loop (`ColumnCache`), so nothing allocates per
+//! step and memory does not grow with the number of droppers.
 //!
 //! The constraint forces act at t_{n+1} (not α-weighted in HHT): the same force enters the
 //! pantograph and the wire, so the momentum exchanged between them is exact.
@@ -197,6 +198,8 @@ struct Constraint {
     /// Pantograph index, or dropper index + MAX_PANTOGRAPHS.
     id: usize,
     lambda: f64,
+    /// Cache slot of a dropper's column.
+    slot: usize,
 }
 
 /// Runs the case. `observer` sees frames, snapshots and contact-loss events as they happen.
@@ -289,8 +292,7 @@ pub fn run(model: &Model, observer: &mut dyn Observer) -> RunResult {
             vals: [1.0, -1.0, 0.0, 0.0],
         })
         .collect();
-    let mut dropper_cols = vec![0.0f64; nd * n];
-    let mut dropper_col_ready = vec![false; nd];
+    let mut dropper_cols = ColumnCache::new(n, nd, nd.min(2 * MAX_ACTIVE));
     let mut dropper_lambda_prev = vec![0.0; nd];
 
     // Extremes.
@@ -412,7 +414,11 @@ pub fn run(model: &Model, observer: &mut dyn Observer) -> RunResult {
         let mut m = 0;
         for (i, p) in pans.iter().enumerate() {
             if p.on_line && (p.force_n > 0.0 || p.gap_m > 0.0) {
-                active[m] = Constraint { id: i, lambda: 0.0 };
+                active[m] = Constraint {
+                    id: i,
+                    lambda: 0.0,
+                    slot: 0,
+                };
                 m += 1;
             }
         }
@@ -421,6 +427,7 @@ pub fn run(model: &Model, observer: &mut dyn Observer) -> RunResult {
                 active[m] = Constraint {
                     id: MAX_PANTOGRAPHS + j,
                     lambda: 0.0,
+                    slot: 0,
                 };
                 m += 1;
             }
@@ -428,22 +435,18 @@ pub fn run(model: &Model, observer: &mut dyn Observer) -> RunResult {
         let mut iterations = 0;
         loop {
             iterations += 1;
-            // columns for new dropper constraints
-            for a in active.iter().take(m) {
+            // columns for the dropper constraints (computed the first time, kept in the cache)
+            for a in active.iter_mut().take(m) {
                 if a.id >= MAX_PANTOGRAPHS {
                     let j = a.id - MAX_PANTOGRAPHS;
-                    if !dropper_col_ready[j] {
-                        stepper
-                            .solve_load(&dropper_loads[j], &mut dropper_cols[j * n..(j + 1) * n]);
-                        dropper_col_ready[j] = true;
-                    }
+                    a.slot = dropper_cols.ensure(j, step, &mut stepper, &dropper_loads[j]);
                 }
             }
             // assemble and solve the m×m system
             for r in 0..m {
                 let (s_r, is_contact_r) = constraint_vector(&active[r], &pans, &dropper_loads);
                 for c in 0..m {
-                    let z = column(&active[c], &stepper, &dropper_cols, n);
+                    let z = column(&active[c], &stepper, &dropper_cols);
                     let sz = s_r.dot(z);
                     g[r][c] = if is_contact_r { sz } else { -sz };
                 }
@@ -477,7 +480,7 @@ pub fn run(model: &Model, observer: &mut dyn Observer) -> RunResult {
             let value_at = |dof: usize, active: &[Constraint], stepper: &Stepper| -> f64 {
                 let mut v = stepper.x()[dof];
                 for a in active {
-                    v += a.lambda * column(a, stepper, &dropper_cols, n)[dof];
+                    v += a.lambda * column(a, stepper, &dropper_cols)[dof];
                 }
                 v
             };
@@ -488,11 +491,15 @@ pub fn run(model: &Model, observer: &mut dyn Observer) -> RunResult {
                 // gap at the trial state
                 let mut gap = p.gap_m;
                 for a in &active[..m] {
-                    let z = column(a, &stepper, &dropper_cols, n);
+                    let z = column(a, &stepper, &dropper_cols);
                     gap -= a.lambda * p.load.dot(z);
                 }
                 if gap > 0.0 && m < MAX_ACTIVE {
-                    active[m] = Constraint { id: i, lambda: 0.0 };
+                    active[m] = Constraint {
+                        id: i,
+                        lambda: 0.0,
+                        slot: 0,
+                    };
                     m += 1;
                     changed = true;
                 }
@@ -506,7 +513,11 @@ pub fn run(model: &Model, observer: &mut dyn Observer) -> RunResult {
                 let wm = value_at(d.mw_dof, &active[..m], &stepper);
                 let force = d.force_at_n(wm, wc);
                 if force < 0.0 && m < MAX_ACTIVE {
-                    active[m] = Constraint { id, lambda: 0.0 };
+                    active[m] = Constraint {
+                        id,
+                        lambda: 0.0,
+                        slot: 0,
+                    };
                     m += 1;
                     changed = true;
                 }
@@ -528,7 +539,7 @@ pub fn run(model: &Model, observer: &mut dyn Observer) -> RunResult {
             } else {
                 let j = a.id - MAX_PANTOGRAPHS;
                 dropper_lambda_prev[j] = a.lambda;
-                stepper.add_vector(a.lambda, &dropper_cols[j * n..(j + 1) * n]);
+                stepper.add_vector(a.lambda, dropper_cols.get(a.slot));
             }
         }
         stepper.update();
@@ -670,17 +681,60 @@ fn constraint_vector(a: &Constraint, pans: &[PantographRun], dl: &[Load4]) -> (L
     }
 }
 
-fn column<'a>(
-    a: &Constraint,
-    stepper: &'a Stepper,
-    dropper_cols: &'a [f64],
-    n: usize,
-) -> &'a [f64] {
+fn column<'a>(a: &Constraint, stepper: &'a Stepper, cache: &'a ColumnCache) -> &'a [f64] {
     if a.id < MAX_PANTOGRAPHS {
         stepper.column(a.id)
     } else {
-        let j = a.id - MAX_PANTOGRAPHS;
-        &dropper_cols[j * n..(j + 1) * n]
+        cache.get(a.slot)
+    }
+}
+
+/// Influence columns K_eff⁻¹(e_c − e_m) of slack droppers in a fixed number of slots, all
+/// allocated before the time loop. A dropper's column is computed the first time it goes slack
+/// and kept; when the slots are full, the least recently used one is reused (its dropper is far
+/// behind the pantograph by then). Recomputing gives the same column, so runs stay
+/// deterministic. The slots outnumber the constraints that can be active at once.
+struct ColumnCache {
+    n: usize,
+    data: Vec<f64>,
+    slot_of: Vec<Option<usize>>,
+    owner: Vec<Option<usize>>,
+    last_used: Vec<u64>,
+}
+
+impl ColumnCache {
+    fn new(n: usize, droppers: usize, slots: usize) -> Self {
+        ColumnCache {
+            n,
+            data: vec![0.0; n * slots],
+            slot_of: vec![None; droppers],
+            owner: vec![None; slots],
+            last_used: vec![0; slots],
+        }
+    }
+
+    /// The slot holding dropper j's column, computing it if needed; marks it used at `step`.
+    fn ensure(&mut self, j: usize, step: u64, stepper: &mut Stepper, load: &Load4) -> usize {
+        if let Some(s) = self.slot_of[j] {
+            self.last_used[s] = step;
+            return s;
+        }
+        let s = (0..self.owner.len())
+            .filter(|&s| self.owner[s].is_none() || self.last_used[s] < step)
+            .min_by_key(|&s| (self.owner[s].is_some(), self.last_used[s]))
+            .expect("more slots than active constraints");
+        if let Some(old) = self.owner[s] {
+            self.slot_of[old] = None;
+        }
+        stepper.solve_load(load, &mut self.data[s * self.n..(s + 1) * self.n]);
+        self.owner[s] = Some(j);
+        self.slot_of[j] = Some(s);
+        self.last_used[s] = step;
+        s
+    }
+
+    fn get(&self, slot: usize) -> &[f64] {
+        &self.data[slot * self.n..(slot + 1) * self.n]
     }
 }
 
@@ -822,6 +876,62 @@ fn track_stress(
             if s > out[span] {
                 out[span] = s;
             }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::integrator::MassDamping;
+    use crate::linalg::Triplets;
+
+    /// With fewer slots than droppers, the least recently used column is reused, and a
+    /// recomputed column equals the first one bit for bit.
+    #[test]
+    fn column_cache_evicts_the_least_recently_used_and_recomputes_exactly() {
+        let n = 6;
+        let mut k = Triplets::new(n);
+        for i in 0..n {
+            k.add_sym(i, i, 3.0 + i as f64);
+            if i + 1 < n {
+                k.add_sym(i, i + 1, -1.0);
+            }
+        }
+        let m = Triplets::new(n);
+        let c = Coefficients::new(1e-3, 0.0, 0.25, 0.5);
+        let mut stepper = Stepper::new(&m, &MassDamping::none(n), 0.0, &k, c, 0).unwrap();
+        let loads: Vec<Load4> = (0..3)
+            .map(|j| Load4 {
+                dofs: [2 * j, 2 * j + 1, 0, 0],
+                vals: [1.0, -1.0, 0.0, 0.0],
+            })
+            .collect();
+        let mut cache = ColumnCache::new(n, 3, 2);
+        let s0 = cache.ensure(0, 1, &mut stepper, &loads[0]);
+        let first: Vec<f64> = cache.get(s0).to_vec();
+        let s1 = cache.ensure(1, 2, &mut stepper, &loads[1]);
+        assert_ne!(s0, s1);
+        // dropper 2 takes the slot of dropper 0, the least recently used
+        let s2 = cache.ensure(2, 3, &mut stepper, &loads[2]);
+        assert_eq!(s2, s0);
+        assert_eq!(cache.slot_of[0], None);
+        // dropper 0 again: it takes dropper 1's slot and gets the same column
+        let s0b = cache.ensure(0, 4, &mut stepper, &loads[0]);
+        assert_eq!(s0b, s1);
+        let again = cache.get(s0b);
+        assert!(
+            first
+                .iter()
+                .zip(again)
+                .all(|(a, b)| a.to_bits() == b.to_bits())
+        );
+        // and it solves K_eff z = e_0 − e_1 (K_eff = K here: no mass)
+        let mut r = vec![0.0; n];
+        k.mul(again, &mut r);
+        let want = [1.0, -1.0, 0.0, 0.0, 0.0, 0.0];
+        for i in 0..n {
+            assert!((r[i] - want[i]).abs() < 1e-12);
         }
     }
 }
