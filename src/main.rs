@@ -43,12 +43,22 @@ enum Command {
         #[arg(long)]
         json: Option<PathBuf>,
     },
-    /// Run a case at several speeds (in parallel) and print one row per speed.
+    /// Run a case at several speeds, or for several values of one parameter (an influence
+    /// study), in parallel; one row per run.
     Sweep {
         case: String,
         /// Speeds in km/h: a list (200,250,300) or a range start:end:step.
         #[arg(long, default_value = "200:320:20")]
         speeds: String,
+        /// Vary this case value instead of the speed, e.g. pantograph[0].static_force_n.
+        #[arg(long, requires = "values")]
+        param: Option<String>,
+        /// Values of --param: a list or a range start:end:step.
+        #[arg(long)]
+        values: Option<String>,
+        /// Speed for a --param sweep (km/h); default: the case's.
+        #[arg(long, allow_negative_numbers = true)]
+        speed: Option<f64>,
         #[arg(long = "set", value_name = "PATH=VALUE")]
         set: Vec<String>,
         /// Write the rows as CSV.
@@ -63,7 +73,7 @@ struct RunArgs {
     #[arg(default_value = "en50318")]
     case: String,
     /// Train speed (km/h); default: the case's run.speed_kmh.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true)]
     speed: Option<f64>,
     /// Override a value: --set integration.dt_s=0.00025 (repeatable).
     #[arg(long = "set", value_name = "PATH=VALUE")]
@@ -141,9 +151,17 @@ fn main() -> ExitCode {
         Command::Sweep {
             case,
             speeds,
+            param,
+            values,
+            speed,
             set,
             csv,
-        } => sweep(&case, &speeds, &set, csv),
+        } => match (param, values) {
+            (Some(p), Some(v)) => parse_list(&v, "--values")
+                .and_then(|vals| sweep(&case, Axis::Param(p, vals, speed), &set, csv)),
+            _ => parse_list(&speeds, "--speeds")
+                .and_then(|vals| sweep(&case, Axis::Speed(vals), &set, csv)),
+        },
     };
     match r {
         Ok(code) => ExitCode::from(code),
@@ -557,11 +575,18 @@ fn validate(json: Option<PathBuf>) -> Result<u8, Failure> {
     Ok(if all_ok { 0 } else { 1 })
 }
 
-fn parse_speeds(s: &str) -> Result<Vec<f64>, Failure> {
+/// What a sweep varies.
+enum Axis {
+    Speed(Vec<f64>),
+    /// A case value (dotted path), its values, and the speed.
+    Param(String, Vec<f64>, Option<f64>),
+}
+
+fn parse_list(s: &str, flag: &str) -> Result<Vec<f64>, Failure> {
     let bad = || {
         fail(
             2,
-            format!("`--speeds {s}`: expected a list like 200,250,300 or a range start:end:step"),
+            format!("`{flag} {s}`: expected a list like 200,250,300 or a range start:end:step"),
         )
     };
     if s.contains(':') {
@@ -582,18 +607,28 @@ fn parse_speeds(s: &str) -> Result<Vec<f64>, Failure> {
     }
 }
 
-fn sweep(name: &str, speeds: &str, set: &[String], csv: Option<PathBuf>) -> Result<u8, Failure> {
+fn sweep(name: &str, axis: Axis, set: &[String], csv: Option<PathBuf>) -> Result<u8, Failure> {
     use rayon::prelude::*;
-    let speeds = parse_speeds(speeds)?;
-    let models: Vec<(f64, Model)> = speeds
+    let (key, values) = match &axis {
+        Axis::Speed(v) => ("speed_kmh".to_string(), v.clone()),
+        Axis::Param(p, v, _) => (p.clone(), v.clone()),
+    };
+    let models: Vec<(f64, Model)> = values
         .iter()
         .map(|&v| {
-            let (c, _) = load(name, Some(v), set)?;
+            let (c, _) = match &axis {
+                Axis::Speed(_) => load(name, Some(v), set)?,
+                Axis::Param(p, _, speed) => {
+                    let mut set = set.to_vec();
+                    set.push(format!("{p}={v}"));
+                    load(name, *speed, &set)?
+                }
+            };
             Ok((v, build(&c)?))
         })
         .collect::<Result<_, Failure>>()?;
     eprintln!(
-        "running {} speeds on {} threads",
+        "running {} values of {key} on {} threads",
         models.len(),
         rayon::current_num_threads()
     );
@@ -604,10 +639,16 @@ fn sweep(name: &str, speeds: &str, set: &[String], csv: Option<PathBuf>) -> Resu
             (*v, report::analyse(m, &r).summary)
         })
         .collect();
-    let header = "speed_kmh,mean_n,std_n,stat_max_n,stat_min_n,max_n,min_n,loss_percent,uplift_max_mm,loss_events";
+    let header = format!(
+        "{key},mean_n,std_n,stat_max_n,stat_min_n,max_n,min_n,loss_percent,uplift_max_mm,loss_events"
+    );
     println!(
         "{:>8} {:>8} {:>8} {:>9} {:>9} {:>8} {:>8} {:>7} {:>9} {:>7}",
-        "km/h",
+        if matches!(axis, Axis::Speed(_)) {
+            "km/h"
+        } else {
+            "value"
+        },
         "Fm N",
         "σ N",
         "Fm+3σ N",
@@ -618,7 +659,7 @@ fn sweep(name: &str, speeds: &str, set: &[String], csv: Option<PathBuf>) -> Resu
         "uplift mm",
         "events"
     );
-    let mut out = String::from(header);
+    let mut out = header;
     out.push('\n');
     for (v, s) in &rows {
         let p = &s.pantographs[0];

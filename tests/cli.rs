@@ -419,3 +419,47 @@ fn diverging_run_stops_with_time_and_position_and_keeps_results() {
     let rows = std::fs::read_to_string(&csv).unwrap().lines().count();
     assert_eq!(rows as u64, 1 + 1 + summary["steps"].as_u64().unwrap());
 }
+
+/// A parameter-influence sweep: one row per value of the varied case field; the mean contact
+/// force follows the static uplift (mean = F₀ − k_g·ȳ, a few newtons below F₀ here).
+#[test]
+fn sweep_over_a_parameter_writes_one_row_per_value() {
+    let csv = common::tmp_path("sweep.csv");
+    let out = common::pantocat(&[
+        "sweep",
+        "en50318",
+        "--param",
+        "pantograph[0].static_force_n",
+        "--values",
+        "100,140",
+        "--speed",
+        "250",
+        "--set",
+        "run.end_m=180",
+        "--set",
+        "run.analysis_window_m=[120,180]",
+        "--csv",
+        csv.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let mut lines = text.lines();
+    assert!(
+        lines
+            .next()
+            .unwrap()
+            .starts_with("pantograph[0].static_force_n,mean_n,std_n")
+    );
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(rows.len(), 2);
+    for r in &rows {
+        let (f0, mean) = (r[0], r[1]);
+        assert!(mean < f0 && mean > 0.95 * f0, "F0 {f0} N: mean {mean} N");
+    }
+}
