@@ -375,33 +375,60 @@ impl Stepper {
 
     /// Accepts x as u₁ and updates v, a (Newmark relations).
     pub fn update(&mut self) {
+        self.update_with(&[], &[])
+    }
+
+    /// x += Σ λ·(column i) + Σ λ·z, then accepts x as u₁ and updates v, a: one pass over
+    /// the state in row blocks that stay in L1 (instead of one pass per added column).
+    pub fn update_with(&mut self, columns: &[(f64, usize)], vectors: &[(f64, &[f64])]) {
+        assert!(columns.iter().all(|&(_, i)| i < self.max_columns));
+        assert!(vectors.iter().all(|(_, z)| z.len() == self.n));
         #[cfg(target_arch = "x86_64")]
         if std::is_x86_feature_detected!("avx2") {
             // SAFETY: the CPU supports AVX2 (checked above).
-            return unsafe { self.update_avx2() };
+            return unsafe { self.update_avx2(columns, vectors) };
         }
-        self.update_portable()
+        self.update_portable(columns, vectors)
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    unsafe fn update_avx2(&mut self) {
-        self.update_portable()
+    unsafe fn update_avx2(&mut self, columns: &[(f64, usize)], vectors: &[(f64, &[f64])]) {
+        self.update_portable(columns, vectors)
     }
 
     #[inline(always)]
-    fn update_portable(&mut self) {
+    fn update_portable(&mut self, columns: &[(f64, usize)], vectors: &[(f64, &[f64])]) {
+        const BLOCK: usize = 512;
+        let n = self.n;
         let c = self.coeffs;
-        for (((x, u), v), a) in self.cols[..self.n]
-            .iter()
-            .zip(self.u.iter_mut())
-            .zip(self.v.iter_mut())
-            .zip(self.a.iter_mut())
-        {
-            let (v1, a1) = c.correct(*x, *u, *v, *a);
-            *u = *x;
-            *v = v1;
-            *a = a1;
+        let (x_all, rest) = self.cols.split_at_mut(n);
+        let mut lo = 0;
+        while lo < n {
+            let hi = (lo + BLOCK).min(n);
+            let x = &mut x_all[lo..hi];
+            for &(lambda, i) in columns {
+                for (x, z) in x.iter_mut().zip(&rest[i * n + lo..i * n + hi]) {
+                    *x += lambda * z;
+                }
+            }
+            for &(lambda, z) in vectors {
+                for (x, z) in x.iter_mut().zip(&z[lo..hi]) {
+                    *x += lambda * z;
+                }
+            }
+            for (((x, u), v), a) in x
+                .iter()
+                .zip(self.u[lo..hi].iter_mut())
+                .zip(self.v[lo..hi].iter_mut())
+                .zip(self.a[lo..hi].iter_mut())
+            {
+                let (v1, a1) = c.correct(*x, *u, *v, *a);
+                *u = *x;
+                *v = v1;
+                *a = a1;
+            }
+            lo = hi;
         }
     }
 }

@@ -531,18 +531,21 @@ pub fn run(model: &Model, observer: &mut dyn Observer) -> RunResult {
             p.force_n = 0.0;
         }
         dropper_lambda_prev.iter_mut().for_each(|v| *v = 0.0);
+        let mut contact_terms = [(0.0, 0usize); MAX_PANTOGRAPHS];
+        let mut dropper_terms: [(f64, &[f64]); MAX_ACTIVE] = [(0.0, &[]); MAX_ACTIVE];
+        let (mut nc, mut ndt) = (0, 0);
         for a in &active[..m] {
             if a.id < MAX_PANTOGRAPHS {
-                let p = &mut pans[a.id];
-                p.force_n = a.lambda;
-                stepper.add_column(a.lambda, a.id);
+                pans[a.id].force_n = a.lambda;
+                contact_terms[nc] = (a.lambda, a.id);
+                nc += 1;
             } else {
-                let j = a.id - MAX_PANTOGRAPHS;
-                dropper_lambda_prev[j] = a.lambda;
-                stepper.add_vector(a.lambda, dropper_cols.get(a.slot));
+                dropper_lambda_prev[a.id - MAX_PANTOGRAPHS] = a.lambda;
+                dropper_terms[ndt] = (a.lambda, dropper_cols.get(a.slot));
+                ndt += 1;
             }
         }
-        stepper.update();
+        stepper.update_with(&contact_terms[..nc], &dropper_terms[..ndt]);
         for p in pans.iter_mut() {
             let c = &coeffs;
             // y₁ = y₀ − P·w
