@@ -2,12 +2,13 @@
 //!
 //! Prints, for the case (default en50318 at 300 km/h, 0.25 m elements, dt = 0.5 ms): DOFs,
 //! steps, wall time, µs per step, the real-time factor and the peak memory of the process,
-//! then the per-step pieces measured on the same K_eff: the band LDLᵀ solve used by the
-//! stepper against faer's sparse Cholesky (AMD), and the mass product. Best of 3 runs.
+//! then the per-step pieces measured on the same K_eff: the twisted band LDLᵀ solve used by
+//! the stepper, the one-sided band LDLᵀ and faer's sparse Cholesky (AMD), and the mass
+//! product. Best of 3 runs.
 
 use pantocat::case::Case;
 use pantocat::integrator::Coefficients;
-use pantocat::linalg::{BandLdlt, Dia, Factor, combine_upper};
+use pantocat::linalg::{BandLdlt, Dia, Factor, TwistedLdlt, combine_upper};
 use pantocat::simulation::{self, Model, NoObserver};
 use std::time::Instant;
 
@@ -98,6 +99,12 @@ fn main() {
         x.copy_from_slice(&rhs);
         band.solve_in_place(&mut x, 2);
     });
+    let twisted = TwistedLdlt::new(&k_eff).expect("SPD");
+    let mut x3 = rhs.clone();
+    let t_twisted = best_of(5, 200, || {
+        x3.copy_from_slice(&rhs);
+        twisted.solve_in_place(&mut x3, 2);
+    });
     let mut x2 = rhs.clone();
     let t_faer = best_of(5, 200, || {
         x2.copy_from_slice(&rhs);
@@ -108,6 +115,11 @@ fn main() {
         .zip(&x2)
         .map(|(a, b)| (a - b).abs())
         .fold(0.0, f64::max);
+    let err_tw = x
+        .iter()
+        .zip(&x3)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
     let mass = Dia::new(&cat.mass);
     let mut y = vec![0.0; n];
     let t_mass = best_of(5, 500, || mass.mul(&rhs[..n], &mut y));
@@ -115,7 +127,11 @@ fn main() {
     println!("| per-step piece (n = {n}) | µs |");
     println!("|---|---|");
     println!(
-        "| 2-column solve, band LDLᵀ (used; half-bandwidth {}) | {:.1} |",
+        "| 2-column solve, twisted band LDLᵀ (used: two recurrences side by side) | {:.1} |",
+        t_twisted * 1e6
+    );
+    println!(
+        "| 2-column solve, one-sided band LDLᵀ (half-bandwidth {}) | {:.1} |",
         band.bandwidth_of_factor(),
         t_band * 1e6
     );
@@ -125,5 +141,7 @@ fn main() {
         t_faer * 1e6
     );
     println!("| mass product M·x (DIA) | {:.1} |", t_mass * 1e6);
-    println!("max |band − faer| over the two solutions: {err:.2e}");
+    println!(
+        "max |band − faer| over the two solutions: {err:.2e}; max |twisted − band|: {err_tw:.2e}"
+    );
 }

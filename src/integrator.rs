@@ -23,7 +23,9 @@
 //! (a Schur complement on the fixed factor; exact for the linear scheme).
 
 use crate::case::{Integration, LinearSolver, Scheme};
-use crate::linalg::{BandLdlt, Dia, Factor, NotPositiveDefinite, Triplets, combine_upper};
+use crate::linalg::{
+    BandLdlt, Dia, Factor, NotPositiveDefinite, Triplets, TwistedLdlt, combine_upper,
+};
 
 /// Newmark/HHT constants for one time step.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -151,6 +153,7 @@ const BAND_LIMIT: usize = 16;
 
 /// The fixed factor of K_eff.
 enum Solver {
+    Twisted(TwistedLdlt),
     Band(BandLdlt),
     Sparse(Box<Factor>),
 }
@@ -158,6 +161,7 @@ enum Solver {
 impl Solver {
     fn solve_in_place(&mut self, b: &mut [f64], k: usize) {
         match self {
+            Solver::Twisted(f) => f.solve_in_place(b, k),
             Solver::Band(f) => f.solve_in_place(b, k),
             Solver::Sparse(f) => f.solve_in_place(b, k),
         }
@@ -165,6 +169,7 @@ impl Solver {
 
     fn factor_nnz(&self) -> usize {
         match self {
+            Solver::Twisted(f) => f.factor_nnz(),
             Solver::Band(f) => f.factor_nnz(),
             Solver::Sparse(f) => f.factor_nnz(),
         }
@@ -231,8 +236,13 @@ impl Stepper {
         let (c_m, c_d, c_k) = coeffs.effective_weights(beta_r);
         let damping_d = damping.matrix(mass);
         let k_eff = combine_upper(&[(c_m, mass), (c_d, &damping_d), (c_k, stiffness)]);
-        let factor = if solver == LinearSolver::Band && BandLdlt::bandwidth(&k_eff) <= BAND_LIMIT {
-            Solver::Band(BandLdlt::new(&k_eff)?)
+        let bandwidth = BandLdlt::bandwidth(&k_eff);
+        let factor = if solver == LinearSolver::Band && bandwidth <= BAND_LIMIT {
+            if k_eff.nrows() >= 4 * bandwidth + 4 {
+                Solver::Twisted(TwistedLdlt::new(&k_eff)?)
+            } else {
+                Solver::Band(BandLdlt::new(&k_eff)?)
+            }
         } else {
             Solver::Sparse(Box::new(Factor::new(&k_eff, max_columns + 1, false)?))
         };
