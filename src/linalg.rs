@@ -535,11 +535,11 @@ impl TwistedLdlt {
                 }
             }
         }
-        for i in 0..p + b {
-            x[i] *= self.inv_dt[i];
+        for (xi, d) in x[..p + b].iter_mut().zip(&self.inv_dt) {
+            *xi *= d;
         }
-        for ip in 0..nb {
-            x[nat(ip)] *= self.inv_db[ip];
+        for (ip, d) in self.inv_db.iter().enumerate() {
+            x[nat(ip)] *= d;
         }
         // backward: separator, then top (up) and bottom (down)
         for s in (p..p + b).rev() {
