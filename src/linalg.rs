@@ -158,6 +158,24 @@ impl Factor {
     }
 }
 
+/// The lower band of a symmetric matrix given by its upper triangle (CSC), dense by rows:
+/// `band[r·(b+1) + k] = A[r][r−k]` for k = 0..=b.
+fn lower_band(a: &SparseColMat<u32, f64>, b: usize) -> Vec<f64> {
+    let n = a.nrows();
+    let mut band = vec![0.0; n * (b + 1)];
+    for j in 0..n {
+        for (&i, &v) in a.row_idx_of_col_raw(j).iter().zip(a.val_of_col(j)) {
+            let (r, c) = if (i as usize) <= j {
+                (j, i as usize)
+            } else {
+                (i as usize, j)
+            };
+            band[r * (b + 1) + (r - c)] += v;
+        }
+    }
+    band
+}
+
 /// LDLᵀ factor of a symmetric positive-definite band matrix (half-bandwidth `b`), in the
 /// matrix's own order. The catenary's interleaved DOFs give b = 5, so L has 5 sub-diagonals:
 /// the factor is as thin as faer's AMD one, and the solve is a plain recurrence over
@@ -188,20 +206,7 @@ impl BandLdlt {
     pub fn new(a: &SparseColMat<u32, f64>) -> Result<BandLdlt, NotPositiveDefinite> {
         let n = a.nrows();
         let b = Self::bandwidth(a).max(1);
-        // dense band of A: row i, column i−k for k = 0..=b (lower part, by symmetry)
-        let mut band = vec![0.0; n * (b + 1)];
-        for j in 0..n {
-            let rows = a.row_idx_of_col_raw(j);
-            let vals = a.val_of_col(j);
-            for (&i, &v) in rows.iter().zip(vals) {
-                let (r, c) = if (i as usize) <= j {
-                    (j, i as usize)
-                } else {
-                    (i as usize, j)
-                };
-                band[r * (b + 1) + (r - c)] += v;
-            }
-        }
+        let band = lower_band(a, b);
         let mut l = vec![0.0; n * b];
         let mut d = vec![0.0; n];
         for i in 0..n {
@@ -380,18 +385,7 @@ impl TwistedLdlt {
         if n < 4 * b + 4 {
             return Err(NotPositiveDefinite);
         }
-        // dense lower band of A: band[r·(b+1) + k] = A[r][r−k]
-        let mut band = vec![0.0; n * (b + 1)];
-        for j in 0..n {
-            for (&i, &v) in a.row_idx_of_col_raw(j).iter().zip(a.val_of_col(j)) {
-                let (r, c) = if (i as usize) <= j {
-                    (j, i as usize)
-                } else {
-                    (i as usize, j)
-                };
-                band[r * (b + 1) + (r - c)] += v;
-            }
-        }
+        let band = lower_band(a, b);
         let at = |r: usize, c: usize| -> f64 {
             let (r, c) = if r >= c { (r, c) } else { (c, r) };
             if r - c > b {
@@ -828,11 +822,9 @@ mod tests {
         }
     }
 
-    /// The band factor against faer's sparse Cholesky on a banded SPD matrix shaped like the
-    /// catenary's (interleaved two-wire stencil, half-bandwidth 5).
-    #[test]
-    fn band_ldlt_matches_faer() {
-        let n = 403;
+    /// A banded SPD matrix shaped like the catenary's (interleaved two-wire stencil,
+    /// half-bandwidth 5, diagonally dominant).
+    fn catenary_like(n: usize) -> Triplets {
         let mut t = Triplets::new(n);
         for i in 0..n {
             t.add_sym(i, i, 10.0 + (i % 7) as f64);
@@ -842,6 +834,14 @@ mod tests {
                 }
             }
         }
+        t
+    }
+
+    /// The band factor against faer's sparse Cholesky on a catenary-like matrix.
+    #[test]
+    fn band_ldlt_matches_faer() {
+        let n = 403;
+        let t = catenary_like(n);
         let a = combine_upper(&[(1.0, &t)]);
         let band = BandLdlt::new(&a).unwrap();
         assert_eq!(band.bandwidth_of_factor(), 5);
@@ -868,15 +868,7 @@ mod tests {
     #[test]
     fn twisted_ldlt_matches_band_ldlt() {
         for n in [44, 57, 403, 1000] {
-            let mut t = Triplets::new(n);
-            for i in 0..n {
-                t.add_sym(i, i, 10.0 + (i % 7) as f64);
-                for (off, v) in [(1, -1.5), (2, 0.7), (4, -2.0), (5, 0.3)] {
-                    if i + off < n {
-                        t.add_sym(i, i + off, v * (1.0 + 0.01 * (i % 3) as f64));
-                    }
-                }
-            }
+            let t = catenary_like(n);
             let a = combine_upper(&[(1.0, &t)]);
             let band = BandLdlt::new(&a).unwrap();
             let tw = TwistedLdlt::new(&a).unwrap();
