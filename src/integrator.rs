@@ -279,11 +279,6 @@ impl Stepper {
         self.factor.factor_nnz()
     }
 
-    /// Diagonals and remainder entries of the stored mass matrix.
-    pub fn mass_shape(&self) -> (usize, usize) {
-        self.mass.shape()
-    }
-
     /// Computes x₀ (the new displacement without the step's loads) and zᵢ = K_eff⁻¹ sᵢ for
     /// every load vector, in one solve.
     pub fn predict(&mut self, loads: &[Load4]) {
@@ -364,23 +359,6 @@ impl Stepper {
             out[load.dofs[m]] += load.vals[m];
         }
         self.factor.solve_in_place(out, 1);
-    }
-
-    /// x += λ·(column i).
-    pub fn add_column(&mut self, lambda: f64, i: usize) {
-        let n = self.n;
-        let (x, rest) = self.cols.split_at_mut(n);
-        let z = &rest[i * n..(i + 1) * n];
-        for k in 0..n {
-            x[k] += lambda * z[k];
-        }
-    }
-
-    /// x += λ·z for an external column.
-    pub fn add_vector(&mut self, lambda: f64, z: &[f64]) {
-        for (x, &zk) in self.cols[..self.n].iter_mut().zip(z) {
-            *x += lambda * zk;
-        }
     }
 
     /// Accepts x as u₁ and updates v, a (Newmark relations).

@@ -136,10 +136,6 @@ impl Factor {
         })
     }
 
-    pub fn n(&self) -> usize {
-        self.n
-    }
-
     /// Non-zeros of L.
     pub fn factor_nnz(&self) -> usize {
         self.values.len()
@@ -176,6 +172,44 @@ fn lower_band(a: &SparseColMat<u32, f64>, b: usize) -> Vec<f64> {
     band
 }
 
+/// Left-looking band LDLᵀ of the rows 0..rows of a symmetric matrix with half-bandwidth `b`,
+/// `a(i, j)` giving A[i][j] for j ≤ i in the band:
+/// L[i][j] = (A[i][j] − Σ_{k<j} L[i][k] d_k L[j][k]) / d_j, d_i = A[i][i] − Σ_{k<i} L[i][k]² d_k.
+/// Only the first `cols` rows are eliminated (L[i][j] for j < cols, pivots d_i for i < cols);
+/// rows past `cols` get just their coupling to them. Returns L row-major
+/// (`l[i·b + k−1] = L[i][i−k]`) and d.
+fn band_ldlt_rows(
+    rows: usize,
+    cols: usize,
+    b: usize,
+    a: impl Fn(usize, usize) -> f64,
+) -> Result<(Vec<f64>, Vec<f64>), NotPositiveDefinite> {
+    let mut l = vec![0.0; rows * b];
+    let mut d = vec![0.0; cols];
+    for i in 0..rows {
+        let lo = i.saturating_sub(b);
+        for j in lo..i.min(cols) {
+            let mut s = a(i, j);
+            for k in lo.max(j.saturating_sub(b))..j {
+                s -= l[i * b + (i - k - 1)] * d[k] * l[j * b + (j - k - 1)];
+            }
+            l[i * b + (i - j - 1)] = s / d[j];
+        }
+        if i < cols {
+            let mut s = a(i, i);
+            for k in lo..i {
+                let lik = l[i * b + (i - k - 1)];
+                s -= lik * lik * d[k];
+            }
+            if s.is_nan() || s <= 0.0 || s.is_infinite() {
+                return Err(NotPositiveDefinite);
+            }
+            d[i] = s;
+        }
+    }
+    Ok((l, d))
+}
+
 /// LDLᵀ factor of a symmetric positive-definite band matrix (half-bandwidth `b`), in the
 /// matrix's own order. The catenary's interleaved DOFs give b = 5, so L has 5 sub-diagonals:
 /// the factor is as thin as faer's AMD one, and the solve is a plain recurrence over
@@ -207,38 +241,13 @@ impl BandLdlt {
         let n = a.nrows();
         let b = Self::bandwidth(a).max(1);
         let band = lower_band(a, b);
-        let mut l = vec![0.0; n * b];
-        let mut d = vec![0.0; n];
-        for i in 0..n {
-            let lo = i.saturating_sub(b);
-            for j in lo..i {
-                // L[i][j] = (A[i][j] − Σ_{k<j} L[i][k] d_k L[j][k]) / d_j
-                let mut s = band[i * (b + 1) + (i - j)];
-                for k in lo.max(j.saturating_sub(b))..j {
-                    s -= l[i * b + (i - k - 1)] * d[k] * l[j * b + (j - k - 1)];
-                }
-                l[i * b + (i - j - 1)] = s / d[j];
-            }
-            let mut s = band[i * (b + 1)];
-            for k in lo..i {
-                let lik = l[i * b + (i - k - 1)];
-                s -= lik * lik * d[k];
-            }
-            if s.is_nan() || s <= 0.0 || s.is_infinite() {
-                return Err(NotPositiveDefinite);
-            }
-            d[i] = s;
-        }
+        let (l, d) = band_ldlt_rows(n, n, b, |i, j| band[i * (b + 1) + (i - j)])?;
         Ok(BandLdlt {
             n,
             b,
             l,
             inv_d: d.iter().map(|x| 1.0 / x).collect(),
         })
-    }
-
-    pub fn n(&self) -> usize {
-        self.n
     }
 
     pub fn bandwidth_of_factor(&self) -> usize {
@@ -399,28 +408,7 @@ impl TwistedLdlt {
         // Bottom in reversed order (rows i' = 0..nb), then the separator rows' entries
         // towards the bottom (i' = nb..nb+b).
         let nat = |ip: usize| n - 1 - ip;
-        let mut lb = vec![0.0; (nb + b) * b];
-        let mut db = vec![0.0; nb];
-        for ip in 0..nb + b {
-            for jp in ip.saturating_sub(b)..ip.min(nb) {
-                let mut s = at(nat(ip), nat(jp));
-                for k in ip.saturating_sub(b).max(jp.saturating_sub(b))..jp {
-                    s -= lb[ip * b + (ip - k - 1)] * db[k] * lb[jp * b + (jp - k - 1)];
-                }
-                lb[ip * b + (ip - jp - 1)] = s / db[jp];
-            }
-            if ip < nb {
-                let mut s = at(nat(ip), nat(ip));
-                for k in ip.saturating_sub(b)..ip {
-                    let l = lb[ip * b + (ip - k - 1)];
-                    s -= l * l * db[k];
-                }
-                if s.is_nan() || s <= 0.0 || s.is_infinite() {
-                    return Err(NotPositiveDefinite);
-                }
-                db[ip] = s;
-            }
-        }
+        let (lb, db) = band_ldlt_rows(nb + b, nb, b, |i, j| at(nat(i), nat(j)))?;
         // The bottom's Schur complement on the separator: C[s1][s2] = Σ_k L[s1][k] d_k L[s2][k].
         let sep_row = |s: usize| nat(s); // reversed index of natural separator row s
         let contribution = |s1: usize, s2: usize| -> f64 {
@@ -443,33 +431,13 @@ impl TwistedLdlt {
                 .sum()
         };
         // Top and separator in natural order, the separator block reduced by the bottom.
-        let mut lt = vec![0.0; (p + b) * b];
-        let mut dt = vec![0.0; p + b];
-        for i in 0..p + b {
-            let lo = i.saturating_sub(b);
-            for j in lo..i {
-                let mut s = at(i, j);
-                if i >= p && j >= p {
-                    s -= contribution(i, j);
-                }
-                for k in lo.max(j.saturating_sub(b))..j {
-                    s -= lt[i * b + (i - k - 1)] * dt[k] * lt[j * b + (j - k - 1)];
-                }
-                lt[i * b + (i - j - 1)] = s / dt[j];
+        let (lt, dt) = band_ldlt_rows(p + b, p + b, b, |i, j| {
+            if i >= p && j >= p {
+                at(i, j) - contribution(i, j)
+            } else {
+                at(i, j)
             }
-            let mut s = at(i, i);
-            if i >= p {
-                s -= contribution(i, i);
-            }
-            for k in lo..i {
-                let l = lt[i * b + (i - k - 1)];
-                s -= l * l * dt[k];
-            }
-            if s.is_nan() || s <= 0.0 || s.is_infinite() {
-                return Err(NotPositiveDefinite);
-            }
-            dt[i] = s;
-        }
+        })?;
         Ok(TwistedLdlt {
             n,
             b,

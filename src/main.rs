@@ -665,9 +665,7 @@ fn sweep(name: &str, axis: Axis, set: &[String], csv: Option<PathBuf>) -> Result
         let p = &s.pantographs[0];
         let f = &p.contact_force;
         let ev = p.contact_loss_events.iter().filter(|e| e.in_window).count();
-        println!(
-            "{:>8.1} {:>8.2} {:>8.2} {:>9.2} {:>9.2} {:>8.2} {:>8.2} {:>7.3} {:>9.2} {:>7}",
-            v,
+        let row = [
             f.mean_n,
             f.std_n,
             f.stat_max_n,
@@ -676,19 +674,16 @@ fn sweep(name: &str, axis: Axis, set: &[String], csv: Option<PathBuf>) -> Result
             f.min_n,
             f.loss_percent,
             p.uplift_max_mm,
-            ev
+        ];
+        let [m, sd, smax, smin, max, min, loss, up] = row;
+        println!(
+            "{v:>8.1} {m:>8.2} {sd:>8.2} {smax:>9.2} {smin:>9.2} {max:>8.2} {min:>8.2} {loss:>7.3} {up:>9.2} {ev:>7}"
         );
-        out.push_str(&format!(
-            "{v},{},{},{},{},{},{},{},{},{ev}\n",
-            f.mean_n,
-            f.std_n,
-            f.stat_max_n,
-            f.stat_min_n,
-            f.max_n,
-            f.min_n,
-            f.loss_percent,
-            p.uplift_max_mm
-        ));
+        out.push_str(&format!("{v}"));
+        for x in row {
+            out.push_str(&format!(",{x}"));
+        }
+        out.push_str(&format!(",{ev}\n"));
         if let Some(r) = &s.stopped_early {
             eprintln!("  {v} km/h: {r}");
         }

@@ -189,7 +189,8 @@ struct PantographRun {
     load: Load4,
     gap_m: f64,
     loss: LossDetector,
-    speed_mps: f64,
+    /// Position of the contact point at the current step (m).
+    x_m: f64,
 }
 
 /// One constraint in the active-set solve.
@@ -227,6 +228,7 @@ pub fn run(model: &Model, observer: &mut dyn Observer) -> RunResult {
 
     // Pantographs: effective matrices, initial state resting on the static wire with P₀.
     let [start, _end] = case.run_range_m();
+    let line_len = case.line_length_m();
     let lead0 = start + case.max_offset_m();
     let mut pans: Vec<PantographRun> = model
         .pantographs
@@ -261,10 +263,13 @@ pub fn run(model: &Model, observer: &mut dyn Observer) -> RunResult {
                 tmp: DVector::zeros(m),
                 force_n: p.static_contact_force_n,
                 on_line: true,
-                load: Load4::default(),
+                load: {
+                    let (dofs, vals) = cat.contact_interpolation(x0.clamp(0.0, line_len));
+                    Load4 { dofs, vals }
+                },
                 gap_m: 0.0,
                 loss: LossDetector::new(index),
-                speed_mps: speed,
+                x_m: x0,
             }
         })
         .collect();
@@ -345,7 +350,6 @@ pub fn run(model: &Model, observer: &mut dyn Observer) -> RunResult {
     let mut events = Vec::new();
     let mut stopped_early = None;
     let mut diverged = false;
-    let line_len = case.line_length_m();
 
     // step 0: the initial state
     let mut frame = StepFrame {
@@ -365,7 +369,7 @@ pub fn run(model: &Model, observer: &mut dyn Observer) -> RunResult {
     );
     observer.step(&frame);
     if let Some(k) = snap_every {
-        fill_snapshot(cat, &stepper.u, &mut snap, 0, 0.0);
+        fill_snapshot(cat, &stepper.u, &dropper_lambda_prev, &mut snap, 0, 0.0);
         if k > 0 {
             observer.snapshot(&snap);
         }
@@ -385,9 +389,9 @@ pub fn run(model: &Model, observer: &mut dyn Observer) -> RunResult {
         // 1. contact vectors and the catenary predictor
         let mut n_loads = 0;
         for p in pans.iter_mut() {
-            let x = p.x0_m + speed * t;
-            p.on_line = x > 0.0 && x < line_len;
-            let (dofs, nv) = cat.contact_interpolation(x.clamp(0.0, line_len));
+            p.x_m = p.x0_m + speed * t;
+            p.on_line = p.x_m > 0.0 && p.x_m < line_len;
+            let (dofs, nv) = cat.contact_interpolation(p.x_m.clamp(0.0, line_len));
             p.load = Load4 { dofs, vals: nv };
             loads[n_loads] = p.load;
             n_loads += 1;
@@ -405,9 +409,8 @@ pub fn run(model: &Model, observer: &mut dyn Observer) -> RunResult {
             p.rhs.gemv(c.alpha, &p.pan.stiffness, &p.y, 1.0);
             p.rhs[0] += p.pan.static_contact_force_n;
             p.y0.gemv(1.0, &p.p_eff_inv, &p.rhs, 0.0);
-            let x = p.x0_m + speed * t;
             p.gap_m = p.y0[0]
-                - cat.static_contact_wire_at(x.clamp(0.0, line_len))
+                - cat.static_contact_wire_at(p.x_m.clamp(0.0, line_len))
                 - p.load.dot(stepper.x());
         }
         // 3. active set: start from the previous step's
@@ -577,18 +580,16 @@ pub fn run(model: &Model, observer: &mut dyn Observer) -> RunResult {
             }
         }
         for (j, d) in cat.droppers.iter().enumerate() {
-            let f = if dropper_lambda_prev[j] > 0.0 {
+            let slack_lambda = dropper_lambda_prev[j];
+            if slack_lambda > 0.0 {
                 ex.dropper_slack_steps[j] += 1;
-                0.0
-            } else {
-                d.linear_force_n(&stepper.u)
-            };
+            }
+            let f = dropper_force_n(d, &stepper.u, slack_lambda);
             ex.dropper_force_max_n[j] = ex.dropper_force_max_n[j].max(f);
             ex.dropper_force_min_n[j] = ex.dropper_force_min_n[j].min(f);
         }
         for p in pans.iter() {
-            let x = p.x0_m + speed * t;
-            let e = (x / cat.element_length_m).floor() as isize;
+            let e = (p.x_m / cat.element_length_m).floor() as isize;
             let lo = (e - stress_reach as isize).max(0) as usize;
             let hi = ((e + stress_reach as isize).max(0) as usize).min(per_span * spans);
             if lo < hi {
@@ -607,8 +608,7 @@ pub fn run(model: &Model, observer: &mut dyn Observer) -> RunResult {
 
         observer.step(&frame);
         for p in pans.iter_mut() {
-            let x = p.x0_m + speed * t;
-            if let Some(ev) = p.loss.push(t, x, p.force_n) {
+            if let Some(ev) = p.loss.push(t, p.x_m, p.force_n) {
                 observer.contact_loss(&ev);
                 events.push(ev);
             }
@@ -617,16 +617,7 @@ pub fn run(model: &Model, observer: &mut dyn Observer) -> RunResult {
             && k > 0
             && step % k == 0
         {
-            fill_snapshot(cat, &stepper.u, &mut snap, step, t);
-            for (j, d) in cat.droppers.iter().enumerate() {
-                let slack = dropper_lambda_prev[j] > 0.0;
-                snap.dropper_slack[j] = slack;
-                snap.dropper_force_n[j] = if slack {
-                    0.0
-                } else {
-                    d.linear_force_n(&stepper.u)
-                };
-            }
+            fill_snapshot(cat, &stepper.u, &dropper_lambda_prev, &mut snap, step, t);
             observer.snapshot(&snap);
         }
 
@@ -640,11 +631,11 @@ pub fn run(model: &Model, observer: &mut dyn Observer) -> RunResult {
                 || p.y.iter().any(|v| !v.is_finite() || v.abs() > RUNAWAY_M)
                 || wire.abs() > RUNAWAY_M
             {
-                bad = Some((i, p.x0_m + speed * t));
+                bad = Some((i, p.x_m));
             }
         }
         if bad.is_none() && iterations >= 50 {
-            bad = Some((0, pans[0].x0_m + speed * t));
+            bad = Some((0, pans[0].x_m));
         }
         if let Some((i, x)) = bad {
             diverged = true;
@@ -785,9 +776,8 @@ fn record_step(
 ) {
     time_s.push(t);
     for (i, p) in pans.iter().enumerate() {
-        let x = p.x0_m + p.speed_mps * t;
-        let (dofs, nv) = cat.contact_interpolation(x);
-        let wire: f64 = (0..4).map(|k| nv[k] * u[dofs[k]]).sum();
+        let x = p.x_m;
+        let wire = p.load.dot(u);
         let h = &mut hist[i];
         h.x_m.push(x);
         h.contact_force_n.push(p.force_n);
@@ -811,7 +801,24 @@ fn record_step(
     }
 }
 
-fn fill_snapshot(cat: &Catenary, u: &[f64], snap: &mut Snapshot, step: u64, t: f64) {
+/// Force in a dropper (N): 0 while slack (its correction λ > 0 cancels the compression the
+/// linear spring would carry), else the linear spring force.
+fn dropper_force_n(d: &crate::catenary::Dropper, u: &[f64], slack_lambda: f64) -> f64 {
+    if slack_lambda > 0.0 {
+        0.0
+    } else {
+        d.linear_force_n(u)
+    }
+}
+
+fn fill_snapshot(
+    cat: &Catenary,
+    u: &[f64],
+    slack_lambda: &[f64],
+    snap: &mut Snapshot,
+    step: u64,
+    t: f64,
+) {
     snap.step = step;
     snap.time_s = t;
     for i in 0..cat.n_nodes() {
@@ -819,8 +826,8 @@ fn fill_snapshot(cat: &Catenary, u: &[f64], snap: &mut Snapshot, step: u64, t: f
         snap.messenger_m[i] = cat.value(u, i, MW_W);
     }
     for (j, d) in cat.droppers.iter().enumerate() {
-        snap.dropper_force_n[j] = d.linear_force_n(u);
-        snap.dropper_slack[j] = false;
+        snap.dropper_force_n[j] = dropper_force_n(d, u, slack_lambda[j]);
+        snap.dropper_slack[j] = slack_lambda[j] > 0.0;
     }
 }
 

@@ -189,8 +189,7 @@ fn moving_constant_force_matches_fryba() {
         let t = s as f64 * dt;
         let load = beam.point_load(v * t);
         stepper.predict(&[load]);
-        stepper.add_column(f, 0);
-        stepper.update();
+        stepper.update_with(&[(f, 0)], &[]);
         let exact = fryba(L / 2.0, t, f, v, 200);
         max_diff = max_diff.max((stepper.u[mid] - exact).abs());
         peak = peak.max(exact.abs());
