@@ -71,6 +71,10 @@ pub struct Wire {
     pub tension_n: f64,
     /// Cross-section (m²), for the stresses.
     pub cross_section_m2: f64,
+    /// Diameter of one strand of a stranded wire (m), for its bending stress: a stranded
+    /// messenger bends as its strands, not as a solid bar. None for a solid (contact) wire.
+    #[serde(default)]
+    pub strand_diameter_m: Option<f64>,
 }
 
 #[derive(Deserialize, Serialize, Clone, Debug, PartialEq)]

@@ -6,6 +6,7 @@
 
 pub mod case;
 pub mod catenary;
+pub mod error;
 pub mod fem;
 pub mod frames;
 pub mod integrator;
@@ -16,3 +17,5 @@ pub mod pantograph;
 pub mod record;
 pub mod report;
 pub mod simulation;
+
+pub use error::{Error, Result};

@@ -1,7 +1,7 @@
 //! The command line: bad inputs give exit code 2 with a message naming the field and the value
 //! (never a panic); a good run writes the JSON and CSV the issue specifies.
 
-mod common;
+use crate::common;
 
 use std::path::Path;
 

@@ -2,7 +2,7 @@
 //! beam, Frýba's moving constant force on it, and the natural frequencies of the 3-mass
 //! pantograph chain from det(K − ω²M) = 0.
 
-mod common;
+use crate::common;
 
 use nalgebra::DMatrix;
 use pantocat::fem::{beam_mass, beam_stiffness, hermite};

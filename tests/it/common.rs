@@ -1,5 +1,4 @@
 //! Helpers shared by the integration tests (each test file uses a subset of them).
-#![allow(dead_code)]
 
 use pantocat::case::Case;
 use pantocat::simulation::{self, Model, NoObserver, RunResult};

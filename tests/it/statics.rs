@@ -2,7 +2,7 @@
 //! case data), the contact wire sits at its design heights, droppers are in tension, and the
 //! static state satisfies the equilibrium of wire elements assembled independently here.
 
-mod common;
+use crate::common;
 
 use pantocat::case::{Case, GRAVITY};
 use pantocat::catenary::{CW_T, CW_W, Catenary, MW_T, MW_W};

@@ -1,7 +1,7 @@
 //! EN 50318:2002 validation of the reference model (reference notes §1) at 250 and 300 km/h,
 //! through the library and through `pantocat validate`.
 
-mod common;
+use crate::common;
 
 use pantocat::report::{self, EN50318_RANGES};
 

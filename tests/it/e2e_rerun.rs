@@ -3,8 +3,6 @@
 //! The Python side (`rerun-sdk[catalog]==0.36.3`) lives in a venv: `$PANTOCAT_RERUN_VENV`
 //! if set (CI makes it), else `target/rerun-venv`, created here on first use (needs PyPI).
 
-#![cfg(feature = "record")]
-
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::sync::OnceLock;

@@ -1,7 +1,7 @@
 //! Dynamics of full runs: the pantograph's force balance over whole spans, convergence in the
 //! time step and the mesh, and determinism.
 
-mod common;
+use crate::common;
 
 use pantocat::case::Case;
 use pantocat::pantograph::Pantograph;
