@@ -88,12 +88,6 @@ impl From<crate::case::CaseError> for Error {
     }
 }
 
-impl From<crate::catenary::StaticsError> for Error {
-    fn from(e: crate::catenary::StaticsError) -> Self {
-        Error::Statics(e.0)
-    }
-}
-
 impl From<crate::linalg::NotPositiveDefinite> for Error {
     fn from(_: crate::linalg::NotPositiveDefinite) -> Self {
         Error::Run("the effective matrix is not positive definite".into())

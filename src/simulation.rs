@@ -19,7 +19,7 @@
 //! pantograph and the wire, so the momentum exchanged between them is exact.
 
 use crate::case::Case;
-use crate::catenary::{CW_W, Catenary, MW_W, StaticsError};
+use crate::catenary::{CW_W, Catenary, MW_W};
 use crate::fem;
 use crate::frames::{
     ContactLossEvent, LineGeometry, MAX_PANTOGRAPHS, MAX_STAGES, PantographState, Snapshot,
@@ -43,7 +43,7 @@ pub struct Model {
 }
 
 impl Model {
-    pub fn build(case: &Case) -> Result<Model, StaticsError> {
+    pub fn build(case: &Case) -> crate::Result<Model> {
         let catenary = Catenary::build(case)?;
         let pantographs = case
             .pantographs

@@ -9,5 +9,6 @@ mod closed_form;
 mod dynamics;
 #[cfg(feature = "record")]
 mod e2e_rerun;
+mod shape_finding;
 mod statics;
 mod validation;

@@ -107,7 +107,7 @@ fn contact_wire_at_design_heights_and_droppers_in_tension() {
 fn static_state_satisfies_nodal_equilibrium() {
     for name in CASES {
         let case = common::builtin(name);
-        let cat = Catenary::build(&case).unwrap_or_else(|e| panic!("{name}: {}", e.0));
+        let cat = Catenary::build(&case).unwrap_or_else(|e| panic!("{name}: {e}"));
         let nn = cat.n_nodes();
         let h = cat.element_length_m;
         let u = |node: usize, local: usize| cat.value(&cat.static_u, node, local);
@@ -188,8 +188,8 @@ fn impossible_presag_is_an_error() {
                 .fold(f64::INFINITY, f64::min)
         ),
         Err(e) => {
-            println!("expected error: {}", e.0);
-            assert!(e.0.contains("compression"), "{}", e.0);
+            println!("expected error: {e}");
+            assert!(e.to_string().contains("compression"), "{e}");
         }
     }
 }
