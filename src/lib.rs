@@ -6,16 +6,16 @@
 
 pub mod case;
 pub mod catenary;
+pub mod dynamics;
 pub mod error;
 pub mod fem;
 pub mod frames;
-pub mod integrator;
 pub mod linalg;
 pub mod metrics;
 pub mod pantograph;
 #[cfg(feature = "record")]
 pub mod record;
 pub mod report;
-pub mod simulation;
 
+pub use dynamics::{newmark as integrator, simulation};
 pub use error::{Error, Result};

@@ -9,7 +9,8 @@
 //! `P₀ − k_last·ȳ_last` over a long run.
 
 use crate::case::{Case, Pantograph as PantographCase};
-use nalgebra::DMatrix;
+use crate::dynamics::newmark::Coefficients;
+use nalgebra::{DMatrix, DVector};
 
 #[derive(Clone, Debug)]
 pub struct Pantograph {
@@ -87,8 +88,97 @@ impl Pantograph {
             .iter()
             .map(|&l| l.max(0.0).sqrt() / (2.0 * std::f64::consts::PI))
             .collect();
-        w.sort_by(|a, b| a.partial_cmp(b).expect("finite"));
+        w.sort_by(|a, b| a.total_cmp(b));
         w
+    }
+}
+
+/// The per-step state of one pantograph chain under the Newmark/HHT scheme of the catenary,
+/// with its constant effective matrix `P_eff = a₀M + (1+α)a₁C + (1+α)K` inverted once.
+///
+/// A step is `predict` (y₀ = P_eff⁻¹(M p + C q + α K y + P₀ e₁): the chain's new position if
+/// the contact force stayed P₀), then `correct` with the contact force P of the step:
+/// `y₁ = y₀ − P·w`, w = P_eff⁻¹e₁ (the chain's response to a unit force on the head), and the
+/// Newmark relations for velocity and acceleration.
+#[derive(Clone, Debug)]
+pub struct ChainState {
+    n: usize,
+    p_eff_inv: DMatrix<f64>,
+    /// P_eff⁻¹ e₁.
+    w: DVector<f64>,
+    /// Displacements, velocities, accelerations of the stages (m, m/s, m/s²), stage 0 = head.
+    pub y: DVector<f64>,
+    pub yd: DVector<f64>,
+    pub ydd: DVector<f64>,
+    /// The predictor y₀ of the current step.
+    pub y0: DVector<f64>,
+    rhs: DVector<f64>,
+    tmp: DVector<f64>,
+}
+
+impl ChainState {
+    /// The chain at rest with every stage at `lift` (m) and the contact carrying P₀, so the
+    /// consistent initial acceleration is −M⁻¹K y. Fails if P_eff cannot be inverted.
+    pub fn at_rest(p: &Pantograph, c: &Coefficients, lift: f64) -> crate::Result<ChainState> {
+        let m = p.stages();
+        let p_eff =
+            &p.mass * c.a0 + &p.damping * ((1.0 + c.alpha) * c.a1) + &p.stiffness * (1.0 + c.alpha);
+        let p_eff_inv = p_eff.try_inverse().ok_or_else(|| {
+            crate::Error::Run(format!(
+                "pantograph {}: the effective matrix a0*M + (1+alpha)*a1*C + (1+alpha)*K of its chain is singular (check its masses, stiffnesses and the time step)",
+                p.name
+            ))
+        })?;
+        let w = p_eff_inv.column(0).into_owned();
+        let y = DVector::from_element(m, lift);
+        // consistent initial acceleration: the contact carries P₀, so only K·y remains
+        let ydd = -(&p.stiffness * &y).component_div(&p.mass.diagonal());
+        Ok(ChainState {
+            n: m,
+            p_eff_inv,
+            w,
+            y,
+            yd: DVector::zeros(m),
+            ydd,
+            y0: DVector::zeros(m),
+            rhs: DVector::zeros(m),
+            tmp: DVector::zeros(m),
+        })
+    }
+
+    /// Number of stages.
+    pub fn stages(&self) -> usize {
+        self.n
+    }
+
+    /// The head's compliance w₁ = (P_eff⁻¹)₁₁ (m/N).
+    pub fn head_compliance_m_per_n(&self) -> f64 {
+        self.w[0]
+    }
+
+    /// y₀ = P_eff⁻¹(M p + C q + α K y + P₀ e₁); returns the head's y₀.
+    pub fn predict(&mut self, p: &Pantograph, c: &Coefficients) -> f64 {
+        for i in 0..self.n {
+            let (pp, qp, _) = c.predictor(0.0, self.y[i], self.yd[i], self.ydd[i]);
+            self.rhs[i] = p.mass[(i, i)] * pp;
+            self.tmp[i] = qp;
+        }
+        self.rhs.gemv(1.0, &p.damping, &self.tmp, 1.0);
+        self.rhs.gemv(c.alpha, &p.stiffness, &self.y, 1.0);
+        self.rhs[0] += p.static_contact_force_n;
+        self.y0.gemv(1.0, &self.p_eff_inv, &self.rhs, 0.0);
+        self.y0[0]
+    }
+
+    /// y₁ = y₀ − P·w and the Newmark update, for the contact force P (N) of the step.
+    pub fn correct(&mut self, force_n: f64, c: &Coefficients) {
+        for i in 0..self.n {
+            let y1 = self.y0[i] - force_n * self.w[i];
+            let (v1, a1) = c.correct(y1, self.y[i], self.yd[i], self.ydd[i]);
+            self.y[i] = y1;
+            self.yd[i] = v1;
+            self.ydd[i] = a1;
+        }
     }
 }
 

@@ -369,24 +369,60 @@ impl Stepper {
     /// x += Σ λ·(column i) + Σ λ·z, then accepts x as u₁ and updates v, a: one pass over
     /// the state in row blocks that stay in L1 (instead of one pass per added column).
     pub fn update_with(&mut self, columns: &[(f64, usize)], vectors: &[(f64, &[f64])]) {
-        assert!(columns.iter().all(|&(_, i)| i < self.max_columns));
         assert!(vectors.iter().all(|(_, z)| z.len() == self.n));
+        let n = vectors.len();
+        self.update_dispatch(columns, n, |k| vectors[k])
+    }
+
+    /// As `update_with`, with the added vectors given as (λ, slot) of a store that holds
+    /// vector s at `s·n..(s+1)·n` (the cached dropper columns).
+    pub fn update_with_store(
+        &mut self,
+        columns: &[(f64, usize)],
+        vectors: &[(f64, usize)],
+        store: &[f64],
+    ) {
+        let n = self.n;
+        assert!(vectors.iter().all(|&(_, s)| (s + 1) * n <= store.len()));
+        self.update_dispatch(columns, vectors.len(), |k| {
+            let (lambda, s) = vectors[k];
+            (lambda, &store[s * n..(s + 1) * n])
+        })
+    }
+
+    fn update_dispatch<'v>(
+        &mut self,
+        columns: &[(f64, usize)],
+        vectors: usize,
+        vector: impl Fn(usize) -> (f64, &'v [f64]),
+    ) {
+        assert!(columns.iter().all(|&(_, i)| i < self.max_columns));
         #[cfg(target_arch = "x86_64")]
         if std::is_x86_feature_detected!("avx2") {
             // SAFETY: the CPU supports AVX2 (checked above).
-            return unsafe { self.update_avx2(columns, vectors) };
+            return unsafe { self.update_avx2(columns, vectors, vector) };
         }
-        self.update_portable(columns, vectors)
+        self.update_portable(columns, vectors, vector)
     }
 
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
-    unsafe fn update_avx2(&mut self, columns: &[(f64, usize)], vectors: &[(f64, &[f64])]) {
-        self.update_portable(columns, vectors)
+    unsafe fn update_avx2<'v>(
+        &mut self,
+        columns: &[(f64, usize)],
+        vectors: usize,
+        vector: impl Fn(usize) -> (f64, &'v [f64]),
+    ) {
+        self.update_portable(columns, vectors, vector)
     }
 
     #[inline(always)]
-    fn update_portable(&mut self, columns: &[(f64, usize)], vectors: &[(f64, &[f64])]) {
+    fn update_portable<'v>(
+        &mut self,
+        columns: &[(f64, usize)],
+        vectors: usize,
+        vector: impl Fn(usize) -> (f64, &'v [f64]),
+    ) {
         const BLOCK: usize = 512;
         let n = self.n;
         let c = self.coeffs;
@@ -400,7 +436,8 @@ impl Stepper {
                     *x += lambda * z;
                 }
             }
-            for &(lambda, z) in vectors {
+            for k in 0..vectors {
+                let (lambda, z) = vector(k);
                 for (x, z) in x.iter_mut().zip(&z[lo..hi]) {
                     *x += lambda * z;
                 }
@@ -421,16 +458,64 @@ impl Stepper {
     }
 }
 
-/// Flushes subnormal numbers to zero on this thread (x86-64 MXCSR FTZ | DAZ). The decaying
-/// far field of the implicit solution underflows into subnormals, which made the same loop
-/// 2–4× slower on this project's machines; values below 1e-308 carry no physics here.
-pub fn flush_denormals() {
+/// Flushes subnormal numbers to zero on this thread (x86-64 MXCSR FTZ | DAZ) while the
+/// returned guard lives; dropping it restores the previous mode. The decaying far field of the
+/// implicit solution underflows into subnormals, which made the same loop 2–4× slower on this
+/// project's machines; values below 1e-308 carry no physics here. Elsewhere than x86-64 it does
+/// nothing.
+pub fn flush_denormals() -> FlushDenormals {
+    FlushDenormals::new()
+}
+
+/// Flush-to-zero mode of this thread, restored on drop (see [`flush_denormals`]). Not `Send`:
+/// MXCSR is per thread, so the guard must be dropped on the thread that made it.
+#[must_use = "the previous floating-point mode is restored when the guard is dropped"]
+pub struct FlushDenormals {
     #[cfg(target_arch = "x86_64")]
-    unsafe {
-        let mut csr: u32 = 0;
-        std::arch::asm!("stmxcsr [{}]", in(reg) &mut csr, options(nostack));
-        csr |= 0x8040;
-        std::arch::asm!("ldmxcsr [{}]", in(reg) &csr, options(nostack));
+    previous: u32,
+    _not_send: std::marker::PhantomData<*const ()>,
+}
+
+/// FTZ (bit 15) and DAZ (bit 6) of MXCSR.
+#[cfg(target_arch = "x86_64")]
+const FTZ_DAZ: u32 = 0x8040;
+
+impl FlushDenormals {
+    #[cfg(target_arch = "x86_64")]
+    fn new() -> Self {
+        let mut previous: u32 = 0;
+        // SAFETY: stmxcsr only stores the 32-bit MXCSR register of this thread to the given,
+        // valid and aligned u32; ldmxcsr loads a value that differs from the current one only in
+        // the FTZ and DAZ bits, which every x86-64 CPU supports (SSE2 is part of the baseline),
+        // so no reserved bit is set and no exception is raised. Rust code does not rely on the
+        // denormal mode for soundness.
+        unsafe {
+            std::arch::asm!("stmxcsr [{}]", in(reg) &mut previous, options(nostack));
+            let csr = previous | FTZ_DAZ;
+            std::arch::asm!("ldmxcsr [{}]", in(reg) &csr, options(nostack));
+        }
+        FlushDenormals {
+            previous,
+            _not_send: std::marker::PhantomData,
+        }
+    }
+
+    #[cfg(not(target_arch = "x86_64"))]
+    fn new() -> Self {
+        FlushDenormals {
+            _not_send: std::marker::PhantomData,
+        }
+    }
+}
+
+impl Drop for FlushDenormals {
+    fn drop(&mut self) {
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: restores the MXCSR value read from this thread when the guard was made (the
+        // guard is not Send, so this is the same thread): a value the CPU accepted before.
+        unsafe {
+            std::arch::asm!("ldmxcsr [{}]", in(reg) &self.previous, options(nostack));
+        }
     }
 }
 
@@ -491,13 +576,20 @@ mod tests {
 #[cfg(all(test, target_arch = "x86_64"))]
 mod ftz_tests {
     #[test]
-    fn flush_denormals_makes_subnormal_results_zero() {
+    fn flush_denormals_makes_subnormal_results_zero_until_dropped() {
         std::thread::spawn(|| {
             let tiny = std::hint::black_box(f64::MIN_POSITIVE);
             assert!(tiny / 4.0 > 0.0, "subnormals exist before the flush");
-            super::flush_denormals();
+            {
+                let _guard = super::flush_denormals();
+                let tiny = std::hint::black_box(f64::MIN_POSITIVE);
+                assert_eq!(tiny / 4.0, 0.0);
+            }
             let tiny = std::hint::black_box(f64::MIN_POSITIVE);
-            assert_eq!(tiny / 4.0, 0.0);
+            assert!(
+                tiny / 4.0 > 0.0,
+                "the guard restored the previous mode on drop"
+            );
         })
         .join()
         .unwrap();

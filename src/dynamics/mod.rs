@@ -1,0 +1,8 @@
+//! §4 of the model: the dynamics. `newmark` integrates the catenary on its fixed factor,
+//! `contact` solves the constraint forces (contacts and slack droppers) of a step, `monitor`
+//! keeps the extremes and watches for divergence, and `simulation` runs the stages step by step.
+
+pub mod contact;
+pub mod monitor;
+pub mod newmark;
+pub mod simulation;

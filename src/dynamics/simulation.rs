@@ -1,0 +1,594 @@
+//! The time loop: pantographs moving at constant speed along the static catenary, coupled by
+//! penalty contact; droppers that go slack; outputs per step.
+//!
+//! A [`Simulation`] is the working memory of one run, built once from a [`Model`] (every
+//! buffer is allocated in [`Simulation::new`]); [`Simulation::step`] advances one time step in
+//! named stages (see `newmark` for the scheme):
+//! 1. **predict**: one multi-column solve on the fixed factor gives the catenary's free
+//!    displacement x₀ and the influence column z_p = K_eff⁻¹N_p of every contact point
+//!    (N_p: Hermite vector);
+//! 2. **pantograph predict**: each pantograph's own predictor y₀ and its compliance
+//!    w = P_eff⁻¹e₁ (constant);
+//! 3. **constraint solve**: the contact forces P_p ≥ 0 and slack-dropper corrections ≥ 0 solve a
+//!    small linear complementarity problem by an active-set iteration (`contact`);
+//! 4. **correct**: u₁ = x₀ + Σ λ_b z_b, y₁ = y₀ − P·w, Newmark update;
+//! 5. **monitor**: histories, extremes (uplift, dropper forces, stresses), contact-loss events
+//!    and the divergence check (`monitor`).
+//!
+//! [`run`] is the driver: it steps to the end and tells an [`Observer`] what happens.
+//!
+//! The constraint forces act at t_{n+1} (not α-weighted in HHT): the same force enters the
+//! pantograph and the wire, so the momentum exchanged between them is exact.
+
+use crate::case::Case;
+use crate::catenary::{CW_W, Catenary, MW_W, StaticsError};
+use crate::dynamics::contact::{ActiveSet, ContactPoint, MAX_ITERATIONS};
+pub use crate::dynamics::monitor::Extremes;
+use crate::dynamics::monitor::{Monitor, RUNAWAY_M, dropper_force_n, runaway};
+use crate::dynamics::newmark::{Coefficients, Load4, Stepper, flush_denormals};
+use crate::frames::{
+    ContactLossEvent, LineGeometry, MAX_PANTOGRAPHS, MAX_STAGES, PantographState, Snapshot,
+    StepFrame,
+};
+use crate::metrics::LossDetector;
+use crate::pantograph::{ChainState, Pantograph};
+use crate::{Error, Result};
+
+/// The model of one case: catenary (with its static state) and pantographs.
+pub struct Model {
+    pub case: Case,
+    pub catenary: Catenary,
+    pub pantographs: Vec<Pantograph>,
+}
+
+impl Model {
+    pub fn build(case: &Case) -> Result<Model, StaticsError> {
+        let catenary = Catenary::build(case)?;
+        let pantographs = case
+            .pantographs
+            .iter()
+            .map(|p| Pantograph::new(case, p))
+            .collect();
+        Ok(Model {
+            case: case.clone(),
+            catenary,
+            pantographs,
+        })
+    }
+
+    /// Catenary DOFs plus pantograph DOFs.
+    pub fn dofs(&self) -> usize {
+        self.catenary.n_free + self.pantographs.iter().map(|p| p.stages()).sum::<usize>()
+    }
+
+    /// Elements: beams of both wires, droppers, support springs (messenger and steady arm).
+    pub fn element_count(&self) -> usize {
+        let beams = 2 * (self.catenary.n_nodes() - 1);
+        let interior_supports = self.catenary.supports.len().saturating_sub(2);
+        beams + self.catenary.droppers.len() + 2 * interior_supports
+    }
+
+    /// Number of steps of the run.
+    pub fn steps(&self) -> u64 {
+        let [start, end] = self.case.run_range_m();
+        let lead0 = start + self.case.max_offset_m();
+        let dx = self.case.speed_mps() * self.case.integration.dt_s;
+        ((end - lead0) / dx - 1e-9).ceil().max(1.0) as u64
+    }
+
+    /// Static geometry for display.
+    pub fn geometry(&self) -> LineGeometry {
+        let c = &self.catenary;
+        let (cw, mw) = c.static_heights();
+        LineGeometry {
+            node_x_m: c.node_x_m.clone(),
+            contact_wire_z_m: cw,
+            messenger_z_m: mw,
+            support_x_m: c.supports.iter().map(|s| s.x_m).collect(),
+            dropper_node: c.droppers.iter().map(|d| d.node).collect(),
+            dropper_static_force_n: c.droppers.iter().map(|d| d.static_force_n).collect(),
+            analysis_window_m: self.case.analysis_window_m(),
+            pantograph_stages: self.pantographs.iter().map(|p| p.stages()).collect(),
+            pantograph_stage_names: self
+                .pantographs
+                .iter()
+                .map(|p| p.stage_names.clone())
+                .collect(),
+        }
+    }
+}
+
+/// Receives what the simulation produces while it runs. Every method has a no-op default.
+pub trait Observer {
+    fn step(&mut self, _frame: &StepFrame) {}
+    /// Steps between wire snapshots, or None for no snapshots.
+    fn snapshot_every(&self) -> Option<u64> {
+        None
+    }
+    fn snapshot(&mut self, _snapshot: &Snapshot) {}
+    fn contact_loss(&mut self, _event: &ContactLossEvent) {}
+    /// Polled every step; true stops the run early (Ctrl-C).
+    fn should_stop(&self) -> bool {
+        false
+    }
+}
+
+/// An observer that ignores everything.
+pub struct NoObserver;
+impl Observer for NoObserver {}
+
+/// Per-pantograph time series, one entry per step (step 0 = initial state).
+#[derive(Clone, Debug, Default)]
+pub struct PantographHistory {
+    pub x_m: Vec<f64>,
+    pub contact_force_n: Vec<f64>,
+    /// Head displacement from the reference height (the contact wire at the supports) (m).
+    pub head_m: Vec<f64>,
+    /// Displacement of the last stage (m), for the force balance.
+    pub last_stage_m: Vec<f64>,
+    /// Contact-wire displacement under the head, from its static shape (m).
+    pub wire_m: Vec<f64>,
+}
+
+/// What a run returns.
+#[derive(Clone, Debug)]
+pub struct RunResult {
+    pub time_s: Vec<f64>,
+    pub pantographs: Vec<PantographHistory>,
+    pub extremes: Extremes,
+    pub events: Vec<ContactLossEvent>,
+    /// Some(reason) if the run stopped before its end (divergence, interruption).
+    pub stopped_early: Option<String>,
+    pub diverged: bool,
+    pub steps_planned: u64,
+    pub steps_done: u64,
+    pub wall_time_s: f64,
+    pub factor_nnz: usize,
+}
+
+impl RunResult {
+    pub fn simulated_time_s(&self) -> f64 {
+        self.time_s.last().copied().unwrap_or(0.0)
+    }
+}
+
+/// One pantograph in the run: its chain state, where it is, and its contact-loss detector.
+struct PantographRun {
+    /// Index into `Model::pantographs`.
+    index: usize,
+    chain: ChainState,
+    /// Position of the contact point at t = 0 (m).
+    x0_m: f64,
+    loss: LossDetector,
+    /// Position of the contact point at the current step (m).
+    x_m: f64,
+}
+
+/// How a step ended.
+#[derive(Clone, Debug, PartialEq)]
+pub enum StepStatus {
+    /// The step is done and the state is sound.
+    Ok,
+    /// The run diverged or the constraint solve did not settle; the message says where and
+    /// what to try. The step's outputs were recorded, but the run cannot go on.
+    Failed(String),
+}
+
+/// The working memory of one run, built once from a model; `step()` advances one time step.
+pub struct Simulation<'m> {
+    model: &'m Model,
+    coeffs: Coefficients,
+    speed_mps: f64,
+    line_length_m: f64,
+    contact_stiffness_n_per_m: f64,
+    stepper: Stepper,
+    pans: Vec<PantographRun>,
+    contacts: Vec<ContactPoint>,
+    loads: Vec<Load4>,
+    constraints: ActiveSet,
+    monitor: Monitor,
+    hist: Vec<PantographHistory>,
+    time_s: Vec<f64>,
+    frame: StepFrame,
+    snapshot: Snapshot,
+    events: Vec<ContactLossEvent>,
+    step: u64,
+    steps: u64,
+}
+
+impl<'m> Simulation<'m> {
+    /// Factorises the catenary's effective matrix, puts every pantograph at rest on the static
+    /// wire with its static force, and allocates every buffer of the run.
+    pub fn new(model: &'m Model) -> Result<Simulation<'m>> {
+        let case = &model.case;
+        let cat = &model.catenary;
+        let coeffs = Coefficients::from_case(&case.integration);
+        let n_pan = model.pantographs.len();
+        if n_pan > MAX_PANTOGRAPHS {
+            return Err(Error::input(
+                "pantographs",
+                format!("{n_pan} pantographs; at most {MAX_PANTOGRAPHS} are supported in one run"),
+            ));
+        }
+        let kc = case.contact.stiffness_n_per_m;
+        let stepper = Stepper::with_solver(
+            &cat.mass,
+            &cat.damping,
+            cat.damping_beta_s,
+            &cat.stiffness,
+            coeffs,
+            n_pan,
+            case.integration.linear_solver,
+        )
+        .map_err(|_| {
+            Error::Run(
+                "the catenary's effective matrix K_eff = a0*M + c_D*D + c_K*K is not positive definite: check the wire tensions, masses, damping and integration.dt_s".into(),
+            )
+        })?;
+        let n = stepper.n();
+        let [start, _end] = case.run_range_m();
+        let line_length_m = case.line_length_m();
+        let lead0 = start + case.max_offset_m();
+        let mut pans = Vec::with_capacity(n_pan);
+        let mut contacts = Vec::with_capacity(n_pan);
+        for (index, p) in model.pantographs.iter().enumerate() {
+            let x0 = lead0 - p.offset_m;
+            let lift = cat.static_contact_wire_at(x0) + p.static_contact_force_n / kc;
+            let chain = ChainState::at_rest(p, &coeffs, lift)?;
+            let (dofs, vals) = cat.contact_interpolation(x0.clamp(0.0, line_length_m));
+            contacts.push(ContactPoint {
+                load: Load4 { dofs, vals },
+                on_line: true,
+                force_n: p.static_contact_force_n,
+                gap_m: 0.0,
+                head_compliance_m_per_n: chain.head_compliance_m_per_n(),
+            });
+            pans.push(PantographRun {
+                index,
+                chain,
+                x0_m: x0,
+                loss: LossDetector::new(index),
+                x_m: x0,
+            });
+        }
+        let steps = model.steps();
+        let cap = steps as usize + 1;
+        let hist = (0..n_pan)
+            .map(|_| PantographHistory {
+                x_m: Vec::with_capacity(cap),
+                contact_force_n: Vec::with_capacity(cap),
+                head_m: Vec::with_capacity(cap),
+                last_stage_m: Vec::with_capacity(cap),
+                wire_m: Vec::with_capacity(cap),
+            })
+            .collect();
+        let nn = cat.n_nodes();
+        let nd = cat.droppers.len();
+        let mut sim = Simulation {
+            model,
+            coeffs,
+            speed_mps: case.speed_mps(),
+            line_length_m,
+            contact_stiffness_n_per_m: kc,
+            stepper,
+            pans,
+            contacts,
+            loads: Vec::with_capacity(n_pan),
+            constraints: ActiveSet::new(cat, n, n_pan),
+            monitor: Monitor::new(cat, case.line.spans, case.elements_per_span()),
+            hist,
+            time_s: Vec::with_capacity(cap),
+            frame: StepFrame {
+                step: 0,
+                time_s: 0.0,
+                pantograph_count: n_pan,
+                ..Default::default()
+            },
+            snapshot: Snapshot {
+                step: 0,
+                time_s: 0.0,
+                contact_wire_m: vec![0.0; nn],
+                messenger_m: vec![0.0; nn],
+                dropper_force_n: vec![0.0; nd],
+                dropper_slack: vec![false; nd],
+            },
+            events: Vec::new(),
+            step: 0,
+            steps,
+        };
+        // step 0: the initial state
+        sim.record(0.0);
+        Ok(sim)
+    }
+
+    /// Steps planned for the run.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// The last step done (0 = the initial state).
+    pub fn current_step(&self) -> u64 {
+        self.step
+    }
+
+    /// Whether every planned step is done.
+    pub fn is_finished(&self) -> bool {
+        self.step >= self.steps
+    }
+
+    /// Simulated time of step `step` (s).
+    pub fn time_of(&self, step: u64) -> f64 {
+        step as f64 * self.coeffs.dt
+    }
+
+    /// The frame of the last step.
+    pub fn frame(&self) -> &StepFrame {
+        &self.frame
+    }
+
+    /// Every contact-loss event closed so far.
+    pub fn events(&self) -> &[ContactLossEvent] {
+        &self.events
+    }
+
+    /// Advances one time step through the stages of the module doc.
+    pub fn step(&mut self) -> StepStatus {
+        self.step += 1;
+        let t = self.time_of(self.step);
+        self.predict(t);
+        self.predict_pantographs();
+        let solved = self.solve_constraints();
+        self.correct();
+        self.monitor(t);
+        if let Some((i, x)) = self.diverged() {
+            return StepStatus::Failed(format!(
+                "the run diverged at t = {t:.4} s, x = {x:.2} m (pantograph {}: {}): the head or the wire left the range of ±{RUNAWAY_M} m or became NaN; try a smaller integration.dt_s or more damping",
+                i + 1,
+                self.model.pantographs[self.pans[i].index].name
+            ));
+        }
+        if let Err(e) = solved {
+            return StepStatus::Failed(format!(
+                "the contact and slack-dropper solve did not settle in {MAX_ITERATIONS} active-set iterations at t = {t:.4} s, x = {:.2} m ({} constraints active); the result would not be a valid tension-only state: try a smaller integration.dt_s",
+                self.pans[0].x_m, e.active
+            ));
+        }
+        StepStatus::Ok
+    }
+
+    /// Stage 1: contact vectors at the new positions and the catenary predictor x₀, z_p.
+    fn predict(&mut self, t: f64) {
+        let cat = &self.model.catenary;
+        self.loads.clear();
+        for (p, c) in self.pans.iter_mut().zip(self.contacts.iter_mut()) {
+            p.x_m = p.x0_m + self.speed_mps * t;
+            c.on_line = p.x_m > 0.0 && p.x_m < self.line_length_m;
+            let (dofs, vals) = cat.contact_interpolation(p.x_m.clamp(0.0, self.line_length_m));
+            c.load = Load4 { dofs, vals };
+            self.loads.push(c.load);
+        }
+        self.stepper.predict(&self.loads);
+    }
+
+    /// Stage 2: each pantograph's predictor y₀ and the head–wire overlap it leaves.
+    fn predict_pantographs(&mut self) {
+        let cat = &self.model.catenary;
+        for (p, c) in self.pans.iter_mut().zip(self.contacts.iter_mut()) {
+            let pan = &self.model.pantographs[p.index];
+            let head0 = p.chain.predict(pan, &self.coeffs);
+            c.gap_m = head0
+                - cat.static_contact_wire_at(p.x_m.clamp(0.0, self.line_length_m))
+                - c.load.dot(self.stepper.x());
+        }
+    }
+
+    /// Stage 3: the constraint forces (contacts and slack droppers) by the active set.
+    fn solve_constraints(
+        &mut self,
+    ) -> std::result::Result<(), crate::dynamics::contact::NotSettled> {
+        self.constraints.solve(
+            self.step,
+            &self.model.catenary,
+            self.contact_stiffness_n_per_m,
+            &mut self.stepper,
+            &mut self.contacts,
+        )
+    }
+
+    /// Stage 4: the constraint forces applied to the catenary and the pantographs.
+    fn correct(&mut self) {
+        self.constraints.apply(&mut self.stepper);
+        for (p, c) in self.pans.iter_mut().zip(&self.contacts) {
+            p.chain.correct(c.force_n, &self.coeffs);
+        }
+    }
+
+    /// Stage 5: histories and frame, extremes, stresses near the heads, contact-loss events.
+    fn monitor(&mut self, t: f64) {
+        self.record(t);
+        let cat = &self.model.catenary;
+        let u = &self.stepper.u;
+        self.monitor
+            .catenary(cat, u, self.constraints.dropper_lambda());
+        for p in &self.pans {
+            self.monitor.stresses_near(cat, u, p.x_m);
+        }
+        for (p, c) in self.pans.iter_mut().zip(&self.contacts) {
+            if let Some(ev) = p.loss.push(t, p.x_m, c.force_n) {
+                self.events.push(ev);
+            }
+        }
+    }
+
+    /// The pantograph that ran away, if any, and where.
+    fn diverged(&self) -> Option<(usize, f64)> {
+        let mut bad = None;
+        for (i, (p, c)) in self.pans.iter().zip(&self.contacts).enumerate() {
+            let wire = self.hist[i].wire_m.last().copied().unwrap_or(f64::NAN);
+            if runaway(c.force_n, wire, p.chain.y.as_slice()) {
+                bad = Some((i, p.x_m));
+            }
+        }
+        bad
+    }
+
+    /// Appends the state of this step to the histories and fills the frame.
+    fn record(&mut self, t: f64) {
+        let cat = &self.model.catenary;
+        let u = &self.stepper.u;
+        self.time_s.push(t);
+        self.frame.step = self.step;
+        self.frame.time_s = t;
+        for (i, (p, c)) in self.pans.iter().zip(&self.contacts).enumerate() {
+            let x = p.x_m;
+            let wire = c.load.dot(u);
+            let y = &p.chain.y;
+            let n = p.chain.stages();
+            let h = &mut self.hist[i];
+            h.x_m.push(x);
+            h.contact_force_n.push(c.force_n);
+            h.head_m.push(y[0]);
+            h.last_stage_m.push(y[n - 1]);
+            h.wire_m.push(wire);
+            let mut st = PantographState {
+                x_m: x,
+                contact_force_n: c.force_n,
+                wire_displacement_m: wire,
+                ..Default::default()
+            };
+            for s in 0..n.min(MAX_STAGES) {
+                st.stage_displacement_m[s] = y[s];
+            }
+            let span = cat.supports[1].x_m - cat.supports[0].x_m;
+            let si = ((x / span).round() as usize).min(cat.supports.len() - 1);
+            st.nearest_support = si;
+            st.nearest_support_uplift_m = cat.supports[si].cw_dof.map_or(0.0, |d| u[d]);
+            self.frame.pantographs[i] = st;
+        }
+    }
+
+    /// The deformed shape of the line and the dropper forces at the last step.
+    pub fn snapshot(&mut self) -> &Snapshot {
+        let cat = &self.model.catenary;
+        let u = &self.stepper.u;
+        let lambda = self.constraints.dropper_lambda();
+        let t = self.time_of(self.step);
+        let snap = &mut self.snapshot;
+        snap.step = self.step;
+        snap.time_s = t;
+        for i in 0..cat.n_nodes() {
+            snap.contact_wire_m[i] = cat.value(u, i, CW_W);
+            snap.messenger_m[i] = cat.value(u, i, MW_W);
+        }
+        for (j, d) in cat.droppers.iter().enumerate() {
+            snap.dropper_force_n[j] = dropper_force_n(d, u, lambda[j]);
+            snap.dropper_slack[j] = lambda[j] > 0.0;
+        }
+        &self.snapshot
+    }
+
+    /// Closes the contact-loss intervals still open; returns how many events that added.
+    pub fn close_events(&mut self) -> usize {
+        let before = self.events.len();
+        for p in self.pans.iter_mut() {
+            if let Some(ev) = p.loss.finish() {
+                self.events.push(ev);
+            }
+        }
+        self.events.len() - before
+    }
+
+    /// The histories and extremes of the run so far.
+    pub fn into_result(
+        self,
+        stopped_early: Option<String>,
+        diverged: bool,
+        wall_time_s: f64,
+    ) -> RunResult {
+        RunResult {
+            time_s: self.time_s,
+            pantographs: self.hist,
+            extremes: self.monitor.extremes,
+            events: self.events,
+            stopped_early,
+            diverged,
+            steps_planned: self.steps,
+            steps_done: self.step,
+            wall_time_s,
+            factor_nnz: self.stepper.factor_nnz(),
+        }
+    }
+}
+
+/// Runs the case. `observer` sees frames, snapshots and contact-loss events as they happen.
+/// A run that cannot start (a matrix that cannot be factorised) returns at once with
+/// `diverged` set and the reason in `stopped_early`; [`try_run`] returns it as an error.
+pub fn run(model: &Model, observer: &mut dyn Observer) -> RunResult {
+    match try_run(model, observer) {
+        Ok(r) => r,
+        Err(e) => RunResult {
+            time_s: Vec::new(),
+            pantographs: vec![PantographHistory::default(); model.pantographs.len()],
+            extremes: Extremes::default(),
+            events: Vec::new(),
+            stopped_early: Some(e.to_string()),
+            diverged: true,
+            steps_planned: model.steps(),
+            steps_done: 0,
+            wall_time_s: 0.0,
+            factor_nnz: 0,
+        },
+    }
+}
+
+/// As [`run`], with a run that cannot start returned as an error. A run that diverges or is
+/// interrupted still returns Ok: its result says so and holds what was computed.
+pub fn try_run(model: &Model, observer: &mut dyn Observer) -> Result<RunResult> {
+    let _ftz = flush_denormals();
+    let started = std::time::Instant::now();
+    let mut sim = Simulation::new(model)?;
+    let steps = sim.steps();
+    observer.step(sim.frame());
+    let snap_every = observer.snapshot_every();
+    if let Some(k) = snap_every {
+        let snap = sim.snapshot();
+        if k > 0 {
+            observer.snapshot(snap);
+        }
+    }
+    let mut stopped_early = None;
+    let mut diverged = false;
+    while !sim.is_finished() {
+        if observer.should_stop() {
+            let done = sim.current_step();
+            stopped_early = Some(format!(
+                "interrupted at t = {:.4} s (step {done} of {steps})",
+                sim.time_of(done)
+            ));
+            break;
+        }
+        let events_before = sim.events().len();
+        let status = sim.step();
+        observer.step(sim.frame());
+        for ev in &sim.events()[events_before..] {
+            observer.contact_loss(ev);
+        }
+        if let Some(k) = snap_every
+            && k > 0
+            && sim.current_step() % k == 0
+        {
+            observer.snapshot(sim.snapshot());
+        }
+        if let StepStatus::Failed(why) = status {
+            diverged = true;
+            stopped_early = Some(why);
+            break;
+        }
+    }
+    let added = sim.close_events();
+    let n = sim.events().len();
+    for ev in &sim.events()[n - added..] {
+        observer.contact_loss(ev);
+    }
+    Ok(sim.into_result(stopped_early, diverged, started.elapsed().as_secs_f64()))
+}
