@@ -79,15 +79,6 @@ impl Error {
     }
 }
 
-impl From<crate::case::CaseError> for Error {
-    fn from(e: crate::case::CaseError) -> Self {
-        Error::Input {
-            field: e.field,
-            message: e.message,
-        }
-    }
-}
-
 impl From<crate::catenary::StaticsError> for Error {
     fn from(e: crate::catenary::StaticsError) -> Self {
         Error::Statics(e.0)

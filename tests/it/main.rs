@@ -4,6 +4,7 @@
 #[allow(dead_code)]
 mod common;
 
+mod case_input;
 mod cli;
 mod closed_form;
 mod dynamics;

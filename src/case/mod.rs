@@ -1,0 +1,453 @@
+//! Case files: the TOML description of one line, its pantographs and the run, with the
+//! validation that turns bad input into one clear message (field, value, what is allowed).
+//!
+//! Units are SI throughout, except `run.speed_kmh` and the aerodynamic-uplift law, whose speed
+//! is in km/h as railway engineers quote it; both are converted at this boundary.
+//!
+//! - `mod.rs` (here): the structures and their defaults, and values derived from them;
+//! - [`validate`]: one check per section, then the rules that tie fields together;
+//! - [`source`]: the file text, the `--set` overrides (edited into the document with
+//!   `toml_edit`, keeping comments) and the provenance comments shown by `pantocat show`.
+
+use serde::{Deserialize, Deserializer, Serialize};
+
+mod source;
+mod validate;
+
+pub use source::{Loaded, MAX_CASE_FILE_BYTES, describe, load, provenance};
+pub use validate::fmt_num;
+
+/// The old name of a case-input error, kept while the command line still names it: every
+/// case error is now a [`crate::Error::Input`] (or [`crate::Error::File`] for a file).
+pub type CaseError = crate::Error;
+
+/// Built-in cases, usable by name.
+pub const BUILTIN: &[(&str, &str)] = &[
+    ("en50318", include_str!("../../assets/cases/en50318.toml")),
+    (
+        "zhou-zhang-2011",
+        include_str!("../../assets/cases/zhou-zhang-2011.toml"),
+    ),
+    (
+        "benchmark-55m",
+        include_str!("../../assets/cases/benchmark-55m.toml"),
+    ),
+];
+
+/// Standard gravity (m/s²).
+pub const GRAVITY: f64 = 9.81;
+
+#[derive(Deserialize, Serialize, Clone, Debug, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Case {
+    pub name: String,
+    #[serde(default)]
+    pub description: String,
+    pub line: Line,
+    pub contact_wire: Wire,
+    pub messenger_wire: Wire,
+    pub droppers: Droppers,
+    pub supports: Supports,
+    pub damping: Damping,
+    #[serde(rename = "pantograph")]
+    pub pantographs: Vec<Pantograph>,
+    #[serde(default)]
+    pub contact: Contact,
+    #[serde(default)]
+    pub integration: Integration,
+    pub run: Run,
+}
+
+/// Geometry of the line: equal spans between supports, anchored at both ends.
+#[derive(Deserialize, Serialize, Clone, Debug, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Line {
+    pub spans: usize,
+    pub span_length_m: f64,
+    /// System height: messenger above contact wire at a support (m).
+    pub encumbrance_m: f64,
+    /// Contact-wire height at the supports above rail level (m); sets the display only.
+    pub contact_wire_height_m: f64,
+    /// Finite-element length (m); must divide the span and land on every dropper.
+    pub element_length_m: f64,
+    /// Dropper positions from the start of each span (m).
+    pub dropper_positions_m: Vec<f64>,
+    /// Designed contact-wire sag at each dropper, positive downwards (m); empty = none.
+    #[serde(default)]
+    pub presag_m: Vec<f64>,
+}
+
+#[derive(Deserialize, Serialize, Clone, Debug, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Wire {
+    pub linear_density_kg_per_m: f64,
+    pub bending_stiffness_nm2: f64,
+    pub tension_n: f64,
+    /// Cross-section (m²), for the stresses.
+    pub cross_section_m2: f64,
+    /// Diameter of one strand of a stranded wire (m), for its bending stress: a stranded
+    /// messenger bends as its strands, not as a solid bar. None for a solid (contact) wire.
+    #[serde(default)]
+    pub strand_diameter_m: Option<f64>,
+}
+
+#[derive(Deserialize, Serialize, Clone, Debug, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Droppers {
+    pub stiffness_n_per_m: f64,
+    #[serde(default)]
+    pub linear_density_kg_per_m: f64,
+    #[serde(default)]
+    pub messenger_clamp_mass_kg: f64,
+    #[serde(default)]
+    pub contact_clamp_mass_kg: f64,
+}
+
+#[derive(Deserialize, Serialize, Clone, Debug, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Supports {
+    pub messenger_stiffness_n_per_m: f64,
+    #[serde(default)]
+    pub messenger_mass_kg: f64,
+    pub steady_arm_stiffness_n_per_m: f64,
+    #[serde(default)]
+    pub steady_arm_mass_kg: f64,
+}
+
+/// Damping of the catenary. `C = D + β·K`, where `D` is mass-like: `α·M` (Rayleigh) or the
+/// paper's distributed viscous damping `c` (N s/m²) on each wire, i.e. `(c/ρ)·M_wire`.
+#[derive(Deserialize, Serialize, Clone, Debug, PartialEq)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum Damping {
+    Rayleigh {
+        alpha_per_s: f64,
+        beta_s: f64,
+    },
+    Distributed {
+        coefficient_ns_per_m2: f64,
+        #[serde(default)]
+        beta_s: f64,
+    },
+}
+
+#[derive(Deserialize, Serialize, Clone, Debug, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Pantograph {
+    pub name: String,
+    /// Distance behind the leading pantograph (m).
+    #[serde(default)]
+    pub offset_m: f64,
+    /// Static uplift force on the lowest stage (N).
+    pub static_force_n: f64,
+    #[serde(default)]
+    pub aerodynamic: Option<Aerodynamic>,
+    /// Stages from the head (first) down to the frame on the roof (last). Stage i's spring and
+    /// damper connect it to stage i+1; the last stage's connect it to the car body.
+    pub stages: Vec<Stage>,
+}
+
+#[derive(Deserialize, Serialize, Clone, Debug, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Stage {
+    pub name: String,
+    pub mass_kg: f64,
+    pub stiffness_n_per_m: f64,
+    pub damping_ns_per_m: f64,
+}
+
+/// Aerodynamic uplift `a·v² + b·v + c` (N, v in km/h) on one stage (1 = head).
+#[derive(Deserialize, Serialize, Clone, Debug, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Aerodynamic {
+    pub stage: usize,
+    pub a: f64,
+    pub b: f64,
+    pub c: f64,
+}
+
+#[derive(Deserialize, Serialize, Clone, Debug, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Contact {
+    #[serde(default = "default_contact_stiffness")]
+    pub stiffness_n_per_m: f64,
+}
+
+fn default_contact_stiffness() -> f64 {
+    50_000.0
+}
+
+impl Default for Contact {
+    fn default() -> Self {
+        Contact {
+            stiffness_n_per_m: default_contact_stiffness(),
+        }
+    }
+}
+
+#[derive(Deserialize, Serialize, Clone, Copy, Debug, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum Scheme {
+    /// Newmark-β with the given β, γ (average acceleration by default).
+    Newmark,
+    /// Hilber–Hughes–Taylor α (β, γ derived from α).
+    Hht,
+}
+
+#[derive(Deserialize, Serialize, Clone, Debug, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Integration {
+    #[serde(default = "default_scheme")]
+    pub scheme: Scheme,
+    #[serde(default = "default_dt")]
+    pub dt_s: f64,
+    #[serde(default = "default_beta")]
+    pub newmark_beta: f64,
+    #[serde(default = "default_gamma")]
+    pub newmark_gamma: f64,
+    #[serde(default = "default_hht_alpha")]
+    pub hht_alpha: f64,
+    /// Factorisation of the effective matrix (computed once per run).
+    #[serde(default)]
+    pub linear_solver: LinearSolver,
+}
+
+/// How K_eff is factorised: a band LDLᵀ in the catenary's interleaved DOF order (fast, the
+/// default), or faer's sparse Cholesky with AMD ordering (general; the reference).
+#[derive(Deserialize, Serialize, Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum LinearSolver {
+    #[default]
+    Band,
+    SparseCholesky,
+}
+
+fn default_scheme() -> Scheme {
+    Scheme::Newmark
+}
+fn default_dt() -> f64 {
+    0.5e-3
+}
+fn default_beta() -> f64 {
+    0.25
+}
+fn default_gamma() -> f64 {
+    0.5
+}
+fn default_hht_alpha() -> f64 {
+    -0.05
+}
+
+impl Default for Integration {
+    fn default() -> Self {
+        Integration {
+            scheme: default_scheme(),
+            dt_s: default_dt(),
+            newmark_beta: default_beta(),
+            newmark_gamma: default_gamma(),
+            hht_alpha: default_hht_alpha(),
+            linear_solver: LinearSolver::default(),
+        }
+    }
+}
+
+#[derive(Deserialize, Serialize, Clone, Debug, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Run {
+    pub speed_kmh: f64,
+    /// Start of the trailing pantograph (m); default: the start of the line.
+    #[serde(default)]
+    pub start_m: Option<f64>,
+    /// End of the leading pantograph (m); default: the last support before the far anchor
+    /// (running onto the anchored wire end is not part of any line's operation).
+    #[serde(default)]
+    pub end_m: Option<f64>,
+    /// Statistics window along the track (m); default: the central span(s) (EN 50318: the
+    /// 5th and 6th of 10).
+    #[serde(default, deserialize_with = "window_pair")]
+    pub analysis_window_m: Option<[f64; 2]>,
+    /// Low-pass cut-off for the contact-force statistics (Hz), EN 50317: 20 Hz.
+    #[serde(default = "default_cutoff")]
+    pub filter_cutoff_hz: f64,
+    /// Largest number of time steps a run may take. The history kept for the report costs
+    /// about 40 bytes per step and pantograph (position, contact force, head, last stage,
+    /// wire under the head; 8 bytes each) plus 8 bytes per step for the time, so the default
+    /// of 10 000 000 steps is about 0.5 GB for one pantograph. Raise it for longer runs.
+    #[serde(default = "default_max_steps")]
+    pub max_steps: u64,
+}
+
+fn default_cutoff() -> f64 {
+    20.0
+}
+
+/// Default [`Run::max_steps`].
+pub const DEFAULT_MAX_STEPS: u64 = 10_000_000;
+
+fn default_max_steps() -> u64 {
+    DEFAULT_MAX_STEPS
+}
+
+/// `[a, b]` with exactly two elements: serde's fixed-size arrays would silently drop a third.
+fn window_pair<'de, D: Deserializer<'de>>(d: D) -> Result<Option<[f64; 2]>, D::Error> {
+    let v: Option<Vec<f64>> = Option::deserialize(d)?;
+    match v.as_deref() {
+        None => Ok(None),
+        Some(&[a, b]) => Ok(Some([a, b])),
+        Some(other) => Err(serde::de::Error::custom(format!(
+            "run.analysis_window_m has {} elements: it must be a pair [start, end] in m",
+            other.len()
+        ))),
+    }
+}
+
+impl Case {
+    /// Parses and validates a case from TOML text.
+    pub fn from_toml(text: &str) -> crate::Result<Case> {
+        let case = source::parse_case(text)?;
+        case.validate()?;
+        Ok(case)
+    }
+
+    /// A built-in case by name, or a file path: the case and the file's text. Overrides and
+    /// provenance: see [`load`].
+    pub fn load(name_or_path: &str) -> crate::Result<(Case, String)> {
+        let l = load(name_or_path, None, &[])?;
+        Ok((l.case, l.original))
+    }
+
+    pub fn speed_mps(&self) -> f64 {
+        self.run.speed_kmh / 3.6
+    }
+
+    pub fn line_length_m(&self) -> f64 {
+        self.line.spans as f64 * self.line.span_length_m
+    }
+
+    /// Elements per span (validated to be an integer).
+    pub fn elements_per_span(&self) -> usize {
+        (self.line.span_length_m / self.line.element_length_m).round() as usize
+    }
+
+    /// Contact-wire wave speed √(T/ρ) (m/s).
+    pub fn wave_speed_mps(&self) -> f64 {
+        (self.contact_wire.tension_n / self.contact_wire.linear_density_kg_per_m).sqrt()
+    }
+
+    /// The analysis window, resolved (m).
+    pub fn analysis_window_m(&self) -> [f64; 2] {
+        if let Some(w) = self.run.analysis_window_m {
+            return w;
+        }
+        let n = self.line.spans;
+        let l = self.line.span_length_m;
+        if n.is_multiple_of(2) {
+            let c = n / 2;
+            [(c - 1) as f64 * l, (c + 1) as f64 * l]
+        } else {
+            let c = n / 2;
+            [c as f64 * l, (c + 1) as f64 * l]
+        }
+    }
+
+    pub fn max_offset_m(&self) -> f64 {
+        self.pantographs
+            .iter()
+            .map(|p| p.offset_m)
+            .fold(0.0, f64::max)
+    }
+
+    /// Start of the trailing pantograph and end of the leading one (m).
+    pub fn run_range_m(&self) -> [f64; 2] {
+        let start = self.run.start_m.unwrap_or(0.0);
+        let last_support = (self.line.spans.max(2) - 1) as f64 * self.line.span_length_m;
+        let end = self.run.end_m.unwrap_or(last_support);
+        [start, end]
+    }
+
+    /// Aerodynamic uplift of one pantograph at the run speed (N).
+    pub fn aerodynamic_force_n(&self, p: &Pantograph) -> f64 {
+        match &p.aerodynamic {
+            Some(a) => {
+                let v = self.run.speed_kmh;
+                a.a * v * v + a.b * v + a.c
+            }
+            None => 0.0,
+        }
+    }
+
+    /// Number of time steps of the run: the leading pantograph goes from `start + max offset`
+    /// to `end` in steps of `v·dt`, `ceil((end − start − max offset) / (v·dt))`, at least 1.
+    /// The same count as `simulation::Model::steps`.
+    pub fn steps(&self) -> u64 {
+        let [start, end] = self.run_range_m();
+        let lead0 = start + self.max_offset_m();
+        let dx = self.speed_mps() * self.integration.dt_s;
+        ((end - lead0) / dx - 1e-9).ceil().max(1.0) as u64
+    }
+
+    /// Checks every value for physical sense; the first problem found is returned, naming the
+    /// field at fault, its value and what is allowed (and why).
+    pub fn validate(&self) -> crate::Result<()> {
+        validate::validate(self)
+    }
+}
+
+/// The TOML text of a built-in case.
+pub fn builtin_text(name: &str) -> Option<&'static str> {
+    BUILTIN.iter().find(|(n, _)| *n == name).map(|(_, t)| *t)
+}
+
+/// The unit of a field, read from its name's suffix.
+pub fn unit_of(key: &str) -> &'static str {
+    const SUFFIXES: &[(&str, &str)] = &[
+        ("_kg_per_m", "kg/m"),
+        ("_n_per_m", "N/m"),
+        ("_ns_per_m2", "N s/m²"),
+        ("_ns_per_m", "N s/m"),
+        ("_nm2", "N m²"),
+        ("_m2", "m²"),
+        ("_kmh", "km/h"),
+        ("_per_s", "1/s"),
+        ("_hz", "Hz"),
+        ("_kg", "kg"),
+        ("_n", "N"),
+        ("_s", "s"),
+        ("_m", "m"),
+    ];
+    SUFFIXES
+        .iter()
+        .find(|(s, _)| key.ends_with(s))
+        .map(|(_, u)| *u)
+        .unwrap_or("")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn builtin_cases_parse_and_validate() {
+        for (name, text) in BUILTIN {
+            let c = Case::from_toml(text).unwrap_or_else(|e| panic!("{name}: {e}"));
+            assert_eq!(&c.name, name);
+        }
+    }
+
+    #[test]
+    fn units_from_suffixes() {
+        assert_eq!(unit_of("linear_density_kg_per_m"), "kg/m");
+        assert_eq!(unit_of("stiffness_n_per_m"), "N/m");
+        assert_eq!(unit_of("tension_n"), "N");
+        assert_eq!(unit_of("dt_s"), "s");
+        assert_eq!(unit_of("coefficient_ns_per_m2"), "N s/m²");
+    }
+
+    #[test]
+    fn provenance_reads_comments_of_nested_tables() {
+        let src = "[line]\nspans = 3 # three\n[[pantograph]]\nname = \"a\"\n[[pantograph.stages]]\nmass_kg = 1 # head\n[[pantograph.stages]]\nmass_kg = 2 # frame\n";
+        let p = provenance(src);
+        assert_eq!(p["line.spans"], "three");
+        assert_eq!(p["pantograph[0].stages[0].mass_kg"], "head");
+        assert_eq!(p["pantograph[0].stages[1].mass_kg"], "frame");
+    }
+}

@@ -1,0 +1,892 @@
+//! Validation of a case: one function per section, then the rules that tie fields together
+//! (time step against mesh and contact, run range, step count, analysis window, filter).
+//!
+//! Every number has a physical range, not only a sign: finite but absurd values (1e308 kg)
+//! would pass a sign check and then break the solver. The ranges are generous (real lines
+//! pass with a wide margin) and each message says the value, the range and why, and names
+//! the field at fault.
+
+use super::{Case, DEFAULT_MAX_STEPS, Damping, Scheme, Wire, default_dt};
+use crate::{Error, Result};
+
+/// A number for a message: scientific notation when very large or very small.
+pub fn fmt_num(v: f64) -> String {
+    if v.is_finite() && v != 0.0 && (v.abs() >= 1e6 || v.abs() < 1e-3) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
+}
+
+fn err(field: impl Into<String>, message: impl Into<String>) -> Error {
+    Error::input(field, message)
+}
+
+fn with_unit(v: f64, unit: &str) -> String {
+    if unit.is_empty() {
+        fmt_num(v)
+    } else {
+        format!("{} {unit}", fmt_num(v))
+    }
+}
+
+/// `v` in the closed range `[lo, hi]`.
+fn range(field: &str, v: f64, lo: f64, hi: f64, unit: &str, why: &str) -> Result<()> {
+    if v.is_finite() && v >= lo && v <= hi {
+        return Ok(());
+    }
+    let unit = if unit.is_empty() {
+        String::new()
+    } else {
+        format!(" {unit}")
+    };
+    Err(err(
+        field,
+        format!(
+            "{} is not allowed: must be in [{}, {}]{unit} ({why})",
+            fmt_num(v),
+            fmt_num(lo),
+            fmt_num(hi)
+        ),
+    ))
+}
+
+/// `v` in `(0, hi]`.
+fn positive(field: &str, v: f64, hi: f64, unit: &str, why: &str) -> Result<()> {
+    if v.is_finite() && v > 0.0 && v <= hi {
+        return Ok(());
+    }
+    let unit = if unit.is_empty() {
+        String::new()
+    } else {
+        format!(" {unit}")
+    };
+    Err(err(
+        field,
+        format!(
+            "{} is not allowed: must be in (0, {}]{unit} ({why})",
+            fmt_num(v),
+            fmt_num(hi)
+        ),
+    ))
+}
+
+/// Smallest number of samples in the analysis window: the zero-phase filter of order
+/// `FILTER_ORDER` needs more than `3·2·order` samples (its padding) to run at all.
+pub const MIN_WINDOW_SAMPLES: usize = 3 * 2 * crate::report::FILTER_ORDER + 1;
+
+/// Checks a case; the first problem found is returned.
+pub fn validate(c: &Case) -> Result<()> {
+    line(c)?;
+    droppers_on_nodes(c)?;
+    wire("contact_wire", &c.contact_wire)?;
+    wire("messenger_wire", &c.messenger_wire)?;
+    droppers(c)?;
+    supports(c)?;
+    damping(c)?;
+    pantographs(c)?;
+    range(
+        "contact.stiffness_n_per_m",
+        c.contact.stiffness_n_per_m,
+        1e3,
+        1e7,
+        "N/m",
+        "the penalty stiffness of contact strip and wire is 1e4–2e5 N/m in the literature",
+    )?;
+    integration(c)?;
+    speed(c)?;
+    time_step(c)?;
+    run_range(c)?;
+    step_count(c)?;
+    window(c)?;
+    filter(c)
+}
+
+fn line(c: &Case) -> Result<()> {
+    let l = &c.line;
+    if l.spans < 1 || l.spans > 200 {
+        return Err(err(
+            "line.spans",
+            format!(
+                "{} is not allowed: must be in 1..=200 (a tensioned section has at most about 30 spans; 200 bounds the model's size)",
+                l.spans
+            ),
+        ));
+    }
+    range(
+        "line.span_length_m",
+        l.span_length_m,
+        5.0,
+        150.0,
+        "m",
+        "overhead-line spans are 20–80 m",
+    )?;
+    range(
+        "line.encumbrance_m",
+        l.encumbrance_m,
+        0.2,
+        5.0,
+        "m",
+        "the system height of a catenary is 0.3–2 m",
+    )?;
+    range(
+        "line.contact_wire_height_m",
+        l.contact_wire_height_m,
+        2.0,
+        10.0,
+        "m",
+        "contact wires hang 4–6.5 m above the rail; the value only places the drawing",
+    )?;
+    range(
+        "line.element_length_m",
+        l.element_length_m,
+        0.01,
+        0.5 * l.span_length_m,
+        "m",
+        "at least 2 elements per span; below 1 cm the mesh resolves nothing the pantograph feels",
+    )?;
+    let ratio = l.span_length_m / l.element_length_m;
+    if (ratio - ratio.round()).abs() > 1e-6 * ratio.max(1.0) {
+        return Err(err(
+            "line.element_length_m",
+            format!(
+                "{} m does not fit the span of {} m: the span must be a whole number (≥ 2) of elements",
+                fmt_num(l.element_length_m),
+                fmt_num(l.span_length_m)
+            ),
+        ));
+    }
+    let total_elements = ratio.round() as usize * l.spans;
+    if total_elements > 200_000 {
+        return Err(err(
+            "line.element_length_m",
+            format!(
+                "{} m gives {total_elements} elements per wire on {} spans of {} m: at most 200000 are allowed",
+                fmt_num(l.element_length_m),
+                l.spans,
+                fmt_num(l.span_length_m)
+            ),
+        ));
+    }
+    if !l.presag_m.is_empty() {
+        if l.presag_m.len() != l.dropper_positions_m.len() {
+            return Err(err(
+                "line.presag_m",
+                format!(
+                    "has {} values: must have one per dropper ({}) or be empty",
+                    l.presag_m.len(),
+                    l.dropper_positions_m.len()
+                ),
+            ));
+        }
+        let half = 0.5 * l.encumbrance_m;
+        for (i, &s) in l.presag_m.iter().enumerate() {
+            range(
+                &format!("line.presag_m[{i}]"),
+                s,
+                -half,
+                half,
+                "m",
+                "a sag must stay below half the encumbrance, or the droppers would be shorter than the sag",
+            )?;
+        }
+    }
+    Ok(())
+}
+
+/// Every dropper on an interior node of the mesh, at least one element from both supports
+/// (the supports' nodes carry the support springs, not a dropper), positions increasing.
+fn droppers_on_nodes(c: &Case) -> Result<()> {
+    let l = &c.line;
+    if l.dropper_positions_m.is_empty() {
+        return Err(err(
+            "line.dropper_positions_m",
+            "is empty: a catenary needs at least one dropper per span",
+        ));
+    }
+    let h = l.element_length_m;
+    let per_span = c.elements_per_span();
+    let mut prev: Option<(f64, usize)> = None;
+    for (i, &d) in l.dropper_positions_m.iter().enumerate() {
+        let field = format!("line.dropper_positions_m[{i}]");
+        if !(d.is_finite() && d > 0.0 && d < l.span_length_m) {
+            return Err(err(
+                field,
+                format!(
+                    "{} m is outside its span: must be strictly between 0 and {} m",
+                    fmt_num(d),
+                    fmt_num(l.span_length_m)
+                ),
+            ));
+        }
+        let k = d / h;
+        if (k - k.round()).abs() > 1e-6 * k.max(1.0) {
+            return Err(err(
+                field,
+                format!(
+                    "{} m is not on a node of the {} m mesh: choose an element length that divides every dropper position",
+                    fmt_num(d),
+                    fmt_num(h)
+                ),
+            ));
+        }
+        let node = k.round() as usize;
+        if node < 1 || node + 1 > per_span {
+            return Err(err(
+                field,
+                format!(
+                    "{} m is not allowed: a dropper must sit on an interior node at least one element ({} m) from both supports, in [{}, {}] m",
+                    fmt_num(d),
+                    fmt_num(h),
+                    fmt_num(h),
+                    fmt_num(l.span_length_m - h)
+                ),
+            ));
+        }
+        if let Some((p, pn)) = prev
+            && node <= pn
+        {
+            return Err(err(
+                field,
+                format!(
+                    "{} m is not allowed: dropper positions must increase, each on its own node (previous {} m)",
+                    fmt_num(d),
+                    fmt_num(p)
+                ),
+            ));
+        }
+        prev = Some((d, node));
+    }
+    Ok(())
+}
+
+fn wire(name: &str, w: &Wire) -> Result<()> {
+    let f = |s: &str| format!("{name}.{s}");
+    range(
+        &f("linear_density_kg_per_m"),
+        w.linear_density_kg_per_m,
+        0.1,
+        5.0,
+        "kg/m",
+        "copper and bronze wires of 10–500 mm² weigh 0.1–4.5 kg/m",
+    )?;
+    positive(
+        &f("bending_stiffness_nm2"),
+        w.bending_stiffness_nm2,
+        5e3,
+        "N m²",
+        "real wires have 100–200 N m²; a solid copper rod of 500 mm² has about 2400 N m²",
+    )?;
+    range(
+        &f("tension_n"),
+        w.tension_n,
+        1e3,
+        1e5,
+        "N",
+        "overhead-line wires are tensioned to 7–40 kN",
+    )?;
+    range(
+        &f("cross_section_m2"),
+        w.cross_section_m2,
+        1e-5,
+        1e-3,
+        "m²",
+        "contact and messenger wires are 50–200 mm²; 10–1000 mm² are accepted",
+    )?;
+    let density = w.linear_density_kg_per_m / w.cross_section_m2;
+    if !(1e3..=2.5e4).contains(&density) {
+        return Err(err(
+            f("cross_section_m2"),
+            format!(
+                "{} m² is not allowed with {} kg/m: the wire's material would have a density of {} kg/m³, outside [1000, 25000] (metals are 2700 (aluminium) to 8900 (copper) kg/m³)",
+                fmt_num(w.cross_section_m2),
+                fmt_num(w.linear_density_kg_per_m),
+                fmt_num(density.round())
+            ),
+        ));
+    }
+    if let Some(d) = w.strand_diameter_m {
+        // √(4A/π): the diameter of a solid round wire of the same section
+        let d_eq = (4.0 * w.cross_section_m2 / std::f64::consts::PI).sqrt();
+        let d_max = d_eq / 7f64.sqrt();
+        if !(d.is_finite() && d >= 1e-4 && d <= d_max) {
+            return Err(err(
+                f("strand_diameter_m"),
+                format!(
+                    "{} m is not allowed: must be in [1e-4, {}] m (a stranded wire has at least 7 strands, so a strand is at most √(4A/π)/√7 of the equivalent diameter {} m; use no strand_diameter_m for a solid wire)",
+                    fmt_num(d),
+                    fmt_num(d_max),
+                    fmt_num(d_eq)
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+fn droppers(c: &Case) -> Result<()> {
+    let d = &c.droppers;
+    range(
+        "droppers.stiffness_n_per_m",
+        d.stiffness_n_per_m,
+        1e2,
+        1e8,
+        "N/m",
+        "a bronze dropper of 10–25 mm², 0.2–3 m long, has EA/L ≈ 1e5–1e7 N/m",
+    )?;
+    range(
+        "droppers.linear_density_kg_per_m",
+        d.linear_density_kg_per_m,
+        0.0,
+        1.0,
+        "kg/m",
+        "dropper wires weigh 0.05–0.2 kg/m",
+    )?;
+    for (f, v) in [
+        (
+            "droppers.messenger_clamp_mass_kg",
+            d.messenger_clamp_mass_kg,
+        ),
+        ("droppers.contact_clamp_mass_kg", d.contact_clamp_mass_kg),
+    ] {
+        range(f, v, 0.0, 5.0, "kg", "dropper clamps weigh 0.1–0.5 kg")?;
+    }
+    Ok(())
+}
+
+fn supports(c: &Case) -> Result<()> {
+    let s = &c.supports;
+    range(
+        "supports.messenger_stiffness_n_per_m",
+        s.messenger_stiffness_n_per_m,
+        1e2,
+        1e9,
+        "N/m",
+        "cantilevers hold the messenger with 1e4–1e7 N/m",
+    )?;
+    range(
+        "supports.messenger_mass_kg",
+        s.messenger_mass_kg,
+        0.0,
+        100.0,
+        "kg",
+        "the part of a cantilever moving with the messenger is 0–20 kg",
+    )?;
+    range(
+        "supports.steady_arm_stiffness_n_per_m",
+        s.steady_arm_stiffness_n_per_m,
+        1.0,
+        1e8,
+        "N/m",
+        "steady arms hold the contact wire with 1e2–1e5 N/m",
+    )?;
+    range(
+        "supports.steady_arm_mass_kg",
+        s.steady_arm_mass_kg,
+        0.0,
+        50.0,
+        "kg",
+        "steady arms weigh 0.5–5 kg at the wire",
+    )
+}
+
+fn damping(c: &Case) -> Result<()> {
+    const BETA_WHY: &str = "ζ = β·ω/2: above 0.01 s every mode above 32 Hz would be critically damped, next to the 20 Hz band of the statistics";
+    match c.damping {
+        Damping::Rayleigh {
+            alpha_per_s,
+            beta_s,
+        } => {
+            range(
+                "damping.alpha_per_s",
+                alpha_per_s,
+                0.0,
+                100.0,
+                "1/s",
+                "a mass-proportional damping above ~100/s would overdamp every mode of the line",
+            )?;
+            range("damping.beta_s", beta_s, 0.0, 0.01, "s", BETA_WHY)
+        }
+        Damping::Distributed {
+            coefficient_ns_per_m2,
+            beta_s,
+        } => {
+            range(
+                "damping.coefficient_ns_per_m2",
+                coefficient_ns_per_m2,
+                0.0,
+                100.0,
+                "N s/m²",
+                "c/ρ acts as a mass-proportional damping; above ~100 N s/m² it would overdamp every mode of the line",
+            )?;
+            range("damping.beta_s", beta_s, 0.0, 0.01, "s", BETA_WHY)
+        }
+    }
+}
+
+fn pantographs(c: &Case) -> Result<()> {
+    use crate::frames::{MAX_PANTOGRAPHS, MAX_STAGES};
+    if c.pantographs.is_empty() || c.pantographs.len() > MAX_PANTOGRAPHS {
+        return Err(err(
+            "pantograph",
+            format!(
+                "{} pantographs: must be 1..={MAX_PANTOGRAPHS}",
+                c.pantographs.len()
+            ),
+        ));
+    }
+    for (p, pan) in c.pantographs.iter().enumerate() {
+        let f = |s: &str| format!("pantograph[{p}].{s}");
+        range(
+            &f("offset_m"),
+            pan.offset_m,
+            0.0,
+            1000.0,
+            "m",
+            "the distance behind the leading pantograph; trains are at most about 400 m long",
+        )?;
+        positive(
+            &f("static_force_n"),
+            pan.static_force_n,
+            1e3,
+            "N",
+            "pantographs press with 50–150 N static",
+        )?;
+        if pan.stages.is_empty() || pan.stages.len() > MAX_STAGES {
+            return Err(err(
+                f("stages"),
+                format!("{} stages: must be 1..={MAX_STAGES}", pan.stages.len()),
+            ));
+        }
+        for (s, st) in pan.stages.iter().enumerate() {
+            let g = |k: &str| f(&format!("stages[{s}].{k}"));
+            positive(
+                &g("mass_kg"),
+                st.mass_kg,
+                200.0,
+                "kg",
+                "a pantograph head weighs 5–10 kg, a frame 5–30 kg",
+            )?;
+            const K_WHY: &str = "pantograph suspensions are 0.1–2e4 N/m";
+            if s + 1 < pan.stages.len() {
+                // the stages above the last are held only by their springs
+                positive(
+                    &g("stiffness_n_per_m"),
+                    st.stiffness_n_per_m,
+                    1e6,
+                    "N/m",
+                    K_WHY,
+                )?;
+            } else {
+                range(
+                    &g("stiffness_n_per_m"),
+                    st.stiffness_n_per_m,
+                    0.0,
+                    1e6,
+                    "N/m",
+                    K_WHY,
+                )?;
+            }
+            range(
+                &g("damping_ns_per_m"),
+                st.damping_ns_per_m,
+                0.0,
+                1e4,
+                "N s/m",
+                "pantograph dampers are 0–200 N s/m",
+            )?;
+        }
+        if let Some(a) = &pan.aerodynamic {
+            if a.stage < 1 || a.stage > pan.stages.len() {
+                return Err(err(
+                    f("aerodynamic.stage"),
+                    format!(
+                        "{} is not allowed: must be a stage number 1..={} (1 = head)",
+                        a.stage,
+                        pan.stages.len()
+                    ),
+                ));
+            }
+            for (k, v) in [("a", a.a), ("b", a.b), ("c", a.c)] {
+                if !v.is_finite() {
+                    return Err(err(
+                        f(&format!("aerodynamic.{k}")),
+                        format!("{} is not allowed: must be a finite number", fmt_num(v)),
+                    ));
+                }
+            }
+            let fa = c.aerodynamic_force_n(pan);
+            if !fa.is_finite() || fa.abs() > 1e6 {
+                return Err(err(
+                    f("aerodynamic"),
+                    format!(
+                        "the uplift a·v² + b·v + c is {} N at {} km/h: must be within ±1e6 N (real aerodynamic uplift is below 100 N; up to 1 MN is accepted for runaway studies)",
+                        fmt_num(fa),
+                        fmt_num(c.run.speed_kmh)
+                    ),
+                ));
+            }
+        }
+        let p0 = pan.static_force_n + c.aerodynamic_force_n(pan);
+        if p0 <= 0.0 {
+            return Err(err(
+                f("aerodynamic"),
+                format!(
+                    "static plus aerodynamic uplift is {p0:.1} N at {} km/h: must be > 0 (the pantograph would leave the wire at rest)",
+                    fmt_num(c.run.speed_kmh)
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+fn integration(c: &Case) -> Result<()> {
+    let it = &c.integration;
+    range(
+        "integration.dt_s",
+        it.dt_s,
+        1e-7,
+        1e-2,
+        "s",
+        "dynamic catenary studies use 0.1–2 ms",
+    )?;
+    match it.scheme {
+        Scheme::Newmark => {
+            range(
+                "integration.newmark_gamma",
+                it.newmark_gamma,
+                0.5,
+                1.0,
+                "",
+                "γ < 0.5 amplifies, γ > 1 is not a Newmark scheme",
+            )?;
+            let min_beta = 0.25 * (0.5 + it.newmark_gamma).powi(2);
+            if !(it.newmark_beta >= min_beta - 1e-12 && it.newmark_beta <= 0.5) {
+                return Err(err(
+                    "integration.newmark_beta",
+                    format!(
+                        "{} is not allowed: unconditional stability needs {min_beta:.4} ≤ β ≤ 0.5 for γ = {}",
+                        fmt_num(it.newmark_beta),
+                        fmt_num(it.newmark_gamma)
+                    ),
+                ));
+            }
+        }
+        Scheme::Hht => {
+            range(
+                "integration.hht_alpha",
+                it.hht_alpha,
+                -1.0 / 3.0,
+                0.0,
+                "",
+                "HHT-α is unconditionally stable and second-order for -1/3 ≤ α ≤ 0",
+            )?;
+        }
+    }
+    Ok(())
+}
+
+fn speed(c: &Case) -> Result<()> {
+    let v = c.run.speed_kmh;
+    let wave = c.wave_speed_mps() * 3.6;
+    if !(v.is_finite() && v >= 1.0) {
+        return Err(err(
+            "run.speed_kmh",
+            format!(
+                "{} km/h is not allowed: must be in [1, {wave:.1}) km/h (below 1 km/h a run would take longer than any study; the upper limit is the contact-wire wave speed √(T/ρ))",
+                fmt_num(v)
+            ),
+        ));
+    }
+    if v >= wave {
+        return Err(err(
+            "run.speed_kmh",
+            format!(
+                "{} km/h is not allowed: must be below the contact-wire wave speed √(T/ρ) = {wave:.1} km/h",
+                fmt_num(v)
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// The contact point must not skip elements, and the contact oscillator (head mass on the
+/// contact spring) needs at least 20 steps per period.
+fn time_step(c: &Case) -> Result<()> {
+    let dt = c.integration.dt_s;
+    let h = c.line.element_length_m;
+    let v = c.speed_mps();
+    let step_m = v * dt;
+    if step_m > h {
+        return Err(err(
+            "integration.dt_s",
+            format!(
+                "{} s is too coarse for the contact: the head moves {step_m:.3} m per step at {} km/h, more than one element (line.element_length_m = {} m); use dt ≤ {:.2e} s",
+                fmt_num(dt),
+                fmt_num(c.run.speed_kmh),
+                fmt_num(h),
+                h / v
+            ),
+        ));
+    }
+    let kc = c.contact.stiffness_n_per_m;
+    for (p, pan) in c.pantographs.iter().enumerate() {
+        let m1 = pan.stages[0].mass_kg;
+        let period = 2.0 * std::f64::consts::PI * (m1 / kc).sqrt();
+        if dt > period / 20.0 {
+            return Err(err(
+                "integration.dt_s",
+                format!(
+                    "{} s is too coarse for the contact: the head of pantograph[{p}] ({} kg) on the contact spring ({} N/m) oscillates with period {period:.4} s; use dt ≤ {:.2e} s (20 steps a period)",
+                    fmt_num(dt),
+                    fmt_num(m1),
+                    fmt_num(kc),
+                    period / 20.0
+                ),
+            ));
+        }
+    }
+    Ok(())
+}
+
+fn run_range(c: &Case) -> Result<()> {
+    let len = c.line_length_m();
+    let r = &c.run;
+    let [start, end] = c.run_range_m();
+    if !(start.is_finite() && start >= 0.0 && start < len) {
+        return Err(err(
+            "run.start_m",
+            format!(
+                "{} m is not allowed: must be in [0, {}) m (the line)",
+                fmt_num(start),
+                fmt_num(len)
+            ),
+        ));
+    }
+    let lead0 = start + c.max_offset_m();
+    if !(end.is_finite() && end > lead0 && end <= len) {
+        // blame what was given: the end, or else the spacing that pushed the start past it
+        let field = if r.end_m.is_some() || c.max_offset_m() == 0.0 {
+            "run.end_m".to_string()
+        } else {
+            format!("pantograph[{}].offset_m", trailing(c))
+        };
+        return Err(err(
+            field,
+            format!(
+                "the run ends at {} m: the end must be in ({}, {}] m, after the start ({} m) plus the pantograph spacing ({} m) and within the line",
+                fmt_num(end),
+                fmt_num(lead0),
+                fmt_num(len),
+                fmt_num(start),
+                fmt_num(c.max_offset_m())
+            ),
+        ));
+    }
+    if r.max_steps < 1 {
+        return Err(err("run.max_steps", "0 is not allowed: must be ≥ 1"));
+    }
+    Ok(())
+}
+
+/// Index of the pantograph farthest behind.
+fn trailing(c: &Case) -> usize {
+    let m = c.max_offset_m();
+    c.pantographs
+        .iter()
+        .position(|p| p.offset_m == m)
+        .unwrap_or(0)
+}
+
+/// The number of steps, counted as the run counts them, against `run.max_steps`.
+fn step_count(c: &Case) -> Result<()> {
+    let steps = c.steps();
+    let max = c.run.max_steps;
+    if steps <= max {
+        return Ok(());
+    }
+    let dt = c.integration.dt_s;
+    let [start, end] = c.run_range_m();
+    let pans = c.pantographs.len() as f64;
+    let bytes = steps as f64 * (40.0 * pans + 8.0);
+    // blame what makes the count large: a fine step, a slow train, or a low limit
+    let at_default_dt = Case {
+        integration: super::Integration {
+            dt_s: default_dt(),
+            ..c.integration.clone()
+        },
+        ..c.clone()
+    }
+    .steps();
+    let field = if dt < default_dt() && at_default_dt <= max {
+        "integration.dt_s"
+    } else if max < DEFAULT_MAX_STEPS {
+        "run.max_steps"
+    } else if c.run.speed_kmh < 50.0 {
+        "run.speed_kmh"
+    } else {
+        "run.max_steps"
+    };
+    let value = match field {
+        "integration.dt_s" => with_unit(dt, "s"),
+        "run.speed_kmh" => with_unit(c.run.speed_kmh, "km/h"),
+        _ => max.to_string(),
+    };
+    Err(err(
+        field,
+        format!(
+            "{value}: the run from {} m to {} m at {} km/h with integration.dt_s = {} s takes {steps} steps, more than run.max_steps = {max} (the history kept for the report is about 40 bytes per step and pantograph, {} GB here); use a larger integration.dt_s, a higher run.speed_kmh or a shorter run, or raise run.max_steps",
+            fmt_num(start + c.max_offset_m()),
+            fmt_num(end),
+            fmt_num(c.run.speed_kmh),
+            fmt_num(dt),
+            fmt_num((bytes / 1e9 * 10.0).ceil() / 10.0)
+        ),
+    ))
+}
+
+/// The statistics are taken, for each pantograph, over the samples of its own position
+/// history inside the window. Pantograph i runs from `start + max offset − offset_i` to
+/// `end − offset_i`, so the window must lie in `[start + max offset − min offset,
+/// end − max offset]` for every pantograph to cover it, and hold enough samples for the
+/// filter.
+fn window(c: &Case) -> Result<()> {
+    let [start, end] = c.run_range_m();
+    let max_off = c.max_offset_m();
+    let min_off = c
+        .pantographs
+        .iter()
+        .map(|p| p.offset_m)
+        .fold(f64::INFINITY, f64::min);
+    let lo = start + max_off - min_off;
+    let hi = end - max_off;
+    let [a, b] = c.analysis_window_m();
+    let given = c.run.analysis_window_m.is_some();
+    let tol = 1e-9 * c.line_length_m();
+    if given && !(a.is_finite() && b.is_finite() && a < b) {
+        return Err(err(
+            "run.analysis_window_m",
+            format!(
+                "[{}, {}] m is not allowed: must be [a, b] with a < b",
+                fmt_num(a),
+                fmt_num(b)
+            ),
+        ));
+    }
+    if a < lo - tol || b > hi + tol {
+        let where_ = format!(
+            "every pantograph runs over [{}, {}] m (from run.start_m plus the pantograph spacing to run.end_m minus it)",
+            fmt_num(lo),
+            fmt_num(hi)
+        );
+        if given {
+            return Err(err(
+                "run.analysis_window_m",
+                format!(
+                    "[{}, {}] m is not allowed: the statistics are taken where the pantographs run, so the window must lie inside it; {where_}",
+                    fmt_num(a),
+                    fmt_num(b)
+                ),
+            ));
+        }
+        let field = if b > hi + tol {
+            if c.run.end_m.is_some() || max_off == 0.0 {
+                "run.end_m".to_string()
+            } else {
+                format!("pantograph[{}].offset_m", trailing(c))
+            }
+        } else if c.run.start_m.is_some() {
+            "run.start_m".to_string()
+        } else {
+            format!("pantograph[{}].offset_m", trailing(c))
+        };
+        let value = match field.as_str() {
+            "run.end_m" => format!("{} m", fmt_num(end)),
+            "run.start_m" => format!("{} m", fmt_num(start)),
+            _ => format!("{} m", fmt_num(max_off)),
+        };
+        return Err(err(
+            field,
+            format!(
+                "{value} does not let the run cover the default analysis window [{}, {}] m (the central spans): {where_}; lengthen the run or set run.analysis_window_m",
+                fmt_num(a),
+                fmt_num(b)
+            ),
+        ));
+    }
+    let dx = c.speed_mps() * c.integration.dt_s;
+    let samples = ((b - a) / dx).floor() as usize + 1;
+    if samples < MIN_WINDOW_SAMPLES {
+        let field = if given {
+            "run.analysis_window_m"
+        } else {
+            "integration.dt_s"
+        };
+        return Err(err(
+            field,
+            format!(
+                "the analysis window [{}, {}] m holds only {samples} samples at {} m per step (run.speed_kmh × integration.dt_s): at least {MIN_WINDOW_SAMPLES} are needed for the zero-phase filter",
+                fmt_num(a),
+                fmt_num(b),
+                fmt_num(dx)
+            ),
+        ));
+    }
+    Ok(())
+}
+
+fn filter(c: &Case) -> Result<()> {
+    let f = c.run.filter_cutoff_hz;
+    let dt = c.integration.dt_s;
+    let hi = 0.25 / dt;
+    if !(f.is_finite() && f >= 1.0) {
+        return Err(err(
+            "run.filter_cutoff_hz",
+            format!(
+                "{} Hz is not allowed: must be in [1, {}) Hz (EN 50317 filters at 20 Hz; below 1 Hz the statistics would be averages over spans, not a contact force)",
+                fmt_num(f),
+                fmt_num(hi)
+            ),
+        ));
+    }
+    if f >= hi {
+        return Err(err(
+            "run.filter_cutoff_hz",
+            format!(
+                "{} Hz is not allowed: must be below half the Nyquist frequency of integration.dt_s = {} s ({} Hz)",
+                fmt_num(f),
+                fmt_num(dt),
+                fmt_num(hi)
+            ),
+        ));
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn numbers_switch_to_scientific_notation() {
+        assert_eq!(fmt_num(1e308), "1e308");
+        assert_eq!(fmt_num(1e-9), "1e-9");
+        assert_eq!(fmt_num(0.0005), "5e-4");
+        assert_eq!(fmt_num(0.0028), "0.0028");
+        assert_eq!(fmt_num(-1.0), "-1");
+        assert_eq!(fmt_num(0.0), "0");
+        assert_eq!(fmt_num(f64::NAN), "NaN");
+    }
+
+    #[test]
+    fn range_message_names_value_range_and_reason() {
+        let e = range("x.y_m", 1e308, 0.0, 100.0, "m", "why").unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "`x.y_m`: 1e308 is not allowed: must be in [0, 100] m (why)"
+        );
+        assert!(range("x", 100.0, 0.0, 100.0, "", "").is_ok());
+        assert!(positive("x", 0.0, 1.0, "", "").is_err());
+    }
+}
