@@ -79,15 +79,6 @@ impl Error {
     }
 }
 
-impl From<crate::case::CaseError> for Error {
-    fn from(e: crate::case::CaseError) -> Self {
-        Error::Input {
-            field: e.field,
-            message: e.message,
-        }
-    }
-}
-
 impl From<crate::linalg::NotPositiveDefinite> for Error {
     fn from(_: crate::linalg::NotPositiveDefinite) -> Self {
         Error::Run("the effective matrix is not positive definite".into())
