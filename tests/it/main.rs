@@ -5,6 +5,7 @@
 mod common;
 
 mod cli;
+mod cli_files;
 mod closed_form;
 mod dynamics;
 #[cfg(feature = "record")]

@@ -1,0 +1,149 @@
+//! The command-line arguments (clap derive). Shared groups: [`CaseArgs`] (which case, and
+//! `--set` overrides) and [`RecordArgs`] (where the Rerun recording goes).
+
+use clap::{Args, Parser, Subcommand};
+use std::path::PathBuf;
+
+#[derive(Parser)]
+#[command(
+    name = "pantocat",
+    version,
+    about = "Pantograph–catenary dynamic interaction: FE catenary, lumped-mass pantograph, penalty contact; EN 50318 statistics and Rerun replay",
+    after_help = OUTPUT_FILES_HELP
+)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// How output files are written (shown by `--help`).
+pub const OUTPUT_FILES_HELP: &str = "\
+Output files (--csv, --json, --save): every path is checked before the run starts (exit 2): \
+its directory must exist and be writable, it must not be a directory, device, fifo or socket, \
+not the input case file, and not the path of another output. A symbolic link is followed: \
+its target is replaced, the link is kept. Files are written to a temporary file in the same \
+directory and renamed, so a failed write (disk full) never leaves a partial file.
+
+Exit codes: 0 success, 1 a run or a write failed (or validation is outside the ranges), \
+2 bad input, 130 interrupted (Ctrl-C, SIGTERM, SIGHUP: what was computed is still written).";
+
+#[derive(Subcommand)]
+pub enum Command {
+    /// List the built-in cases.
+    Cases,
+    /// Print a case resolved, with units and provenance.
+    Show(CaseArgs),
+    /// Run a case: report table, optional CSV/JSON, and a Rerun recording (default
+    /// pantocat.rrd).
+    Run(RunArgs),
+    /// Run en50318 at 250 and 300 km/h and compare every statistic with EN 50318:2002.
+    Validate(ValidateArgs),
+    /// Run a case at several speeds, or for several values of one parameter (an influence
+    /// study), in parallel; one row per run.
+    Sweep(SweepArgs),
+}
+
+/// Which case, and the overrides applied to it.
+#[derive(Args)]
+pub struct CaseArgs {
+    /// Built-in case name or a TOML file.
+    #[arg(default_value = "en50318")]
+    pub case: String,
+    /// Override a value: --set integration.dt_s=0.00025 (repeatable).
+    #[arg(long = "set", value_name = "PATH=VALUE")]
+    pub set: Vec<String>,
+}
+
+/// Where the Rerun recording goes, and how it is drawn.
+#[derive(Args)]
+pub struct RecordArgs {
+    /// Write a Rerun recording here (default pantocat.rrd unless --no-save or another sink).
+    #[arg(long)]
+    pub save: Option<PathBuf>,
+    /// Do not write a recording.
+    #[arg(long, conflicts_with = "save")]
+    pub no_save: bool,
+    /// Open a Rerun viewer (the `rerun` binary on PATH) and stream to it.
+    #[arg(long)]
+    pub spawn: bool,
+    /// Stream to a running viewer, e.g. rerun+http://127.0.0.1:9876/proxy.
+    #[arg(long)]
+    pub connect: Option<String>,
+    /// Serve the web viewer on http://127.0.0.1:9090 (build with --features web).
+    #[arg(long)]
+    pub serve: bool,
+    /// Wire-geometry snapshots per simulated second.
+    #[arg(long, default_value_t = 50.0)]
+    pub wire_rate: f64,
+    /// Vertical scale of the displayed deformation.
+    #[arg(long, default_value_t = 20.0)]
+    pub exaggerate: f64,
+}
+
+impl RecordArgs {
+    /// The `.rrd` file this run writes, if any: `--save`, or pantocat.rrd when no other sink
+    /// (and no `--no-save`) is given.
+    pub fn save_path(&self) -> Option<PathBuf> {
+        if self.spawn || self.connect.is_some() || self.serve || self.no_save {
+            None
+        } else {
+            Some(
+                self.save
+                    .clone()
+                    .unwrap_or_else(|| PathBuf::from("pantocat.rrd")),
+            )
+        }
+    }
+}
+
+#[derive(Args)]
+pub struct RunArgs {
+    #[command(flatten)]
+    pub case: CaseArgs,
+    /// Train speed (km/h); default: the case's run.speed_kmh.
+    #[arg(long, allow_negative_numbers = true)]
+    pub speed: Option<f64>,
+    /// Write the per-step time series.
+    #[arg(long)]
+    pub csv: Option<PathBuf>,
+    /// Write the summary as JSON.
+    #[arg(long)]
+    pub json: Option<PathBuf>,
+    #[command(flatten)]
+    pub record: RecordArgs,
+    /// No progress bar.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+#[derive(Args)]
+pub struct ValidateArgs {
+    /// Write both summaries as JSON.
+    #[arg(long)]
+    pub json: Option<PathBuf>,
+}
+
+#[derive(Args)]
+pub struct SweepArgs {
+    #[command(flatten)]
+    pub case: CaseArgs,
+    /// Speeds in km/h: a list (200,250,300) or a range start:end:step [default: 200:320:20].
+    #[arg(long, conflicts_with = "param")]
+    pub speeds: Option<String>,
+    /// Vary this case value instead of the speed, e.g. pantograph[0].static_force_n.
+    #[arg(long, requires = "values")]
+    pub param: Option<String>,
+    /// Values of --param: a list or a range start:end:step.
+    #[arg(long, requires = "param")]
+    pub values: Option<String>,
+    /// Speed for a --param sweep (km/h); default: the case's.
+    #[arg(long, allow_negative_numbers = true, requires = "param")]
+    pub speed: Option<f64>,
+    /// Write the rows as CSV.
+    #[arg(long)]
+    pub csv: Option<PathBuf>,
+    /// Runs at the same time (worker threads, each with its own model); default: one per
+    /// core.
+    #[arg(long, short)]
+    pub jobs: Option<usize>,
+}

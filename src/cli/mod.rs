@@ -1,0 +1,54 @@
+//! The `pantocat` command line: a thin edge over the library (ripgrep's layout). `args` holds
+//! the clap structs, one file per subcommand does its work, and this file dispatches and maps
+//! every error to the process exit code in one place ([`pantocat::Error::exit_code`]):
+//! 0 success, 1 a run or a write failed, 2 bad input (clap's usage errors are 2 as well),
+//! 130 interrupted.
+
+mod args;
+mod case_args;
+mod output;
+mod progress;
+#[cfg(feature = "record")]
+mod recording;
+mod run;
+mod show;
+mod signals;
+mod sweep;
+mod validate;
+
+use clap::Parser;
+use pantocat::{Error, Result};
+use std::process::ExitCode;
+
+/// Parses the arguments, runs the subcommand, prints the error if any and returns its exit
+/// code. A panic anywhere below (a bug) is reported as an internal error with exit code 1,
+/// after the default hook has printed where it happened.
+pub fn main() -> ExitCode {
+    let cli = args::Cli::parse();
+    // before any work, so that Ctrl-C or SIGTERM is never left to the default action
+    signals::stop_flag();
+    let outcome = std::panic::catch_unwind(|| dispatch(cli)).unwrap_or_else(|p| {
+        Err(Error::Run(format!(
+            "internal error (a bug, please report it): {}",
+            progress::panic_message(p.as_ref())
+        )))
+    });
+    match outcome {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::from(e.exit_code())
+        }
+    }
+}
+
+fn dispatch(cli: args::Cli) -> Result<()> {
+    use args::Command;
+    match cli.command {
+        Command::Cases => show::cases(),
+        Command::Show(a) => show::show(a),
+        Command::Run(a) => run::run(a),
+        Command::Validate(a) => validate::validate(a),
+        Command::Sweep(a) => sweep::sweep(a),
+    }
+}

@@ -1,0 +1,246 @@
+//! Output files that are never clobbered and never broken.
+//!
+//! Every output path of a command (`--csv`, `--json`, the `.rrd` of `--save`) is resolved and
+//! checked by [`plan`] before any work starts, so a bad path costs nothing and leaves nothing
+//! (exit 2):
+//! - its directory must exist and be writable (probed with a temporary file, removed at once);
+//! - an existing target must be a regular, writable file: a directory, a device node
+//!   (`/dev/null`), a fifo or a socket is refused, never replaced;
+//! - a **symbolic link is followed**: the file it points to is replaced and the link is kept
+//!   (a dangling link is refused); the note on stderr says so;
+//! - no output may be an input (the case file; compared by canonical path and by device and
+//!   inode, so a hard link is caught too), and no two outputs may share a path (canonical paths;
+//!   a file not yet created is compared through its canonical directory).
+//!
+//! [`write`] then writes through a uniquely named temporary file in the target's directory
+//! (`tempfile::NamedTempFile`), synced, and renamed over the target: a failed write (disk full)
+//! is reported with the system's reason and leaves no partial file, and concurrent runs never
+//! share a temporary name.
+
+use pantocat::{Error, Result};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// An output path, resolved and checked.
+#[derive(Debug, Clone)]
+pub struct Target {
+    /// The flag that named it (`--csv`), for messages.
+    pub flag: String,
+    /// The path as given.
+    pub given: PathBuf,
+    /// The canonical path written: the target of a symbolic link, in a canonical directory.
+    pub path: PathBuf,
+    /// Permissions of the file being replaced, kept on the new one.
+    permissions: Option<std::fs::Permissions>,
+}
+
+/// Identity of an existing file: (device, inode).
+#[cfg(unix)]
+fn file_id(m: &std::fs::Metadata) -> Option<(u64, u64)> {
+    use std::os::unix::fs::MetadataExt;
+    Some((m.dev(), m.ino()))
+}
+
+#[cfg(not(unix))]
+fn file_id(_: &std::fs::Metadata) -> Option<(u64, u64)> {
+    None
+}
+
+fn refuse(flag: &str, path: &Path, message: impl Into<String>) -> Error {
+    Error::File {
+        path: path.to_path_buf(),
+        message: format!("{flag}: {}", message.into()),
+        input: true,
+    }
+}
+
+/// Resolves one output path and checks that it may be written (see the module docs).
+pub fn resolve(flag: &str, given: &Path) -> Result<Target> {
+    let no_name = || refuse(flag, given, "is not a file path (no file name)");
+    let path = match std::fs::symlink_metadata(given) {
+        Ok(_) => std::fs::canonicalize(given).map_err(|e| {
+            refuse(
+                flag,
+                given,
+                format!(
+                    "is a symbolic link that leads nowhere ({e}): pantocat writes through links to existing files only"
+                ),
+            )
+        })?,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            let name = given.file_name().ok_or_else(no_name)?;
+            let parent = match given.parent() {
+                Some(p) if !p.as_os_str().is_empty() => p,
+                _ => Path::new("."),
+            };
+            let dir = std::fs::canonicalize(parent).map_err(|e| {
+                refuse(
+                    flag,
+                    given,
+                    format!("directory {} does not exist ({e})", parent.display()),
+                )
+            })?;
+            if !dir.is_dir() {
+                return Err(refuse(
+                    flag,
+                    given,
+                    format!("{} is not a directory", parent.display()),
+                ));
+            }
+            dir.join(name)
+        }
+        Err(e) => return Err(refuse(flag, given, format!("cannot be examined: {e}"))),
+    };
+    let mut permissions = None;
+    match std::fs::metadata(&path) {
+        Ok(m) if m.is_dir() => return Err(refuse(flag, given, "is a directory")),
+        Ok(m) if !m.is_file() => {
+            return Err(refuse(
+                flag,
+                given,
+                "is not a regular file (a device, fifo or socket): refused, pantocat writes regular files only",
+            ));
+        }
+        Ok(m) if m.permissions().readonly() => {
+            return Err(refuse(flag, given, "is read-only"));
+        }
+        Ok(m) => permissions = Some(m.permissions()),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+        Err(e) => return Err(refuse(flag, given, format!("cannot be examined: {e}"))),
+    }
+    let dir = path.parent().ok_or_else(no_name)?;
+    tempfile::Builder::new()
+        .prefix(".pantocat-probe-")
+        .tempfile_in(dir)
+        .map_err(|e| {
+            refuse(
+                flag,
+                given,
+                format!("cannot write in directory {}: {e}", dir.display()),
+            )
+        })?;
+    Ok(Target {
+        flag: flag.to_string(),
+        given: given.to_path_buf(),
+        path,
+        permissions,
+    })
+}
+
+/// Resolves and checks every output of a command before it runs: each path on its own
+/// ([`resolve`]), none equal to an input, no two equal. `outputs` are (flag, path); `inputs`
+/// are files the command reads. `reserved` are extra paths an output may not take (the
+/// recorder's temporary file).
+pub fn plan(
+    inputs: &[PathBuf],
+    outputs: &[(&str, &Path)],
+    reserved: impl Fn(&Target) -> Vec<PathBuf>,
+) -> Result<Vec<Target>> {
+    let inputs: Vec<(PathBuf, Option<(u64, u64)>)> = inputs
+        .iter()
+        .filter_map(|p| {
+            let canon = std::fs::canonicalize(p).ok()?;
+            let id = std::fs::metadata(&canon).ok().and_then(|m| file_id(&m));
+            Some((canon, id))
+        })
+        .collect();
+    let mut targets: Vec<Target> = Vec::new();
+    for (flag, given) in outputs {
+        let t = resolve(flag, given)?;
+        let id = std::fs::metadata(&t.path).ok().and_then(|m| file_id(&m));
+        for (input, input_id) in &inputs {
+            if *input == t.path || (id.is_some() && id == *input_id) {
+                return Err(refuse(
+                    flag,
+                    given,
+                    format!(
+                        "is the input case file {}: refused, it would be overwritten",
+                        input.display()
+                    ),
+                ));
+            }
+        }
+        for other in &targets {
+            if other.path == t.path || reserved(other).contains(&t.path) {
+                return Err(refuse(
+                    flag,
+                    given,
+                    format!(
+                        "is also the path of {} ({}): give each output its own file",
+                        other.flag,
+                        other.given.display()
+                    ),
+                ));
+            }
+            if reserved(&t).contains(&other.path) {
+                return Err(refuse(
+                    flag,
+                    given,
+                    format!(
+                        "its temporary file would be {} ({}): give each output its own file",
+                        other.flag,
+                        other.given.display()
+                    ),
+                ));
+            }
+        }
+        if t.given != t.path && std::fs::symlink_metadata(given).is_ok_and(|m| m.is_symlink()) {
+            eprintln!(
+                "pantocat: {flag} {} is a symbolic link: writing its target {}",
+                given.display(),
+                t.path.display()
+            );
+        }
+        targets.push(t);
+    }
+    Ok(targets)
+}
+
+/// Writes `text` to the target atomically: a unique temporary file in the same directory,
+/// synced, then renamed over the target. On failure the temporary file is removed and the
+/// error carries the system's reason (exit 1: the path was checked, the system failed).
+pub fn write(target: &Target, text: &str) -> Result<()> {
+    let fail = |what: &str, e: &dyn std::fmt::Display| Error::File {
+        path: target.given.clone(),
+        message: format!("cannot write {}: {what}: {e}", target.flag),
+        input: false,
+    };
+    // the check made before the run, again: the path may have changed meanwhile
+    if let Ok(m) = std::fs::metadata(&target.path)
+        && !m.is_file()
+    {
+        return Err(fail(
+            "refused",
+            &"it is no longer a regular file",
+        ));
+    }
+    let dir = target
+        .path
+        .parent()
+        .ok_or_else(|| fail("refused", &"no directory"))?;
+    let name = target
+        .path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let prefix = format!(".{name}.");
+    let mut builder = tempfile::Builder::new();
+    builder.prefix(&prefix).suffix(".tmp");
+    #[cfg(unix)]
+    let default_mode = {
+        use std::os::unix::fs::PermissionsExt;
+        // as `File::create`: 0o666 less the umask (applied by open(2))
+        std::fs::Permissions::from_mode(0o666)
+    };
+    #[cfg(unix)]
+    builder.permissions(target.permissions.clone().unwrap_or(default_mode));
+    let mut tmp = builder
+        .tempfile_in(dir)
+        .map_err(|e| fail("cannot create a temporary file", &e))?;
+    tmp.write_all(text.as_bytes())
+        .and_then(|_| tmp.as_file().sync_all())
+        .map_err(|e| fail("write failed", &e))?;
+    tmp.persist(&target.path)
+        .map_err(|e| fail("cannot rename the temporary file", &e.error))?;
+    Ok(())
+}

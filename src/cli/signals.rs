@@ -1,0 +1,50 @@
+//! Ctrl-C, SIGTERM and SIGHUP (the `ctrlc` crate with its "termination" feature): the first
+//! signal asks the work in progress to stop at the next step, so that the report of what was
+//! computed is printed, the outputs and the recording are written, and the process exits with
+//! 130. A second signal exits at once (130), for a user who does not want to wait for the
+//! files.
+
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, AtomicU32, Ordering};
+
+/// The process-wide stop flag. The first call installs the handler; [`super::main`] calls it
+/// before any work, so a signal is never lost to the default action (which would leave an
+/// unfinished recording).
+pub fn stop_flag() -> Arc<AtomicBool> {
+    static FLAG: std::sync::OnceLock<Arc<AtomicBool>> = std::sync::OnceLock::new();
+    FLAG.get_or_init(|| {
+        let f = Arc::new(AtomicBool::new(false));
+        let g = f.clone();
+        let count = AtomicU32::new(0);
+        let installed = ctrlc::set_handler(move || {
+            g.store(true, Ordering::Relaxed);
+            if count.fetch_add(1, Ordering::Relaxed) == 0 {
+                eprintln!(
+                    "pantocat: stopping at the next step; the results so far are being written (signal again to quit at once)"
+                );
+            } else {
+                std::process::exit(130);
+            }
+        });
+        if let Err(e) = installed {
+            eprintln!("pantocat: warning: cannot handle Ctrl-C / SIGTERM: {e}");
+        }
+        f
+    })
+    .clone()
+}
+
+/// Whether a stop was asked for.
+pub fn stopped() -> bool {
+    stop_flag().load(Ordering::Relaxed)
+}
+
+/// `Err(Interrupted)` if a stop was asked for: call between stages (after loading, after the
+/// model build) so that a signal during a long build does not wait for the run.
+pub fn check(what: &str) -> pantocat::Result<()> {
+    if stopped() {
+        Err(pantocat::Error::Interrupted(format!("before {what}")))
+    } else {
+        Ok(())
+    }
+}

@@ -1,0 +1,319 @@
+//! `pantocat sweep`: one case run for several speeds, or for several values of one case
+//! field (an influence study), in parallel; one table row per run.
+//!
+//! The list is bounded ([`MAX_VALUES`]) and checked before anything runs (every value is loaded
+//! and validated as a case); each model is built by the worker that runs it, so memory holds
+//! at most one model per worker, not one per value.
+
+use super::args::SweepArgs;
+use super::case_args::{input_file, load};
+use super::output;
+use super::progress::{Forward, panic_message};
+use super::signals;
+use pantocat::case::{self, Case};
+use pantocat::report::{self, Summary};
+use pantocat::simulation::{self, Model};
+use pantocat::{Error, Result};
+
+
+/// Most runs in one sweep: each value is a model build and a full run.
+pub const MAX_VALUES: usize = 1000;
+/// Most worker threads (`--jobs`).
+const MAX_JOBS: usize = 256;
+
+/// What a sweep varies: a case field (dotted path; `run.speed_kmh` for a speed sweep).
+struct Axis {
+    /// The case path, also the CSV column name (`speed_kmh` for a speed sweep).
+    key: String,
+    /// The table's column header: the path and its unit.
+    label: String,
+    unit: &'static str,
+}
+
+/// Parses a list (200,250,300) or a range (start:end:step, both ends included) of at most
+/// [`MAX_VALUES`] finite values.
+pub fn parse_list(s: &str, flag: &str) -> Result<Vec<f64>> {
+    let bad = |why: String| {
+        Error::input(
+            flag,
+            format!("`{s}`: {why}; expected a list like 200,250,300 or a range start:end:step"),
+        )
+    };
+    let number = |x: &str| -> Result<f64> {
+        let v = x
+            .trim()
+            .parse::<f64>()
+            .map_err(|_| bad(format!("`{}` is not a number", x.trim())))?;
+        if v.is_finite() {
+            Ok(v)
+        } else {
+            Err(bad(format!("{v} is not a finite number")))
+        }
+    };
+    let values: Vec<f64> = if s.contains(':') {
+        let p: Vec<f64> = s.split(':').map(number).collect::<Result<_>>()?;
+        let [start, end, step] = p[..] else {
+            return Err(bad(format!("a range has 3 parts, not {}", p.len())));
+        };
+        if step <= 0.0 {
+            return Err(bad(format!("the step {step} must be > 0")));
+        }
+        if end < start {
+            return Err(bad(format!("the end {end} is below the start {start}")));
+        }
+        // counted in floating point before anything is allocated
+        let count = ((end - start) / step + 1e-9).floor() + 1.0;
+        if !(count <= MAX_VALUES as f64) {
+            return Err(bad(format!(
+                "the range gives {count:.0} values; at most {MAX_VALUES} are allowed (each is a model build and a run): use a coarser step"
+            )));
+        }
+        (0..count as usize)
+            .map(|i| start + i as f64 * step)
+            .collect()
+    } else {
+        let n = s.split(',').count();
+        if n > MAX_VALUES {
+            return Err(bad(format!(
+                "{n} values; at most {MAX_VALUES} are allowed (each is a model build and a run)"
+            )));
+        }
+        s.split(',').map(number).collect::<Result<_>>()?
+    };
+    Ok(values)
+}
+
+/// The arguments of a sweep, refused where they would be ignored or contradict each other.
+fn axis_and_values(args: &SweepArgs) -> Result<(Axis, Vec<f64>)> {
+    let (key, path, values) = match (&args.param, &args.values) {
+        (Some(p), Some(v)) => {
+            let p = p.trim().to_string();
+            if args.speed.is_some() && p == "run.speed_kmh" {
+                return Err(Error::input(
+                    "--speed",
+                    "cannot be combined with `--param run.speed_kmh`: each value of --values is the speed of its run (or use --speeds)",
+                ));
+            }
+            (p.clone(), p, parse_list(v, "--values")?)
+        }
+        (None, None) => {
+            let speeds = args.speeds.as_deref().unwrap_or("200:320:20");
+            let values = parse_list(speeds, "--speeds")?;
+            ("speed_kmh".to_string(), "run.speed_kmh".to_string(), values)
+        }
+        // clap makes --param and --values require each other; kept total for safety
+        _ => {
+            return Err(Error::input(
+                "--param/--values",
+                "give both --param and --values, or neither (a speed sweep)",
+            ));
+        }
+    };
+    for s in &args.case.set {
+        let set_path = s.split_once('=').map(|(p, _)| p.trim()).unwrap_or("");
+        if set_path == path {
+            return Err(Error::input(
+                "--set",
+                format!(
+                    "`--set {s}` would be replaced by each value of the sweep over `{path}`: drop it"
+                ),
+            ));
+        }
+    }
+    let field = path.rsplit('.').next().unwrap_or(&path);
+    let unit = case::unit_of(field);
+    let label = if args.param.is_none() {
+        "km/h".to_string()
+    } else if unit.is_empty() {
+        path.clone()
+    } else {
+        format!("{path} ({unit})")
+    };
+    Ok((Axis { key, label, unit }, values))
+}
+
+/// One sweep run: builds the model in the worker, runs it until the end or a stop.
+fn run_one(case: &Case) -> Result<Summary> {
+    if signals::stopped() {
+        return Err(Error::Interrupted("not started".into()));
+    }
+    let model = Model::build(case)?;
+    let result = simulation::run(&model, &mut Forward::stop_only());
+    if result.stopped_early.is_some() && !result.diverged {
+        return Err(Error::Interrupted(
+            result.stopped_early.unwrap_or_default(),
+        ));
+    }
+    Ok(report::analyse(&model, &result).summary)
+}
+
+pub fn sweep(args: SweepArgs) -> Result<()> {
+    let (axis, values) = axis_and_values(&args)?;
+    let jobs = match args.jobs {
+        Some(0) | None => rayon::current_num_threads(),
+        Some(n) if n <= MAX_JOBS => n,
+        Some(n) => {
+            return Err(Error::input(
+                "--jobs",
+                format!("{n} is not allowed: at most {MAX_JOBS} worker threads"),
+            ));
+        }
+    };
+    // every value loaded and validated before anything runs (cheap: no model is built)
+    let cases: Vec<(f64, Case)> = values
+        .iter()
+        .map(|&v| {
+            let (c, _) = if args.param.is_none() {
+                load(&args.case.case, Some(v), &args.case.set)?
+            } else {
+                let mut set = args.case.set.clone();
+                set.push(format!("{}={v}", axis.key));
+                load(&args.case.case, args.speed, &set)?
+            };
+            Ok((v, c))
+        })
+        .collect::<Result<_>>()?;
+    let csv = match &args.csv {
+        Some(p) => {
+            let inputs: Vec<_> = input_file(&args.case.case).into_iter().collect();
+            output::plan(&inputs, &[("--csv", p.as_path())], |_| Vec::new())?.pop()
+        }
+        None => None,
+    };
+    signals::check("the runs")?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(jobs)
+        .thread_name(|i| format!("sweep-{i}"))
+        .build()
+        .map_err(|e| Error::Run(format!("cannot start the worker threads: {e}")))?;
+    eprintln!(
+        "running {} values of {} on {jobs} threads",
+        cases.len(),
+        axis.key
+    );
+    let rows: Vec<(f64, Result<Summary>)> = pool.install(|| {
+        use rayon::prelude::*;
+        cases
+            .par_iter()
+            .map(|(v, c)| {
+                let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| run_one(c)))
+                    .unwrap_or_else(|p| {
+                        Err(Error::Run(format!(
+                            "internal error (a bug, please report it): {}",
+                            panic_message(p.as_ref())
+                        )))
+                    });
+                (*v, r)
+            })
+            .collect()
+    });
+    print_and_write(&axis, &rows, csv.as_ref())
+}
+
+/// Prints the table of the rows done, writes them as CSV, and returns the sweep's outcome:
+/// interrupted (130) if any run was stopped, else the first failure, else Ok.
+fn print_and_write(
+    axis: &Axis,
+    rows: &[(f64, Result<Summary>)],
+    csv: Option<&output::Target>,
+) -> Result<()> {
+    let width = axis.label.chars().count().max(8);
+    println!(
+        "{:>width$} {:>8} {:>8} {:>9} {:>9} {:>8} {:>8} {:>7} {:>9} {:>7}",
+        axis.label,
+        "Fm N",
+        "σ N",
+        "Fm+3σ N",
+        "Fm−3σ N",
+        "max N",
+        "min N",
+        "loss %",
+        "uplift mm",
+        "events"
+    );
+    let mut out = format!(
+        "{},mean_n,std_n,stat_max_n,stat_min_n,max_n,min_n,loss_percent,uplift_max_mm,loss_events\n",
+        axis.key
+    );
+    let unit = if axis.unit.is_empty() {
+        String::new()
+    } else {
+        format!(" {}", axis.unit)
+    };
+    let mut interrupted = 0;
+    let mut diverged = 0;
+    let mut failure: Option<&Error> = None;
+    for (v, row) in rows {
+        let s = match row {
+            Ok(s) => s,
+            Err(Error::Interrupted(_)) => {
+                interrupted += 1;
+                continue;
+            }
+            Err(e) => {
+                eprintln!("  {}{unit}: {e}", axis.fmt(*v));
+                failure = failure.or(Some(e));
+                continue;
+            }
+        };
+        let p = &s.pantographs[0];
+        let f = &p.contact_force;
+        let ev = p.contact_loss_events.iter().filter(|e| e.in_window).count();
+        let row = [
+            f.mean_n,
+            f.std_n,
+            f.stat_max_n,
+            f.stat_min_n,
+            f.max_n,
+            f.min_n,
+            f.loss_percent,
+            p.uplift_max_mm,
+        ];
+        let [m, sd, smax, smin, max, min, loss, up] = row;
+        println!(
+            "{:>width$} {m:>8.2} {sd:>8.2} {smax:>9.2} {smin:>9.2} {max:>8.2} {min:>8.2} {loss:>7.3} {up:>9.2} {ev:>7}",
+            axis.fmt(*v)
+        );
+        out.push_str(&format!("{v}"));
+        for x in row {
+            out.push_str(&format!(",{x}"));
+        }
+        out.push_str(&format!(",{ev}\n"));
+        if let Some(r) = &s.stopped_early {
+            diverged += 1;
+            eprintln!("  {}{unit}: {r}", axis.fmt(*v));
+        }
+    }
+    if let Some(t) = csv {
+        output::write(t, &out)?;
+    }
+    let done = rows.len() - interrupted;
+    if interrupted > 0 {
+        return Err(Error::Interrupted(format!(
+            "{done} of {} runs done; the rows above are those",
+            rows.len()
+        )));
+    }
+    if let Some(e) = failure {
+        return Err(e.clone());
+    }
+    if diverged > 0 {
+        return Err(Error::Run(format!(
+            "{diverged} of {} runs diverged (their rows cover what was computed)",
+            rows.len()
+        )));
+    }
+    Ok(())
+}
+
+impl Axis {
+    /// A value for the table: speeds with one decimal, other values as given.
+    fn fmt(&self, v: f64) -> String {
+        if self.key == "speed_kmh" {
+            format!("{v:.1}")
+        } else {
+            format!("{v}")
+        }
+    }
+}
+
