@@ -93,4 +93,3 @@ fn set_path(root: &mut toml::Value, path: &str, v: toml::Value) -> Result<(), St
     }
     Ok(())
 }
-

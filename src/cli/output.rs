@@ -209,10 +209,7 @@ pub fn write(target: &Target, text: &str) -> Result<()> {
     if let Ok(m) = std::fs::metadata(&target.path)
         && !m.is_file()
     {
-        return Err(fail(
-            "refused",
-            &"it is no longer a regular file",
-        ));
+        return Err(fail("refused", &"it is no longer a regular file"));
     }
     let dir = target
         .path

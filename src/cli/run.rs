@@ -35,7 +35,7 @@ fn check_record_flags(args: &RunArgs) -> Result<()> {
             "--exaggerate",
             format!(
                 "{} is not allowed: must be > 0 and at most {MAX_EXAGGERATE:e} (the vertical scale of the drawn deformation)",
-                r.exaggerate
+                super::num(r.exaggerate)
             ),
         ));
     }
@@ -57,7 +57,10 @@ fn snapshot_every(wire_rate: f64, dt_s: f64) -> Result<u64> {
         return Err(Error::input(
             "--wire-rate",
             format!(
-                "{wire_rate} is not allowed: must be > 0 and at most {max} (snapshots per simulated second: one per step of integration.dt_s = {dt_s} s)"
+                "{} is not allowed: must be > 0 and at most {} (snapshots per simulated second: one per step of integration.dt_s = {} s)",
+                super::num(wire_rate),
+                super::num(max),
+                super::num(dt_s)
             ),
         ));
     }

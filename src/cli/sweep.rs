@@ -15,7 +15,6 @@ use pantocat::report::{self, Summary};
 use pantocat::simulation::{self, Model};
 use pantocat::{Error, Result};
 
-
 /// Most runs in one sweep: each value is a model build and a full run.
 pub const MAX_VALUES: usize = 1000;
 /// Most worker threads (`--jobs`).
@@ -36,14 +35,17 @@ pub fn parse_list(s: &str, flag: &str) -> Result<Vec<f64>> {
     let bad = |why: String| {
         Error::input(
             flag,
-            format!("`{s}`: {why}; expected a list like 200,250,300 or a range start:end:step"),
+            format!(
+                "`{}`: {why}; expected a list like 200,250,300 or a range start:end:step",
+                super::echo(s)
+            ),
         )
     };
     let number = |x: &str| -> Result<f64> {
         let v = x
             .trim()
             .parse::<f64>()
-            .map_err(|_| bad(format!("`{}` is not a number", x.trim())))?;
+            .map_err(|_| bad(format!("`{}` is not a number", super::echo(x.trim()))))?;
         if v.is_finite() {
             Ok(v)
         } else {
@@ -56,16 +58,21 @@ pub fn parse_list(s: &str, flag: &str) -> Result<Vec<f64>> {
             return Err(bad(format!("a range has 3 parts, not {}", p.len())));
         };
         if step <= 0.0 {
-            return Err(bad(format!("the step {step} must be > 0")));
+            return Err(bad(format!("the step {} must be > 0", super::num(step))));
         }
         if end < start {
-            return Err(bad(format!("the end {end} is below the start {start}")));
+            return Err(bad(format!(
+                "the end {} is below the start {}",
+                super::num(end),
+                super::num(start)
+            )));
         }
         // counted in floating point before anything is allocated
         let count = ((end - start) / step + 1e-9).floor() + 1.0;
         if !(count <= MAX_VALUES as f64) {
             return Err(bad(format!(
-                "the range gives {count:.0} values; at most {MAX_VALUES} are allowed (each is a model build and a run): use a coarser step"
+                "the range gives {} values; at most {MAX_VALUES} are allowed (each is a model build and a run): use a coarser step",
+                super::num(count)
             )));
         }
         (0..count as usize)
@@ -140,9 +147,7 @@ fn run_one(case: &Case) -> Result<Summary> {
     let model = Model::build(case)?;
     let result = simulation::run(&model, &mut Forward::stop_only());
     if result.stopped_early.is_some() && !result.diverged {
-        return Err(Error::Interrupted(
-            result.stopped_early.unwrap_or_default(),
-        ));
+        return Err(Error::Interrupted(result.stopped_early.unwrap_or_default()));
     }
     Ok(report::analyse(&model, &result).summary)
 }
@@ -316,4 +321,3 @@ impl Axis {
         }
     }
 }
-

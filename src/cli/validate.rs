@@ -39,7 +39,10 @@ pub fn validate(args: ValidateArgs) -> Result<()> {
             .map(|(v, m)| {
                 let m = m.clone();
                 let label = format!("en50318 at {v} km/h");
-                (label.clone(), s.spawn(move || simulate(m, None, None, false, &label)))
+                (
+                    label.clone(),
+                    s.spawn(move || simulate(m, None, None, false, &label)),
+                )
             })
             .collect();
         hs.into_iter()

@@ -95,7 +95,12 @@ fn a_directory_or_a_fifo_is_refused() {
         let out = short_run(&dir, &["--no-save", "--json", "pipe"]);
         refused("fifo", &out, &["--json", "pipe", "not a regular file"]);
         use std::os::unix::fs::FileTypeExt;
-        assert!(std::fs::symlink_metadata(&fifo).unwrap().file_type().is_fifo());
+        assert!(
+            std::fs::symlink_metadata(&fifo)
+                .unwrap()
+                .file_type()
+                .is_fifo()
+        );
     } else {
         println!("mkfifo not available: fifo case not run");
     }
@@ -124,7 +129,14 @@ fn a_missing_directory_is_refused_before_the_run() {
     assert_eq!(listing(&dir), ["file"]);
     // sweep and validate check their outputs before running too
     let out = Command::new(env!("CARGO_BIN_EXE_pantocat"))
-        .args(["sweep", "en50318", "--speeds", "200,250", "--csv", "nope/x.csv"])
+        .args([
+            "sweep",
+            "en50318",
+            "--speeds",
+            "200,250",
+            "--csv",
+            "nope/x.csv",
+        ])
         .current_dir(&dir)
         .output()
         .unwrap();
@@ -177,7 +189,14 @@ fn an_output_equal_to_the_input_case_is_refused() {
         }
     }
     let out = Command::new(env!("CARGO_BIN_EXE_pantocat"))
-        .args(["sweep", "case.toml", "--speeds", "250", "--csv", "case.toml"])
+        .args([
+            "sweep",
+            "case.toml",
+            "--speeds",
+            "250",
+            "--csv",
+            "case.toml",
+        ])
         .current_dir(&dir)
         .output()
         .unwrap();
@@ -224,7 +243,11 @@ fn a_symbolic_link_is_written_through() {
     let link = std::fs::symlink_metadata(dir.join("out.csv")).unwrap();
     assert!(link.file_type().is_symlink(), "the link was replaced");
     let csv = std::fs::read_to_string(dir.join("real/out.csv")).unwrap();
-    assert!(csv.starts_with("step,time_s,x_m,"), "{}", &csv[..40.min(csv.len())]);
+    assert!(
+        csv.starts_with("step,time_s,x_m,"),
+        "{}",
+        &csv[..40.min(csv.len())]
+    );
     // no temporary file left anywhere
     assert_eq!(listing(&dir), ["out.csv", "real"]);
     assert_eq!(listing(&dir.join("real")), ["out.csv"]);
@@ -258,7 +281,10 @@ fn written_files_are_complete_and_keep_their_mode() {
     let old = dir.join("old.json");
     std::fs::write(&old, "{}").unwrap();
     std::fs::set_permissions(&old, std::fs::Permissions::from_mode(0o640)).unwrap();
-    let out = short_run(&dir, &["--no-save", "--json", "old.json", "--csv", "new.csv"]);
+    let out = short_run(
+        &dir,
+        &["--no-save", "--json", "old.json", "--csv", "new.csv"],
+    );
     assert_eq!(
         out.status.code(),
         Some(0),
@@ -267,7 +293,11 @@ fn written_files_are_complete_and_keep_their_mode() {
     );
     let mode = |p: &Path| std::fs::metadata(p).unwrap().permissions().mode() & 0o777;
     assert_eq!(mode(&old), 0o640);
-    assert_ne!(mode(&dir.join("new.csv")) & 0o044, 0, "group/other can read");
+    assert_ne!(
+        mode(&dir.join("new.csv")) & 0o044,
+        0,
+        "group/other can read"
+    );
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&old).unwrap()).expect("complete JSON");
     assert_eq!(json["case"], "en50318");
@@ -295,7 +325,11 @@ fn a_full_disk_is_reported_and_leaves_nothing() {
     let left = listing(&mnt);
     let _ = Command::new("umount").arg(&mnt).status();
     let err = String::from_utf8_lossy(&out.stderr);
-    println!("disk full: exit {:?}: {}", out.status.code(), err.trim_end());
+    println!(
+        "disk full: exit {:?}: {}",
+        out.status.code(),
+        err.trim_end()
+    );
     assert_eq!(out.status.code(), Some(1), "{err}");
     assert!(err.contains("No space left on device"), "{err}");
     assert!(!out.stdout.is_empty(), "the report is still printed");
@@ -356,7 +390,12 @@ fn sigterm_stops_a_run_and_keeps_its_outputs() {
     for line in csv.lines().skip(1) {
         assert_eq!(line.split(',').count(), 7, "{line}");
     }
-    println!("interrupted after {} CSV rows ({steps_done} steps planned)", rows - 2);
+    assert_eq!(
+        rows,
+        steps_done + 2,
+        "the CSV and the JSON cover the same steps"
+    );
+    println!("interrupted after {steps_done} steps");
     #[cfg(feature = "record")]
     {
         let rrd = std::fs::read(dir.join("out.rrd")).expect("the recording, under its name");
@@ -379,7 +418,14 @@ fn sigterm_stops_validate_and_sweep_with_130() {
 
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_pantocat"));
     cmd.current_dir(&dir).args([
-        "sweep", "en50318", "--speeds", "200,220,240,260", "--jobs", "1", "--csv", "s.csv",
+        "sweep",
+        "en50318",
+        "--speeds",
+        "200,220,240,260",
+        "--jobs",
+        "1",
+        "--csv",
+        "s.csv",
     ]);
     let out = terminate_after(cmd, std::time::Duration::from_millis(1500));
     let err = String::from_utf8_lossy(&out.stderr);
@@ -407,6 +453,7 @@ fn sweep_lists_are_bounded_and_checked() {
         ("0:1e18:1", "at most 1000"),
         ("100:400:1e-9", "at most 1000"),
         ("100:400:0.01", "30001 values"),
+        ("0:1e300:1", "1e300 values"),
         ("100:400:0", "step"),
         ("400:100:10", "below the start"),
         ("100:400", "3 parts"),
@@ -417,8 +464,17 @@ fn sweep_lists_are_bounded_and_checked() {
         refused(list, &out, &["--speeds", says]);
     }
     let many = vec!["250"; 1001].join(",");
-    refused("1001 values", &sweep(&["--speeds", &many]), &["at most 1000"]);
-    let out = sweep(&["--param", "pantograph[0].static_force_n", "--values", "1:1e300:1"]);
+    refused(
+        "1001 values",
+        &sweep(&["--speeds", &many]),
+        &["at most 1000"],
+    );
+    let out = sweep(&[
+        "--param",
+        "pantograph[0].static_force_n",
+        "--values",
+        "1:1e300:1",
+    ]);
     refused("--values range", &out, &["--values", "at most 1000"]);
 }
 
@@ -428,12 +484,28 @@ fn sweep_refuses_arguments_it_would_ignore() {
     let out = sweep(&["--values", "1,2"]);
     refused("--values alone", &out, &["--param"]);
     // --speed with --param run.speed_kmh: each value is already the speed
-    let out = sweep(&["--param", "run.speed_kmh", "--values", "200,300", "--speed", "250"]);
-    refused("--speed with the speed as parameter", &out, &["--speed", "run.speed_kmh"]);
+    let out = sweep(&[
+        "--param",
+        "run.speed_kmh",
+        "--values",
+        "200,300",
+        "--speed",
+        "250",
+    ]);
+    refused(
+        "--speed with the speed as parameter",
+        &out,
+        &["--speed", "run.speed_kmh"],
+    );
     // --speed without --param, --speeds with --param
     refused("--speed alone", &sweep(&["--speed", "250"]), &["--param"]);
     let out = sweep(&[
-        "--param", "pantograph[0].static_force_n", "--values", "100", "--speeds", "200",
+        "--param",
+        "pantograph[0].static_force_n",
+        "--values",
+        "100",
+        "--speeds",
+        "200",
     ]);
     refused("--speeds with --param", &out, &["--speeds"]);
     // --set of the swept field
@@ -441,7 +513,11 @@ fn sweep_refuses_arguments_it_would_ignore() {
     refused("--set of the speed", &out, &["--set", "run.speed_kmh"]);
     // a bad value is refused before any run, naming the field
     let out = sweep(&["--speeds", "250,1000"]);
-    refused("a speed above the wave speed", &out, &["run.speed_kmh", "1000"]);
+    refused(
+        "a speed above the wave speed",
+        &out,
+        &["run.speed_kmh", "1000"],
+    );
     let out = sweep(&["--jobs", "100000", "--speeds", "250"]);
     refused("--jobs", &out, &["--jobs"]);
 }
@@ -450,7 +526,12 @@ fn sweep_refuses_arguments_it_would_ignore() {
 /// not copies of one), and the table header is the parameter path with its unit.
 #[test]
 fn sweep_over_the_speed_as_a_parameter_runs_each_speed() {
-    let short = ["--set", "run.end_m=120", "--set", "run.analysis_window_m=[60.0,120.0]"];
+    let short = [
+        "--set",
+        "run.end_m=120",
+        "--set",
+        "run.analysis_window_m=[60.0,120.0]",
+    ];
     let rows = |out: &Output| -> Vec<String> {
         let err = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(0), "{err}");
@@ -468,7 +549,10 @@ fn sweep_over_the_speed_as_a_parameter_runs_each_speed() {
         .next()
         .unwrap_or("")
         .to_string();
-    assert!(header.trim_start().starts_with("run.speed_kmh (km/h)"), "{header}");
+    assert!(
+        header.trim_start().starts_with("run.speed_kmh (km/h)"),
+        "{header}"
+    );
     let mut b = vec!["--speeds", "200,280"];
     b.extend_from_slice(&short);
     let by_speed = sweep(&b);
@@ -487,7 +571,10 @@ fn sweep_over_the_speed_as_a_parameter_runs_each_speed() {
         .next()
         .unwrap_or("")
         .to_string();
-    assert!(header.contains("pantograph[0].static_force_n (N)"), "{header}");
+    assert!(
+        header.contains("pantograph[0].static_force_n (N)"),
+        "{header}"
+    );
     assert!(!header.contains("km/h"), "{header}");
 }
 
@@ -504,7 +591,8 @@ fn recording_flags_have_upper_bounds() {
     ] {
         let arg = format!("{flag}={v}");
         let out = short_run(&dir, &["--no-save", &arg]);
-        refused(&format!("{flag} {v}"), &out, &[flag, "at most"]);
+        let err = refused(&format!("{flag} {v}"), &out, &[flag, "at most"]);
+        assert!(err.len() < 400, "a short message: {err}");
     }
     assert!(listing(&dir).is_empty());
 }
