@@ -6,6 +6,7 @@ mod common;
 
 mod case_input;
 mod cli;
+mod cli_files;
 mod closed_form;
 mod dynamics;
 #[cfg(feature = "record")]
