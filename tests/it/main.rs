@@ -6,8 +6,10 @@ mod common;
 
 mod cli;
 mod closed_form;
+mod corpus;
 mod dynamics;
 #[cfg(feature = "record")]
 mod e2e_rerun;
+mod never_panics;
 mod statics;
 mod validation;
