@@ -8,9 +8,11 @@ mod case_input;
 mod cli;
 mod cli_files;
 mod closed_form;
+mod corpus;
 mod dynamics;
 #[cfg(feature = "record")]
 mod e2e_rerun;
+mod never_panics;
 mod shape_finding;
 mod statics;
 mod validation;
