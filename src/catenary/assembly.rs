@@ -222,8 +222,8 @@ pub(super) fn assemble(
             for a in 0..4 {
                 let Some(da) = dofs[a] else { continue };
                 wire_load[da] += el.load[a];
-                for b in 0..4 {
-                    let Some(db) = dofs[b] else { continue };
+                for (b, db) in dofs.iter().enumerate() {
+                    let Some(db) = *db else { continue };
                     if db >= da {
                         stiffness.add_sym(da, db, el.stiffness[a][b]);
                         mass.add_sym(da, db, el.mass[a][b]);

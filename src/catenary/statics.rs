@@ -398,16 +398,19 @@ impl BandLu {
                 b.swap(k, p);
             }
             let bk = b[k];
-            for i in k + 1..=(k + kl).min(n.saturating_sub(1)) {
-                b[i] -= self.l[k * kl + (i - k - 1)] * bk;
+            let end = (k + kl).min(n - 1);
+            let multipliers = &self.l[k * kl..k * kl + (end - k)];
+            for (bi, m) in b[k + 1..=end].iter_mut().zip(multipliers) {
+                *bi -= m * bk;
             }
         }
         for k in (0..n).rev() {
-            let mut s = b[k];
-            for c in k + 1..=(k + kl + ku).min(n - 1) {
-                s -= self.a[self.at(k, c)] * b[c];
-            }
-            b[k] = s / self.a[self.at(k, k)];
+            // row k of U, columns k+1 ..= end, is contiguous in storage
+            let end = (k + kl + ku).min(n - 1);
+            let start = self.at(k, k) + 1;
+            let row = &self.a[start..start + (end - k)];
+            let s: f64 = row.iter().zip(&b[k + 1..=end]).map(|(a, x)| a * x).sum();
+            b[k] = (b[k] - s) / self.a[self.at(k, k)];
         }
     }
 }
