@@ -7,7 +7,8 @@
 pub mod case;
 pub mod catenary;
 pub mod error;
-pub mod fem;
+/// The beam element matrices, kept at their former path (now `catenary::element`).
+pub use catenary::element as fem;
 pub mod frames;
 pub mod integrator;
 pub mod linalg;

@@ -12,10 +12,11 @@
 //!
 //! Files: this one holds the model's types and [`Catenary::build`], which runs the stages;
 //! `assembly.rs` the mesh, the placement of supports and droppers, the matrices and loads;
-//! `statics.rs` the shape finding (its numerics are explained there). The element matrices
-//! are in [`crate::fem`].
+//! `statics.rs` the shape finding (its numerics are explained there); [`element`] the beam
+//! element matrices (also at their former path `pantocat::fem`).
 
 mod assembly;
+pub mod element;
 mod statics;
 
 use crate::Result;
