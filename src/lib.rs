@@ -8,7 +8,8 @@ pub mod case;
 pub mod catenary;
 pub mod dynamics;
 pub mod error;
-pub mod fem;
+/// The beam element matrices, kept at their former path (now `catenary::element`).
+pub use catenary::element as fem;
 pub mod frames;
 pub mod linalg;
 pub mod metrics;
