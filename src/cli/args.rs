@@ -35,11 +35,14 @@ pub enum Command {
     Show(CaseArgs),
     /// Run a case: report table, optional CSV/JSON, and a Rerun recording (default
     /// pantocat.rrd).
+    #[command(after_help = OUTPUT_FILES_HELP)]
     Run(RunArgs),
     /// Run en50318 at 250 and 300 km/h and compare every statistic with EN 50318:2002.
+    #[command(after_help = OUTPUT_FILES_HELP)]
     Validate(ValidateArgs),
     /// Run a case at several speeds, or for several values of one parameter (an influence
     /// study), in parallel; one row per run.
+    #[command(after_help = OUTPUT_FILES_HELP)]
     Sweep(SweepArgs),
 }
 
@@ -82,9 +85,14 @@ pub struct RecordArgs {
 
 impl RecordArgs {
     /// The `.rrd` file this run writes, if any: `--save`, or pantocat.rrd when no other sink
-    /// (and no `--no-save`) is given.
+    /// (and no `--no-save`) is given; none in a build without the `record` feature.
     pub fn save_path(&self) -> Option<PathBuf> {
-        if self.spawn || self.connect.is_some() || self.serve || self.no_save {
+        if cfg!(not(feature = "record"))
+            || self.spawn
+            || self.connect.is_some()
+            || self.serve
+            || self.no_save
+        {
             None
         } else {
             Some(
@@ -127,13 +135,14 @@ pub struct ValidateArgs {
 pub struct SweepArgs {
     #[command(flatten)]
     pub case: CaseArgs,
-    /// Speeds in km/h: a list (200,250,300) or a range start:end:step [default: 200:320:20].
+    /// Speeds in km/h: a list (200,250,300) or a range start:end:step, at most 1000 values
+    /// [default: 200:320:20].
     #[arg(long, conflicts_with = "param")]
     pub speeds: Option<String>,
     /// Vary this case value instead of the speed, e.g. pantograph[0].static_force_n.
     #[arg(long, requires = "values")]
     pub param: Option<String>,
-    /// Values of --param: a list or a range start:end:step.
+    /// Values of --param: a list or a range start:end:step, at most 1000 values.
     #[arg(long, requires = "param")]
     pub values: Option<String>,
     /// Speed for a --param sweep (km/h); default: the case's.

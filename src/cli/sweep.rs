@@ -69,7 +69,7 @@ pub fn parse_list(s: &str, flag: &str) -> Result<Vec<f64>> {
         }
         // counted in floating point before anything is allocated
         let count = ((end - start) / step + 1e-9).floor() + 1.0;
-        if !(count <= MAX_VALUES as f64) {
+        if count.is_nan() || count > MAX_VALUES as f64 {
             return Err(bad(format!(
                 "the range gives {} values; at most {MAX_VALUES} are allowed (each is a model build and a run): use a coarser step",
                 super::num(count)

@@ -336,14 +336,21 @@ fn a_full_disk_is_reported_and_leaves_nothing() {
     assert!(left.is_empty(), "left behind: {left:?}");
 }
 
-/// Sends SIGTERM to a child after `wait` and returns its output.
+/// Sends SIGTERM to a child once `ready()` holds (polled up to a minute) and `wait` more has
+/// passed, and returns its output.
 #[cfg(unix)]
-fn terminate_after(mut cmd: Command, wait: std::time::Duration) -> Output {
-    let child = cmd
+fn terminate_when(mut cmd: Command, ready: impl Fn() -> bool, wait: std::time::Duration) -> Output {
+    let mut child = cmd
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
         .expect("start pantocat");
+    for _ in 0..600 {
+        if ready() || child.try_wait().ok().flatten().is_some() {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(100));
+    }
     std::thread::sleep(wait);
     let killed = Command::new("kill")
         .args(["-TERM", &child.id().to_string()])
@@ -351,6 +358,11 @@ fn terminate_after(mut cmd: Command, wait: std::time::Duration) -> Output {
         .expect("kill");
     assert!(killed.success());
     child.wait_with_output().expect("wait for pantocat")
+}
+
+#[cfg(unix)]
+fn terminate_after(cmd: Command, wait: std::time::Duration) -> Output {
+    terminate_when(cmd, || true, wait)
 }
 
 #[cfg(unix)]
@@ -365,7 +377,9 @@ fn sigterm_stops_a_run_and_keeps_its_outputs() {
     cmd.args(["--save", "out.rrd"]);
     #[cfg(not(feature = "record"))]
     cmd.arg("--no-save");
-    let out = terminate_after(cmd, std::time::Duration::from_millis(1500));
+    // with a recording, its file appears just before the first step
+    let started = || cfg!(not(feature = "record")) || !listing(&dir).is_empty();
+    let out = terminate_when(cmd, started, std::time::Duration::from_millis(1000));
     let err = String::from_utf8_lossy(&out.stderr);
     println!("SIGTERM: exit {:?}: {}", out.status.code(), err.trim_end());
     assert_eq!(out.status.code(), Some(130), "{err}");
