@@ -22,7 +22,7 @@ FIELDS = [
     (EN, "line.element_length_m", "float", False, False, ""),
     (EN, "line.dropper_positions_m[0]", "float", False, False, ""),
     (EN, "line.dropper_positions_m[8]", "float", False, False, ""),
-    (BM, "line.presag_m[4]", "float", True, False, ""),
+    (BM, "line.presag_m[0]", "float", True, False, ""),
 ]
 for w in ["contact_wire", "messenger_wire"]:
     for f in ["linear_density_kg_per_m", "bending_stiffness_nm2", "tension_n",
@@ -70,6 +70,14 @@ FIELDS += [
     (EN, "run.filter_cutoff_hz", "float", False, False, ""),
 ]
 
+# Where the general rule does not fit: (path, label) -> (exit, field, value).
+# A negative a or b makes the whole uplift law negative at the run speed: the message may
+# blame the law (pantograph[0].aerodynamic) rather than one coefficient, and give the sum.
+OVERRIDES = {
+    ("pantograph[0].aerodynamic.a", "neg"): (2, "pantograph[0].aerodynamic", "-"),
+    ("pantograph[0].aerodynamic.b", "neg"): (2, "pantograph[0].aerodynamic", "-"),
+}
+
 SHORT = "--no-save -q --set run.end_m=12.0 --set run.analysis_window_m=[2.0,12.0]"
 # (label, TOML text, what stderr must show)
 VALUES = [("zero", "0", "0"), ("neg", "-1", "-1"), ("nan", "nan", "nan"),
@@ -96,7 +104,10 @@ for case, path, kind, zero_ok, neg_ok, extra in FIELDS:
             ok = False
         pre = f"{extra} " if extra else ""
         words = f"run {arg} {SHORT} {pre}--set {path}={text}"
-        if ok:
+        if (path, label) in OVERRIDES:
+            code, field, value = OVERRIDES[(path, label)]
+            print(f"field-{slug(case, path)}-{label}\t{code}\t{words}\t{field}\t{value}\t{opt}")
+        elif ok:
             print(f"field-{slug(case, path)}-{label}\t0\t{words}\t-\t-\t{opt}")
         else:
             print(f"field-{slug(case, path)}-{label}\t2\t{words}\t{path}\t{shown}\t{opt}")

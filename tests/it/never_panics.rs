@@ -98,7 +98,7 @@ fn exercise(text: &str) -> Result<&'static str, String> {
         };
         let elements =
             case.line.spans as f64 * case.line.span_length_m / case.line.element_length_m;
-        if !(elements <= MAX_ELEMENTS) {
+        if elements.is_nan() || elements > MAX_ELEMENTS {
             return "valid, too large to build here";
         }
         let Ok(model) = Model::build(&case) else {
@@ -107,7 +107,7 @@ fn exercise(text: &str) -> Result<&'static str, String> {
         let [start, end] = case.run_range_m();
         let steps =
             (end - start - case.max_offset_m()) / (case.speed_mps() * case.integration.dt_s);
-        if !(steps <= MAX_STEPS) {
+        if steps.is_nan() || steps > MAX_STEPS {
             return "built, too long to run here";
         }
         let _ = simulation::run(&model, &mut NoObserver);
