@@ -275,6 +275,7 @@ fn main() {
             stage_displacement_m,
             nearest_support: nearest,
             nearest_support_uplift_m: support_uplift,
+            ..Default::default()
         };
         send(Frame::Step(StepFrame {
             step,

@@ -2,8 +2,15 @@
 //! events and the final summary. Nothing here knows about Rerun or files; the recorder and
 //! the metrics consume these values.
 //!
-//! All quantities are SI. Vertical displacements (`*_m` on wires and stages) are measured
-//! from the static equilibrium state, positive upwards.
+//! All quantities are SI, vertical ones positive upwards. Two datums are used, each named
+//! where it applies:
+//! - the *reference*: the contact wire's height at the supports (`LineGeometry::
+//!   contact_wire_z_m` at a support), the datum of the pantograph stages;
+//! - the *static state*: the wires' own static shape, the datum of wire displacements in
+//!   snapshots and of `PantographState::wire_displacement_m`.
+//!
+//! On a presagged line the two differ by the static sag, which `PantographState::
+//! static_contact_wire_m` gives under each head.
 
 /// Largest number of pantographs one run can carry (each adds a column to the contact solve).
 pub const MAX_PANTOGRAPHS: usize = 4;
@@ -34,20 +41,30 @@ pub struct LineGeometry {
 }
 
 /// The state of one pantograph at one step.
+///
+/// Heights above rail, with z_ref the contact wire's height at the supports:
+/// head = z_ref + `stage_displacement_m[0]`, contact wire under the head =
+/// z_ref + `static_contact_wire_m` + `wire_displacement_m`. While in contact the head overlaps
+/// the wire by the penalty penetration: head − wire = P/k_c (`contact_force_n` / the contact
+/// stiffness), a fraction of a millimetre.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct PantographState {
     /// Position of the contact point along the track (m).
     pub x_m: f64,
     /// Contact force, raw (N); zero while the head is separated.
     pub contact_force_n: f64,
-    /// Contact-wire displacement under the head (m).
+    /// Contact-wire displacement under the head from its static shape (m).
     pub wire_displacement_m: f64,
-    /// Displacement of every stage (m), stage 0 = head; entries past the stage count are 0.
+    /// Displacement of every stage from the reference (the contact wire's height at the
+    /// supports) (m), stage 0 = head; entries past the stage count are 0.
     pub stage_displacement_m: [f64; MAX_STAGES],
     /// Index of the support nearest to the head.
     pub nearest_support: usize,
-    /// Contact-wire displacement (uplift) at that support (m).
+    /// Contact-wire displacement (uplift) at that support from its static position (m).
     pub nearest_support_uplift_m: f64,
+    /// Static contact-wire elevation under the head relative to the reference (the wire's
+    /// height at the supports) (m): minus the static sag (presag and weight), ≤ 0 in a span.
+    pub static_contact_wire_m: f64,
 }
 
 /// One time step.
@@ -111,8 +128,8 @@ pub enum Frame {
 pub struct FinishedRun {
     /// The report table as text (what `pantocat run` prints).
     pub report_text: String,
-    /// Per pantograph: the 0–20 Hz filtered contact force at every step (N), aligned with
-    /// `time_s`.
+    /// Per pantograph: the contact force low-pass filtered to `run.filter_cutoff_hz` at every
+    /// step (N), aligned with `time_s`.
     pub filtered_force_n: Vec<Vec<f64>>,
     /// Simulated time of every step (s).
     pub time_s: Vec<f64>,

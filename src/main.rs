@@ -243,7 +243,7 @@ fn set_path(root: &mut toml::Value, path: &str, v: toml::Value) -> Result<(), St
 }
 
 fn build(case: &Case) -> Result<Model, Failure> {
-    Model::build(case).map_err(|e| fail(2, format!("static configuration: {e}")))
+    Model::build(case).map_err(|e| fail(e.exit_code(), e.to_string()))
 }
 
 /// Writes a file atomically: to `<path>.partial`, then renamed, so a failure never leaves a

@@ -2034,6 +2034,7 @@ mod tests {
                     stage_displacement_m: d,
                     nearest_support: 0,
                     nearest_support_uplift_m: 0.01,
+                    ..Default::default()
                 };
             }
             tx.send(Frame::Step(f)).unwrap();

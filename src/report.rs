@@ -24,7 +24,8 @@ pub struct EventSummary {
 #[derive(Clone, Debug, Serialize)]
 pub struct PantographSummary {
     pub name: String,
-    /// Statistics of the 0–20 Hz filtered force over the window; loss from the raw force.
+    /// Statistics of the filtered force (0 to `filter_cutoff_hz`) over the window; loss from
+    /// the raw force.
     pub contact_force: ForceStatistics,
     /// Statistics of the raw (unfiltered) force over the window.
     pub contact_force_raw: ForceStatistics,
@@ -41,28 +42,40 @@ pub struct PantographSummary {
 #[derive(Clone, Debug, Serialize)]
 pub struct SupportUplift {
     pub x_m: f64,
-    pub uplift_max_mm: f64,
+    /// Largest contact-wire uplift at the support over the run (mm).
+    pub uplift_mm: f64,
 }
 
-#[derive(Clone, Debug, Serialize)]
-pub struct SpanStress {
-    pub span: usize,
-    pub contact_wire_max_mpa: f64,
-    pub messenger_max_mpa: f64,
-    pub contact_wire_static_mpa: f64,
-    pub messenger_static_mpa: f64,
+/// One value per span (span 1 first) for each wire.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct PerWire {
+    pub contact_wire: Vec<f64>,
+    pub messenger: Vec<f64>,
 }
 
+/// What the report says about the catenary (also the `catenary` object of `--json`).
 #[derive(Clone, Debug, Serialize)]
 pub struct CatenarySummary {
-    pub support_uplift: Vec<SupportUplift>,
-    pub dropper_force_max_n: f64,
+    /// Every support inside the analysis window.
+    pub uplift_at_supports: Vec<SupportUplift>,
+    /// Smallest and largest force in any dropper over the run (N; 0 = slack, never < 0).
     pub dropper_force_min_n: f64,
+    pub dropper_force_max_n: f64,
     pub dropper_static_force_min_n: f64,
     pub dropper_static_force_max_n: f64,
-    /// Droppers that went slack at least once (positions, m).
+    /// How many droppers went slack at least once.
+    pub droppers_slack: usize,
+    /// Where they are (m).
     pub slack_droppers_m: Vec<f64>,
-    pub stress: Vec<SpanStress>,
+    /// Largest stress per span, axial + bending at the extreme fibre (MPa).
+    pub stress_max_mpa: PerWire,
+    /// Smallest stress per span over the run (MPa).
+    pub stress_min_mpa: PerWire,
+    /// Largest stress range (max − min over the run at one element) per span (MPa): the
+    /// fatigue quantity.
+    pub stress_range_mpa: PerWire,
+    /// Largest stress per span in the static state (MPa).
+    pub stress_static_mpa: PerWire,
 }
 
 #[derive(Clone, Debug, Serialize)]
@@ -77,6 +90,8 @@ pub struct Summary {
     pub simulated_time_s: f64,
     pub wall_time_s: f64,
     pub analysis_window_m: [f64; 2],
+    /// Cut-off of the low-pass filter applied to the contact force (Hz).
+    pub filter_cutoff_hz: f64,
     pub stopped_early: Option<String>,
     pub pantographs: Vec<PantographSummary>,
     pub catenary: CatenarySummary,
@@ -104,12 +119,12 @@ pub fn analyse(model: &Model, result: &RunResult) -> Analysis {
         .filter(|(s, _)| s.x_m >= a - 1e-9 && s.x_m <= b + 1e-9)
         .map(|(s, &u)| SupportUplift {
             x_m: s.x_m,
-            uplift_max_mm: u * 1e3,
+            uplift_mm: u * 1e3,
         })
         .collect();
     let uplift_max_mm = support_uplift
         .iter()
-        .map(|s| s.uplift_max_mm)
+        .map(|s| s.uplift_mm)
         .fold(0.0, f64::max);
     for (i, h) in result.pantographs.iter().enumerate() {
         let pan = &model.pantographs[i];
@@ -162,32 +177,38 @@ pub fn analyse(model: &Model, result: &RunResult) -> Analysis {
         filtered_all.push(filtered);
     }
     let ex = &result.extremes;
-    let stress = (0..case.line.spans)
-        .map(|s| SpanStress {
-            span: s + 1,
-            contact_wire_max_mpa: ex.contact_wire_stress_max_pa[s] * 1e-6,
-            messenger_max_mpa: ex.messenger_stress_max_pa[s] * 1e-6,
-            contact_wire_static_mpa: ex.contact_wire_stress_static_pa[s] * 1e-6,
-            messenger_static_mpa: ex.messenger_stress_static_pa[s] * 1e-6,
-        })
-        .collect();
+    let mpa = |cw: &[f64], mw: &[f64]| PerWire {
+        contact_wire: cw.iter().map(|v| v * 1e-6).collect(),
+        messenger: mw.iter().map(|v| v * 1e-6).collect(),
+    };
     let fold_max = |v: &[f64]| v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
     let fold_min = |v: &[f64]| v.iter().copied().fold(f64::INFINITY, f64::min);
     let statics: Vec<f64> = cat.droppers.iter().map(|d| d.static_force_n).collect();
+    let slack_droppers_m: Vec<f64> = cat
+        .droppers
+        .iter()
+        .zip(&ex.dropper_slack_steps)
+        .filter(|(_, s)| **s > 0)
+        .map(|(d, _)| d.x_m)
+        .collect();
     let catenary = CatenarySummary {
-        support_uplift,
-        dropper_force_max_n: fold_max(&ex.dropper_force_max_n),
+        uplift_at_supports: support_uplift,
         dropper_force_min_n: fold_min(&ex.dropper_force_min_n),
+        dropper_force_max_n: fold_max(&ex.dropper_force_max_n),
         dropper_static_force_min_n: fold_min(&statics),
         dropper_static_force_max_n: fold_max(&statics),
-        slack_droppers_m: cat
-            .droppers
-            .iter()
-            .zip(&ex.dropper_slack_steps)
-            .filter(|(_, s)| **s > 0)
-            .map(|(d, _)| d.x_m)
-            .collect(),
-        stress,
+        droppers_slack: slack_droppers_m.len(),
+        slack_droppers_m,
+        stress_max_mpa: mpa(&ex.contact_wire_stress_max_pa, &ex.messenger_stress_max_pa),
+        stress_min_mpa: mpa(&ex.contact_wire_stress_min_pa, &ex.messenger_stress_min_pa),
+        stress_range_mpa: mpa(
+            &ex.contact_wire_stress_range_pa,
+            &ex.messenger_stress_range_pa,
+        ),
+        stress_static_mpa: mpa(
+            &ex.contact_wire_stress_static_pa,
+            &ex.messenger_stress_static_pa,
+        ),
     };
     let scheme = match case.integration.scheme {
         crate::case::Scheme::Newmark => format!(
@@ -208,6 +229,7 @@ pub fn analyse(model: &Model, result: &RunResult) -> Analysis {
             simulated_time_s: result.simulated_time_s(),
             wall_time_s: result.wall_time_s,
             analysis_window_m: [a, b],
+            filter_cutoff_hz: case.run.filter_cutoff_hz,
             stopped_early: result.stopped_early.clone(),
             pantographs: pans,
             catenary,
@@ -251,7 +273,11 @@ pub fn table(s: &Summary) -> String {
             p.name,
             p.static_contact_force_n
         );
-        let _ = writeln!(o, "  contact force, 0-{} Hz filtered       value", 20);
+        let _ = writeln!(
+            o,
+            "  {:<34}     value",
+            format!("contact force, 0-{} Hz filtered", s.filter_cutoff_hz)
+        );
         let rows = [
             ("mean Fm", f.mean_n, "N"),
             ("standard deviation", f.std_n, "N"),
@@ -294,11 +320,11 @@ pub fn table(s: &Summary) -> String {
     }
     let c = &s.catenary;
     let _ = writeln!(o, "\ncatenary");
-    for u in &c.support_uplift {
+    for u in &c.uplift_at_supports {
         let _ = writeln!(
             o,
             "  uplift at support x = {:>7.1} m {:>10.2} mm",
-            u.x_m, u.uplift_max_mm
+            u.x_m, u.uplift_mm
         );
     }
     let _ = writeln!(
@@ -308,21 +334,28 @@ pub fn table(s: &Summary) -> String {
         c.dropper_static_force_max_n,
         c.dropper_force_min_n,
         c.dropper_force_max_n,
-        c.slack_droppers_m.len()
+        c.droppers_slack
     );
     let _ = writeln!(
         o,
-        "  max stress per span (MPa, axial + bending): span: contact wire / messenger (static)"
+        "  stress per span (MPa, axial + bending): contact wire / messenger"
     );
-    for st in &c.stress {
+    let _ = writeln!(
+        o,
+        "    span     max (static)                 range (max - min, fatigue)"
+    );
+    let (mx, st, rg) = (&c.stress_max_mpa, &c.stress_static_mpa, &c.stress_range_mpa);
+    for i in 0..mx.contact_wire.len() {
         let _ = writeln!(
             o,
-            "    {:>3}: {:>7.2} / {:>7.2}   ({:.2} / {:.2})",
-            st.span,
-            st.contact_wire_max_mpa,
-            st.messenger_max_mpa,
-            st.contact_wire_static_mpa,
-            st.messenger_static_mpa
+            "    {:>3}: {:>7.2} / {:>7.2}   ({:.2} / {:.2})   {:>7.2} / {:>7.2}",
+            i + 1,
+            mx.contact_wire[i],
+            mx.messenger[i],
+            st.contact_wire[i],
+            st.messenger[i],
+            rg.contact_wire[i],
+            rg.messenger[i]
         );
     }
     o

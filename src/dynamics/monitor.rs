@@ -1,6 +1,7 @@
 //! The monitor stage of a step: extremes over the run (support uplift, dropper forces, wire
 //! stresses) and the divergence check. Nothing here changes the state.
 
+use crate::case::{Case, Wire};
 use crate::catenary::{CW_T, CW_W, Catenary, Dropper, MW_T, MW_W};
 use crate::fem;
 
@@ -20,9 +21,79 @@ pub struct Extremes {
     /// Largest stress (axial + bending, extreme fibre) per span: contact wire, messenger (Pa).
     pub contact_wire_stress_max_pa: Vec<f64>,
     pub messenger_stress_max_pa: Vec<f64>,
-    /// The same from the static state alone (Pa).
+    /// Smallest stress per span over the run (Pa).
+    pub contact_wire_stress_min_pa: Vec<f64>,
+    pub messenger_stress_min_pa: Vec<f64>,
+    /// Largest stress range max − min over the run at one element, per span (Pa): the
+    /// fatigue quantity (a range at one place, not the spread over the span).
+    pub contact_wire_stress_range_pa: Vec<f64>,
+    pub messenger_stress_range_pa: Vec<f64>,
+    /// The largest stress per span in the static state alone (Pa).
     pub contact_wire_stress_static_pa: Vec<f64>,
     pub messenger_stress_static_pa: Vec<f64>,
+}
+
+/// Axial and bending stress of one wire.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WireStress {
+    /// T/A (Pa).
+    pub axial_pa: f64,
+    /// Bending stress at the extreme fibre per unit curvature (Pa·m), see [`WireStress::of`].
+    pub bending_pa_per_curvature: f64,
+}
+
+impl WireStress {
+    /// Stresses of a wire from its tension, cross-section A, bending stiffness EI and strands.
+    ///
+    /// The extreme-fibre bending stress is E·κ·c with c the distance of the fibre from the axis
+    /// the fibre bends about:
+    /// - solid round wire (`strand_diameter_m = None`): one bar of diameter D, I = A²/4π,
+    ///   c = D/2 = √(A/π), so σ_b = EI·κ·c/I;
+    /// - stranded wire with strands of diameter d: the strands slip over one another and each
+    ///   bends about its own axis, so c = d/2 and σ_b = E·κ·d/2. E is the material's modulus.
+    ///   The case's EI is the cable's effective bending stiffness used by the dynamics, close
+    ///   to that of the solid bar of the same area (EN 50318 messenger: 131.7 N·m², against
+    ///   E·A²/4π = 126 N·m² for bronze at 110 GPa); its strands alone would give n·E·πd⁴/64,
+    ///   about 6 N·m². So E is taken from the solid equivalent, E = EI/(A²/4π), and
+    ///   σ_b = EI·κ·d/(2·A²/4π) = 2π·EI·κ·d/A²: the solid bar's stress scaled by d/D.
+    ///   (With the strands' own EI = n·E·πd⁴/64 and A = n·πd²/4 the same E·κ·d/2 reads
+    ///   8·EI·κ/(A·d); used with the case's effective EI that form would give E ≈ 2 TPa for the
+    ///   EN 50318 messenger, so it is not used.)
+    pub fn of(w: &Wire) -> Self {
+        let a = w.cross_section_m2;
+        let i = a * a / (4.0 * std::f64::consts::PI);
+        let bending = match w.strand_diameter_m {
+            Some(d) => w.bending_stiffness_nm2 * (d / 2.0) / i,
+            None => {
+                let c = (a / std::f64::consts::PI).sqrt();
+                w.bending_stiffness_nm2 * c / i
+            }
+        };
+        WireStress {
+            axial_pa: w.tension_n / a,
+            bending_pa_per_curvature: bending,
+        }
+    }
+
+    /// The larger stress at the two ends of a beam element of length h with end values
+    /// (w₀, θ₀, w₁, θ₁): T/A + σ_b/κ·|κ|, κ from the Hermite curvature.
+    pub fn element_pa(&self, ue: &[f64; 4], h: f64) -> f64 {
+        let b0 = fem::hermite_curvature(0.0, h);
+        let b1 = fem::hermite_curvature(1.0, h);
+        let k0: f64 = (0..4).map(|k| b0[k] * ue[k]).sum();
+        let k1: f64 = (0..4).map(|k| b1[k] * ue[k]).sum();
+        self.axial_pa + self.bending_pa_per_curvature * k0.abs().max(k1.abs())
+    }
+}
+
+/// Stress of every element of one wire: static, and extremes over the run.
+struct WireTrack {
+    w: usize,
+    t: usize,
+    section: WireStress,
+    static_pa: Vec<f64>,
+    max_pa: Vec<f64>,
+    min_pa: Vec<f64>,
 }
 
 /// Force in a dropper (N): 0 while slack (its correction λ > 0 cancels the compression the
@@ -37,7 +108,9 @@ pub fn dropper_force_n(d: &Dropper, u: &[f64], slack_lambda: f64) -> f64 {
 
 /// The extremes of a run and what is needed to update them each step.
 pub struct Monitor {
-    pub extremes: Extremes,
+    extremes: Extremes,
+    /// Contact wire, messenger.
+    wires: [WireTrack; 2],
     per_span: usize,
     spans: usize,
     /// Elements either side of a head whose stress is checked every step.
@@ -46,35 +119,42 @@ pub struct Monitor {
 
 impl Monitor {
     /// Extremes at the static state (the run's initial state).
-    pub fn new(cat: &Catenary, spans: usize, per_span: usize) -> Self {
+    pub fn new(case: &Case, cat: &Catenary) -> Self {
+        let spans = case.line.spans;
+        let per_span = case.elements_per_span();
+        let elements = (per_span * spans).min(cat.n_nodes().saturating_sub(1));
         let nd = cat.droppers.len();
-        let mut ex = Extremes {
-            support_uplift_max_m: vec![0.0; cat.supports.len()],
-            dropper_force_max_n: cat.droppers.iter().map(|d| d.static_force_n).collect(),
-            dropper_force_min_n: cat.droppers.iter().map(|d| d.static_force_n).collect(),
-            dropper_slack_steps: vec![0; nd],
-            contact_wire_stress_max_pa: vec![0.0; spans],
-            messenger_stress_max_pa: vec![0.0; spans],
-            contact_wire_stress_static_pa: vec![0.0; spans],
-            messenger_stress_static_pa: vec![0.0; spans],
+        let track = |w: usize, t: usize, wire: &Wire| {
+            let section = WireStress::of(wire);
+            let static_pa: Vec<f64> = (0..elements)
+                .map(|e| {
+                    section.element_pa(
+                        &element_values(cat, &cat.static_u, None, e, w, t),
+                        cat.element_length_m,
+                    )
+                })
+                .collect();
+            WireTrack {
+                w,
+                t,
+                section,
+                max_pa: static_pa.clone(),
+                min_pa: static_pa.clone(),
+                static_pa,
+            }
         };
-        let zero = vec![0.0; cat.n_free];
-        track_stress(
-            cat,
-            &cat.static_u,
-            &zero,
-            0,
-            per_span * spans,
-            per_span,
-            &mut ex,
-            true,
-        );
-        ex.contact_wire_stress_max_pa
-            .copy_from_slice(&ex.contact_wire_stress_static_pa);
-        ex.messenger_stress_max_pa
-            .copy_from_slice(&ex.messenger_stress_static_pa);
         Monitor {
-            extremes: ex,
+            extremes: Extremes {
+                support_uplift_max_m: vec![0.0; cat.supports.len()],
+                dropper_force_max_n: cat.droppers.iter().map(|d| d.static_force_n).collect(),
+                dropper_force_min_n: cat.droppers.iter().map(|d| d.static_force_n).collect(),
+                dropper_slack_steps: vec![0; nd],
+                ..Default::default()
+            },
+            wires: [
+                track(CW_W, CW_T, &case.contact_wire),
+                track(MW_W, MW_T, &case.messenger_wire),
+            ],
             per_span,
             spans,
             stress_reach: per_span,
@@ -100,25 +180,76 @@ impl Monitor {
         }
     }
 
-    /// Wire stresses within a span either side of a head at `x_m`.
+    /// Wire stresses within a span either side of a head at `x_m`, for the dynamic
+    /// displacement `u` (added to the static state).
     pub fn stresses_near(&mut self, cat: &Catenary, u: &[f64], x_m: f64) {
         let e = (x_m / cat.element_length_m).floor() as isize;
         let reach = self.stress_reach as isize;
-        let lo = (e - reach).max(0) as usize;
-        let hi = ((e + reach).max(0) as usize).min(self.per_span * self.spans);
-        if lo < hi {
-            track_stress(
-                cat,
-                &cat.static_u,
-                u,
-                lo,
-                hi,
-                self.per_span,
-                &mut self.extremes,
-                false,
-            );
+        for wt in self.wires.iter_mut() {
+            let lo = (e - reach).max(0) as usize;
+            let hi = ((e + reach).max(0) as usize).min(wt.static_pa.len());
+            for el in lo..hi {
+                let ue = element_values(cat, &cat.static_u, Some(u), el, wt.w, wt.t);
+                let s = wt.section.element_pa(&ue, cat.element_length_m);
+                wt.max_pa[el] = wt.max_pa[el].max(s);
+                wt.min_pa[el] = wt.min_pa[el].min(s);
+            }
         }
     }
+
+    /// The extremes of the run, with the per-element stresses gathered per span.
+    pub fn finish(mut self) -> Extremes {
+        let spans = self.spans;
+        let per_span = self.per_span.max(1);
+        let gather = |wt: &WireTrack| {
+            let mut max = vec![f64::NEG_INFINITY; spans];
+            let mut min = vec![f64::INFINITY; spans];
+            let mut range = vec![0.0f64; spans];
+            let mut stat = vec![f64::NEG_INFINITY; spans];
+            for e in 0..wt.static_pa.len() {
+                let s = (e / per_span).min(spans - 1);
+                max[s] = max[s].max(wt.max_pa[e]);
+                min[s] = min[s].min(wt.min_pa[e]);
+                range[s] = range[s].max(wt.max_pa[e] - wt.min_pa[e]);
+                stat[s] = stat[s].max(wt.static_pa[e]);
+            }
+            (max, min, range, stat)
+        };
+        let ex = &mut self.extremes;
+        if spans > 0 {
+            let (max, min, range, stat) = gather(&self.wires[0]);
+            ex.contact_wire_stress_max_pa = max;
+            ex.contact_wire_stress_min_pa = min;
+            ex.contact_wire_stress_range_pa = range;
+            ex.contact_wire_stress_static_pa = stat;
+            let (max, min, range, stat) = gather(&self.wires[1]);
+            ex.messenger_stress_max_pa = max;
+            ex.messenger_stress_min_pa = min;
+            ex.messenger_stress_range_pa = range;
+            ex.messenger_stress_static_pa = stat;
+        }
+        self.extremes
+    }
+}
+
+/// End values (w₀, θ₀, w₁, θ₁) of element `e` of one wire (local DOFs `w`, `t`): static plus
+/// dynamic displacement; 0 at fixed DOFs.
+fn element_values(
+    cat: &Catenary,
+    u_static: &[f64],
+    du: Option<&[f64]>,
+    e: usize,
+    w: usize,
+    t: usize,
+) -> [f64; 4] {
+    let locals = [(e, w), (e, t), (e + 1, w), (e + 1, t)];
+    let mut ue = [0.0; 4];
+    for k in 0..4 {
+        if let Some(d) = cat.dof(locals[k].0, locals[k].1) {
+            ue[k] = u_static[d] + du.map_or(0.0, |du| du[d]);
+        }
+    }
+    ue
 }
 
 /// Whether a pantograph's state has run away: a NaN or a displacement beyond ±`RUNAWAY_M`.
@@ -131,61 +262,63 @@ pub fn runaway(force_n: f64, wire_m: f64, stages_m: &[f64]) -> bool {
         || wire_m.abs() > RUNAWAY_M
 }
 
-/// Stress at the element ends in [lo, hi): T/A + E·c·|κ| with κ from the Hermite curvature of
-/// static + dynamic displacement; the maximum per span goes into `ex`.
-#[allow(clippy::too_many_arguments)]
-fn track_stress(
-    cat: &Catenary,
-    u_static: &[f64],
-    du: &[f64],
-    lo: usize,
-    hi: usize,
-    per_span: usize,
-    ex: &mut Extremes,
-    static_only: bool,
-) {
-    let h = cat.element_length_m;
-    let b0 = fem::hermite_curvature(0.0, h);
-    let b1 = fem::hermite_curvature(1.0, h);
-    for (w, t, sec, out) in [
-        (
-            CW_W,
-            CW_T,
-            &cat.contact_wire,
-            if static_only {
-                &mut ex.contact_wire_stress_static_pa
-            } else {
-                &mut ex.contact_wire_stress_max_pa
-            },
-        ),
-        (
-            MW_W,
-            MW_T,
-            &cat.messenger_wire,
-            if static_only {
-                &mut ex.messenger_stress_static_pa
-            } else {
-                &mut ex.messenger_stress_max_pa
-            },
-        ),
-    ] {
-        let axial = sec.axial_stress_pa();
-        let kb = sec.bending_stress_per_curvature;
-        for e in lo..hi {
-            let locals = [(e, w), (e, t), (e + 1, w), (e + 1, t)];
-            let mut ue = [0.0; 4];
-            for k in 0..4 {
-                if let Some(d) = cat.dof(locals[k].0, locals[k].1) {
-                    ue[k] = u_static[d] + du[d];
-                }
-            }
-            let k0: f64 = (0..4).map(|k| b0[k] * ue[k]).sum();
-            let k1: f64 = (0..4).map(|k| b1[k] * ue[k]).sum();
-            let s = axial + kb * k0.abs().max(k1.abs());
-            let span = (e / per_span).min(out.len() - 1);
-            if s > out[span] {
-                out[span] = s;
-            }
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn wire(ei: f64, a: f64, strand: Option<f64>) -> Wire {
+        Wire {
+            linear_density_kg_per_m: 1.0,
+            bending_stiffness_nm2: ei,
+            tension_n: 16_000.0,
+            cross_section_m2: a,
+            strand_diameter_m: strand,
+        }
+    }
+
+    /// Nodal values of w(x) = κx²/2 on an element [x₀, x₀+h]: the cubic Hermite element holds
+    /// a quadratic exactly, so its curvature is κ at both ends.
+    fn uniform_curvature(kappa: f64, x0: f64, h: f64) -> [f64; 4] {
+        let x1 = x0 + h;
+        [
+            kappa * x0 * x0 / 2.0,
+            kappa * x0,
+            kappa * x1 * x1 / 2.0,
+            kappa * x1,
+        ]
+    }
+
+    /// A stranded wire whose effective EI is the solid bar's (E·A²/4π): its strands of 2.8 mm
+    /// bend each on its own, σ_b = E·κ·d/2, the solid bar's E·κ·D/2 scaled by d/D.
+    #[test]
+    fn stranded_wire_bends_as_its_strands() {
+        let (d, e, a) = (2.8e-3, 110e9, 120e-6);
+        let pi = std::f64::consts::PI;
+        let ei = e * a * a / (4.0 * pi);
+        let s = WireStress::of(&wire(ei, a, Some(d)));
+        let solid = WireStress::of(&wire(ei, a, None));
+        assert!((s.axial_pa - 16_000.0 / a).abs() < 1e-6 * s.axial_pa);
+        let kappa = 2e-3;
+        let sigma = s.element_pa(&uniform_curvature(kappa, 3.0, 0.25), 0.25) - s.axial_pa;
+        let want = e * kappa * d / 2.0;
+        assert!((sigma - want).abs() < 1e-6 * want, "{sigma} vs {want}");
+        let big_d = 2.0 * (a / pi).sqrt();
+        let ratio = s.bending_pa_per_curvature / solid.bending_pa_per_curvature;
+        assert!((ratio - d / big_d).abs() < 1e-12, "{ratio}");
+    }
+
+    /// A solid round bar of diameter D: σ_b = E·κ·D/2, for either sign of κ.
+    #[test]
+    fn solid_wire_is_a_round_bar() {
+        let (dd, e): (f64, f64) = (12e-3, 120e9);
+        let pi = std::f64::consts::PI;
+        let ei = e * pi * dd.powi(4) / 64.0;
+        let a = pi * dd * dd / 4.0;
+        let s = WireStress::of(&wire(ei, a, None));
+        for kappa in [1.5e-3, -1.5e-3] {
+            let sigma = s.element_pa(&uniform_curvature(kappa, -0.4, 0.5), 0.5) - s.axial_pa;
+            let want = e * kappa.abs() * dd / 2.0;
+            assert!((sigma - want).abs() < 1e-6 * want, "{sigma} vs {want}");
         }
     }
 }

@@ -21,7 +21,7 @@
 //! pantograph and the wire, so the momentum exchanged between them is exact.
 
 use crate::case::Case;
-use crate::catenary::{CW_W, Catenary, MW_W, StaticsError};
+use crate::catenary::{CW_W, Catenary, MW_W};
 use crate::dynamics::contact::{ActiveSet, ContactPoint, MAX_ITERATIONS};
 pub use crate::dynamics::monitor::Extremes;
 use crate::dynamics::monitor::{Monitor, RUNAWAY_M, dropper_force_n, runaway};
@@ -42,13 +42,42 @@ pub struct Model {
 }
 
 impl Model {
-    pub fn build(case: &Case) -> Result<Model, StaticsError> {
+    /// Builds the catenary (shape finding) and the pantographs of a validated case. Fails on
+    /// a static configuration that cannot exist, more than `MAX_PANTOGRAPHS` pantographs, or a
+    /// pantograph whose chain cannot be integrated with the case's time step.
+    pub fn build(case: &Case) -> Result<Model> {
+        let n_pan = case.pantographs.len();
+        if n_pan == 0 || n_pan > MAX_PANTOGRAPHS {
+            return Err(Error::input(
+                "pantograph",
+                format!("{n_pan} pantographs; a run carries 1 to {MAX_PANTOGRAPHS}"),
+            ));
+        }
+        if let Some((i, p)) = case
+            .pantographs
+            .iter()
+            .enumerate()
+            .find(|(_, p)| p.stages.is_empty() || p.stages.len() > MAX_STAGES)
+        {
+            return Err(Error::input(
+                format!("pantograph[{i}].stages"),
+                format!(
+                    "{} stages; a pantograph has 1 to {MAX_STAGES}",
+                    p.stages.len()
+                ),
+            ));
+        }
         let catenary = Catenary::build(case)?;
-        let pantographs = case
+        let pantographs: Vec<Pantograph> = case
             .pantographs
             .iter()
             .map(|p| Pantograph::new(case, p))
             .collect();
+        // the chains' effective matrices must be invertible: fail here, not in the run
+        let coeffs = Coefficients::from_case(&case.integration);
+        for p in &pantographs {
+            ChainState::at_rest(p, &coeffs, 0.0)?;
+        }
         Ok(Model {
             case: case.clone(),
             catenary,
@@ -122,11 +151,13 @@ impl Observer for NoObserver {}
 pub struct PantographHistory {
     pub x_m: Vec<f64>,
     pub contact_force_n: Vec<f64>,
-    /// Head displacement from the reference height (the contact wire at the supports) (m).
+    /// Head elevation relative to the reference, the contact wire's height at the supports
+    /// (m). `head_m` and `wire_m` share this datum: in contact, head − wire = P/k_c.
     pub head_m: Vec<f64>,
-    /// Displacement of the last stage (m), for the force balance.
+    /// Displacement of the last stage from the same reference (m), for the force balance.
     pub last_stage_m: Vec<f64>,
-    /// Contact-wire displacement under the head, from its static shape (m).
+    /// Contact-wire elevation under the head relative to the reference (m): its static
+    /// elevation (≤ 0 where it sags) plus its dynamic displacement.
     pub wire_m: Vec<f64>,
 }
 
@@ -204,11 +235,15 @@ impl<'m> Simulation<'m> {
         let cat = &model.catenary;
         let coeffs = Coefficients::from_case(&case.integration);
         let n_pan = model.pantographs.len();
-        if n_pan > MAX_PANTOGRAPHS {
-            return Err(Error::input(
-                "pantographs",
-                format!("{n_pan} pantographs; at most {MAX_PANTOGRAPHS} are supported in one run"),
-            ));
+        if n_pan > MAX_PANTOGRAPHS
+            || model
+                .pantographs
+                .iter()
+                .any(|p| p.stages() == 0 || p.stages() > MAX_STAGES)
+        {
+            return Err(Error::Run(format!(
+                "a run carries 1 to {MAX_PANTOGRAPHS} pantographs of 1 to {MAX_STAGES} stages (build the model with Model::build)"
+            )));
         }
         let kc = case.contact.stiffness_n_per_m;
         let stepper = Stepper::with_solver(
@@ -275,7 +310,7 @@ impl<'m> Simulation<'m> {
             contacts,
             loads: Vec::with_capacity(n_pan),
             constraints: ActiveSet::new(cat, n, n_pan),
-            monitor: Monitor::new(cat, case.line.spans, case.elements_per_span()),
+            monitor: Monitor::new(case, cat),
             hist,
             time_s: Vec::with_capacity(cap),
             frame: StepFrame {
@@ -442,6 +477,7 @@ impl<'m> Simulation<'m> {
         for (i, (p, c)) in self.pans.iter().zip(&self.contacts).enumerate() {
             let x = p.x_m;
             let wire = c.load.dot(u);
+            let static_wire = cat.static_contact_wire_at(x.clamp(0.0, self.line_length_m));
             let y = &p.chain.y;
             let n = p.chain.stages();
             let h = &mut self.hist[i];
@@ -449,11 +485,12 @@ impl<'m> Simulation<'m> {
             h.contact_force_n.push(c.force_n);
             h.head_m.push(y[0]);
             h.last_stage_m.push(y[n - 1]);
-            h.wire_m.push(wire);
+            h.wire_m.push(static_wire + wire);
             let mut st = PantographState {
                 x_m: x,
                 contact_force_n: c.force_n,
                 wire_displacement_m: wire,
+                static_contact_wire_m: static_wire,
                 ..Default::default()
             };
             for s in 0..n.min(MAX_STAGES) {
@@ -508,7 +545,7 @@ impl<'m> Simulation<'m> {
         RunResult {
             time_s: self.time_s,
             pantographs: self.hist,
-            extremes: self.monitor.extremes,
+            extremes: self.monitor.finish(),
             events: self.events,
             stopped_early,
             diverged,

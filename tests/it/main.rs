@@ -6,6 +6,7 @@ mod common;
 
 mod cli;
 mod closed_form;
+mod constraints;
 mod dynamics;
 #[cfg(feature = "record")]
 mod e2e_rerun;
