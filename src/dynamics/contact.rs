@@ -96,7 +96,7 @@ impl ActiveSet {
     pub fn new(cat: &Catenary, n: usize, pantographs: usize) -> Self {
         let nd = cat.droppers.len();
         let capacity = nd + pantographs;
-        let stride = capacity.min(64).max(1);
+        let stride = capacity.clamp(1, 64);
         ActiveSet {
             active: Vec::with_capacity(capacity),
             g: vec![0.0; stride * stride],
