@@ -603,8 +603,10 @@ fn speed(c: &Case) -> Result<()> {
         return Err(err(
             "run.speed_kmh",
             format!(
-                "{} km/h is not allowed: must be below the contact-wire wave speed √(T/ρ) = {wave:.1} km/h",
-                fmt_num(v)
+                "{} km/h is not allowed: must be below the contact-wire wave speed √(T/ρ) = {wave:.1} km/h (contact_wire.tension_n = {} N on contact_wire.linear_density_kg_per_m = {} kg/m)",
+                fmt_num(v),
+                fmt_num(c.contact_wire.tension_n),
+                fmt_num(c.contact_wire.linear_density_kg_per_m)
             ),
         ));
     }
