@@ -113,6 +113,8 @@ fn recording_matches_csv_and_json_and_verifies() {
             "300",
             "--set",
             "run.end_m=150",
+            "--set",
+            "run.analysis_window_m=[60.0, 150.0]",
             "-q",
         ])
         .arg("--save")
