@@ -76,10 +76,10 @@ pub struct RecordArgs {
     #[arg(long)]
     pub serve: bool,
     /// Wire-geometry snapshots per simulated second.
-    #[arg(long, default_value_t = 50.0)]
+    #[arg(long, default_value_t = 50.0, allow_negative_numbers = true)]
     pub wire_rate: f64,
     /// Vertical scale of the displayed deformation.
-    #[arg(long, default_value_t = 20.0)]
+    #[arg(long, default_value_t = 20.0, allow_negative_numbers = true)]
     pub exaggerate: f64,
 }
 

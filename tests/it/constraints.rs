@@ -108,6 +108,7 @@ fn dense_droppers_never_push() {
     let case = common::builtin_with("en50318", |c| {
         c.line.dropper_positions_m = (1..240).map(|i| 0.25 * i as f64).collect();
         c.run.end_m = Some(200.0);
+        c.run.analysis_window_m = Some([60.0, 180.0]);
     });
     let (model, result, check) = run_with_law_check(&case);
     check_tension_only("en50318, dropper every 0.25 m", &model, &result, &check);
@@ -129,6 +130,7 @@ fn four_heavy_pantographs_never_make_a_dropper_push() {
             .collect();
         c.run.speed_kmh = 420.0;
         c.run.end_m = Some(400.0);
+        c.run.analysis_window_m = Some([120.0, 300.0]);
     });
     let (model, result, check) = run_with_law_check(&case);
     check_tension_only("en50318, 4 x 300 N at 420 km/h", &model, &result, &check);
@@ -140,7 +142,9 @@ fn four_heavy_pantographs_never_make_a_dropper_push() {
 fn head_and_wire_share_one_datum_on_a_presagged_line() {
     let case = common::builtin_with("benchmark-55m", |c| {
         let [start, _] = c.run_range_m();
-        c.run.end_m = Some(start + c.max_offset_m() + 2.0 * c.line.span_length_m);
+        let end = start + c.max_offset_m() + 2.0 * c.line.span_length_m;
+        c.run.end_m = Some(end);
+        c.run.analysis_window_m = Some([start + c.max_offset_m(), end]);
     });
     assert!(
         case.line.presag_m.iter().any(|&s| s > 0.0),
