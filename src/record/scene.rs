@@ -1,0 +1,293 @@
+//! Display layout: where the line, the supports and the pantographs are drawn (entity
+//! geometry in the `world` and `closeup` views), the colours and the display scales.
+
+use rerun::Color;
+
+use crate::frames::{LineGeometry, MAX_PANTOGRAPHS, PantographState, Snapshot};
+
+use super::RecordError;
+
+/// Half width of the moving close-up around pantograph 0 (m).
+pub const CLOSEUP_HALF_WIDTH_M: f64 = 30.0;
+/// Horizontal scale of the close-up: x' = (x − x_head) × this (display only), so that the
+/// local uplift reads well in a ±30 m window; z is drawn as in `world`.
+pub const CLOSEUP_X_SCALE: f64 = 0.2;
+/// Vertical distance between the drawn stages of a pantograph (m, display only).
+pub const STAGE_OFFSET_M: f64 = 0.45;
+
+pub(super) const HEAD_HALF_SIZE: [f32; 3] = [0.15, 0.95, 0.04];
+pub(super) const STAGE_HALF_SIZE: [f32; 3] = [0.25, 0.45, 0.05];
+pub(super) const CLOSEUP_HEAD_HALF_SIZE: [f32; 3] = [0.4, 0.95, HEAD_HALF_SIZE[2]];
+pub(super) const CLOSEUP_STAGE_HALF_SIZE: [f32; 3] = [0.3, 0.45, 0.05];
+pub(super) const MAST_Y_M: f64 = -2.5;
+pub(super) const RAIL_HALF_GAUGE_M: f64 = 0.7175;
+
+pub(super) const fn rgb(r: u8, g: u8, b: u8) -> Color {
+    Color(rerun::datatypes::Rgba32::from_rgb(r, g, b))
+}
+
+pub(super) const COLOR_CONTACT: Color = rgb(255, 165, 40);
+pub(super) const COLOR_MESSENGER: Color = rgb(110, 180, 255);
+pub(super) const COLOR_DROPPER: Color = rgb(170, 170, 190);
+pub(super) const COLOR_SLACK: Color = rgb(255, 40, 40);
+pub(super) const COLOR_LOSS: Color = rgb(255, 30, 30);
+pub(super) const COLOR_IN_CONTACT: Color = rgb(60, 220, 90);
+pub(super) const COLOR_STAGE: Color = rgb(150, 160, 175);
+pub(super) const PANTOGRAPH_COLORS: [Color; MAX_PANTOGRAPHS] = [
+    rgb(60, 130, 255),
+    rgb(230, 90, 200),
+    rgb(80, 200, 200),
+    rgb(230, 200, 60),
+];
+pub(super) const SERIES_COLORS: [Color; MAX_PANTOGRAPHS] = [
+    rgb(255, 140, 30),
+    rgb(60, 160, 255),
+    rgb(90, 210, 90),
+    rgb(220, 90, 220),
+];
+
+pub(super) struct Scene {
+    pub(super) g: LineGeometry,
+    pub(super) k: f64,
+}
+
+impl Scene {
+    pub(super) fn new(g: LineGeometry, k: f64) -> Result<Scene, RecordError> {
+        let n = g.node_x_m.len();
+        if n < 2 || g.contact_wire_z_m.len() != n || g.messenger_z_m.len() != n {
+            return Err(RecordError(format!(
+                "line geometry: {} nodes, {} contact-wire and {} messenger heights (need ≥ 2, all equal)",
+                n,
+                g.contact_wire_z_m.len(),
+                g.messenger_z_m.len()
+            )));
+        }
+        if g.node_x_m.windows(2).any(|w| w[1] < w[0]) {
+            return Err(RecordError("line geometry: node_x_m is not sorted".into()));
+        }
+        if let Some(&d) = g.dropper_node.iter().find(|&&d| d >= n) {
+            return Err(RecordError(format!(
+                "line geometry: dropper node {d} out of range (nodes: {n})"
+            )));
+        }
+        if !k.is_finite() {
+            return Err(RecordError(format!(
+                "exaggeration factor must be finite, got {k}"
+            )));
+        }
+        Ok(Scene { g, k })
+    }
+
+    pub(super) fn pantograph_count(&self) -> usize {
+        self.g.pantograph_stages.len().clamp(1, MAX_PANTOGRAPHS)
+    }
+
+    pub(super) fn interp(&self, z: &[f64], x: f64) -> f64 {
+        let xs = &self.g.node_x_m;
+        let i = xs.partition_point(|&v| v <= x);
+        if i == 0 {
+            return z[0];
+        }
+        if i >= xs.len() {
+            return z[xs.len() - 1];
+        }
+        let (x0, x1) = (xs[i - 1], xs[i]);
+        let s = if x1 > x0 { (x - x0) / (x1 - x0) } else { 0.0 };
+        z[i - 1] + s * (z[i] - z[i - 1])
+    }
+
+    pub(super) fn zc(&self, x: f64) -> f64 {
+        self.interp(&self.g.contact_wire_z_m, x)
+    }
+
+    pub(super) fn zm(&self, x: f64) -> f64 {
+        self.interp(&self.g.messenger_z_m, x)
+    }
+
+    /// Node range within [x0, x1].
+    pub(super) fn node_range(&self, x0: f64, x1: f64) -> std::ops::Range<usize> {
+        let xs = &self.g.node_x_m;
+        xs.partition_point(|&v| v < x0)..xs.partition_point(|&v| v <= x1)
+    }
+
+    pub(super) fn wire(
+        &self,
+        z: &[f64],
+        disp: Option<&[f64]>,
+        range: std::ops::Range<usize>,
+        at: Place,
+    ) -> Vec<[f32; 3]> {
+        let xs = &self.g.node_x_m;
+        range
+            .map(|i| {
+                let w = disp.and_then(|d| d.get(i)).copied().unwrap_or(0.0);
+                [at.x(xs[i]), 0.0, (z[i] + self.k * w) as f32]
+            })
+            .collect()
+    }
+
+    /// Dropper strips (messenger end, contact-wire end) within the node range.
+    pub(super) fn droppers(
+        &self,
+        snap: Option<&Snapshot>,
+        range: &std::ops::Range<usize>,
+        at: Place,
+    ) -> (Vec<[[f32; 3]; 2]>, Vec<Color>) {
+        let g = &self.g;
+        let mut strips = Vec::new();
+        let mut colors = Vec::new();
+        for (j, &i) in g.dropper_node.iter().enumerate() {
+            if !range.contains(&i) {
+                continue;
+            }
+            let (wc, wm, slack) = match snap {
+                Some(s) => (
+                    s.contact_wire_m.get(i).copied().unwrap_or(0.0),
+                    s.messenger_m.get(i).copied().unwrap_or(0.0),
+                    s.dropper_slack.get(j).copied().unwrap_or(false),
+                ),
+                None => (0.0, 0.0, false),
+            };
+            let x = at.x(g.node_x_m[i]);
+            strips.push([
+                [x, 0.0, (g.messenger_z_m[i] + self.k * wm) as f32],
+                [x, 0.0, (g.contact_wire_z_m[i] + self.k * wc) as f32],
+            ]);
+            colors.push(if slack { COLOR_SLACK } else { COLOR_DROPPER });
+        }
+        (strips, colors)
+    }
+
+    /// Mast and cantilever of a support at x.
+    pub(super) fn support(&self, xs: f64, at: Place) -> Vec<[f32; 3]> {
+        let (zc, zm) = (self.zc(xs), self.zm(xs));
+        let top = zm.max(zc) + 0.6;
+        let x = at.x(xs);
+        let y = MAST_Y_M as f32;
+        vec![
+            [x, y, 0.0],
+            [x, y, top as f32],
+            [x, 0.0, zm as f32],
+            [x, 0.0, zc as f32],
+            [x, y, (zc - 0.3) as f32],
+        ]
+    }
+
+    /// Display geometry of one pantograph: head centre, lower-stage centres, frame polyline,
+    /// contact point.
+    pub(super) fn pantograph(&self, i: usize, p: &PantographState, at: Place) -> PantographPose {
+        let stages = self
+            .g
+            .pantograph_stages
+            .get(i)
+            .copied()
+            .unwrap_or(1)
+            .clamp(1, p.stage_displacement_m.len());
+        let z0 = self.zc(p.x_m);
+        let k = self.k;
+        let x = at.x(p.x_m);
+        let head_top = z0 + k * p.stage_displacement_m[0].min(p.wire_displacement_m);
+        let head = [x, 0.0, (head_top - HEAD_HALF_SIZE[2] as f64) as f32];
+        // Lower stages zig-zag along x like the knees of a pantograph arm.
+        let lower: Vec<[f32; 3]> = (1..stages)
+            .map(|j| {
+                let z = z0 - STAGE_OFFSET_M * j as f64 + k * p.stage_displacement_m[j];
+                let off = if j % 2 == 1 { 0.35 } else { -0.35 };
+                [x + off, 0.0, z as f32]
+            })
+            .collect();
+        let roof = z0 - STAGE_OFFSET_M * stages as f64 - 0.1;
+        let mut frame = Vec::with_capacity(stages + 1);
+        frame.push([x - 0.9, 0.0, roof as f32]);
+        frame.extend(lower.iter().rev().copied());
+        frame.push([x, 0.0, head[2] - HEAD_HALF_SIZE[2]]);
+        let contact = [x, 0.0, (z0 + k * p.wire_displacement_m) as f32];
+        PantographPose {
+            head,
+            lower,
+            frame,
+            contact,
+            in_contact: p.contact_force_n > 0.0,
+        }
+    }
+}
+
+/// Where geometry is drawn: x' = (x − dx) × sx.
+#[derive(Clone, Copy)]
+pub(super) struct Place {
+    pub(super) dx: f64,
+    pub(super) sx: f64,
+}
+
+pub(super) const WORLD: Place = Place { dx: 0.0, sx: 1.0 };
+
+impl Place {
+    pub(super) fn closeup(x_head: f64) -> Place {
+        Place {
+            dx: x_head,
+            sx: CLOSEUP_X_SCALE,
+        }
+    }
+
+    pub(super) fn x(self, x: f64) -> f32 {
+        ((x - self.dx) * self.sx) as f32
+    }
+}
+
+pub(super) struct PantographPose {
+    pub(super) head: [f32; 3],
+    pub(super) lower: Vec<[f32; 3]>,
+    pub(super) frame: Vec<[f32; 3]>,
+    pub(super) contact: [f32; 3],
+    pub(super) in_contact: bool,
+}
+
+pub(super) fn ns(t_s: f64) -> i64 {
+    (t_s * 1e9).round() as i64
+}
+
+pub(super) fn mm(x_m: f64) -> i64 {
+    (x_m * 1e3).round() as i64
+}
+
+pub(super) fn fmt_k(k: f64) -> String {
+    let s = format!("{k:.3}");
+    s.trim_end_matches('0').trim_end_matches('.').to_owned()
+}
+
+pub(super) fn series_names(base: &str, n: usize) -> Vec<String> {
+    if n == 1 {
+        vec![base.to_owned()]
+    } else {
+        (0..n).map(|i| format!("{base} P{i}")).collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::record::tests::geometry;
+
+    #[test]
+    fn heights_follow_the_wire() {
+        let s = Scene::new(geometry(), 10.0).unwrap();
+        assert!((s.zc(7.25) - 5.3).abs() < 1e-12);
+        let mut p = PantographState {
+            x_m: 10.0,
+            wire_displacement_m: 0.05,
+            ..Default::default()
+        };
+        p.stage_displacement_m[0] = 0.06; // penetrating: the head sits under the wire
+        let pose = s.pantograph(0, &p, WORLD);
+        let top = pose.head[2] + HEAD_HALF_SIZE[2];
+        assert!((top - (5.3 + 10.0 * 0.05) as f32).abs() < 1e-5);
+        p.stage_displacement_m[0] = 0.0; // separated: a gap of K × 5 cm
+        let pose = s.pantograph(0, &p, WORLD);
+        let top = pose.head[2] + HEAD_HALF_SIZE[2];
+        assert!((top - 5.3).abs() < 1e-5);
+        assert_eq!(pose.lower.len(), 2);
+        let near = Place::closeup(10.0);
+        assert_eq!(near.x(10.0), 0.0);
+        assert!((near.x(40.0) - (30.0 * CLOSEUP_X_SCALE) as f32).abs() < 1e-6);
+    }
+}

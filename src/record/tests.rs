@@ -1,0 +1,198 @@
+//! Tests of the recorder: exit paths, files, sinks.
+
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use crossbeam_channel::Sender;
+
+use super::*;
+use crate::frames::{
+    ContactLossEvent, FinishedRun, Frame, LineGeometry, MAX_STAGES, PantographState, Snapshot,
+    StepFrame,
+};
+
+pub(super) fn geometry() -> LineGeometry {
+    let n = 3 * 40 + 1; // 3 spans of 20 m, 0.5 m nodes
+    let node_x_m: Vec<f64> = (0..n).map(|i| i as f64 * 0.5).collect();
+    LineGeometry {
+        contact_wire_z_m: vec![5.3; n],
+        messenger_z_m: node_x_m
+            .iter()
+            .map(|x| 6.5 - 0.02 * (x % 20.0) * (20.0 - x % 20.0))
+            .collect(),
+        node_x_m,
+        support_x_m: vec![0.0, 20.0, 40.0, 60.0],
+        dropper_node: vec![10, 20, 30, 50, 60, 70, 90, 100, 110],
+        dropper_static_force_n: vec![100.0; 9],
+        analysis_window_m: [20.0, 40.0],
+        pantograph_stages: vec![3, 2],
+        pantograph_stage_names: vec![
+            vec!["head".into(), "upper".into(), "lower".into()],
+            vec!["head".into(), "frame".into()],
+        ],
+    }
+}
+
+fn temp_path(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("pantocat-record-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join(name);
+    std::fs::remove_file(&path).ok();
+    std::fs::remove_file(partial_path(&path)).ok();
+    path
+}
+
+fn options(sink: Sink) -> RecordOptions {
+    RecordOptions {
+        sink,
+        recording_name: "test".into(),
+        exaggerate: 20.0,
+        case_markdown: "# case".into(),
+    }
+}
+
+/// Sends `steps` steps of two pantographs, a snapshot every 10, one loss, `Finished`.
+fn send_run(tx: &Sender<Frame>, steps: u64) {
+    let n = geometry().node_x_m.len();
+    for step in 0..steps {
+        let t = step as f64 * 1e-3;
+        let mut f = StepFrame {
+            step,
+            time_s: t,
+            pantograph_count: 2,
+            ..Default::default()
+        };
+        for (i, p) in f.pantographs.iter_mut().take(2).enumerate() {
+            let mut d = [0.0; MAX_STAGES];
+            d[..3].copy_from_slice(&[0.03, 0.02, 0.01]);
+            *p = PantographState {
+                x_m: 5.0 + 20.0 * i as f64 + 10.0 * t,
+                contact_force_n: if (20..25).contains(&step) { 0.0 } else { 100.0 },
+                wire_displacement_m: 0.03,
+                stage_displacement_m: d,
+                nearest_support: 0,
+                nearest_support_uplift_m: 0.01,
+            };
+        }
+        tx.send(Frame::Step(f)).unwrap();
+        if step % 10 == 0 {
+            tx.send(Frame::Snapshot(Snapshot {
+                step,
+                time_s: t,
+                contact_wire_m: vec![0.01; n],
+                messenger_m: vec![0.005; n],
+                dropper_force_n: vec![50.0; 9],
+                dropper_slack: (0..9).map(|j| j == 4).collect(),
+            }))
+            .unwrap();
+        }
+        if step == 25 {
+            tx.send(Frame::ContactLoss(ContactLossEvent {
+                pantograph: 0,
+                start_s: 0.020,
+                end_s: 0.025,
+                start_m: 5.2,
+                end_m: 5.25,
+            }))
+            .unwrap();
+        }
+    }
+    tx.send(Frame::Finished(Box::new(FinishedRun {
+        report_text: "report".into(),
+        filtered_force_n: vec![vec![100.0; steps as usize]; 2],
+        time_s: (0..steps).map(|s| s as f64 * 1e-3).collect(),
+        stopped_early: None,
+    })))
+    .unwrap();
+}
+
+fn has_footer(path: &Path) -> bool {
+    let bytes = std::fs::read(path).unwrap();
+    bytes.len() > 16
+        && bytes[bytes.len() - 16..]
+            .windows(8)
+            .any(|w| w == b"RRF2FOOT")
+}
+
+#[test]
+fn save_finish_writes_a_complete_file() {
+    let path = temp_path("finish.rrd");
+    let rec = Recorder::start(geometry(), options(Sink::Save(path.clone()))).unwrap();
+    assert!(partial_path(&path).exists() && !path.exists());
+    let tx = rec.sender();
+    let sim = std::thread::spawn(move || send_run(&tx, 3000));
+    sim.join().unwrap();
+    let stats = rec.finish().unwrap();
+    assert_eq!((stats.frames, stats.snapshots), (3000, 300));
+    assert_eq!(stats.path.as_deref(), Some(path.as_path()));
+    assert!(!partial_path(&path).exists());
+    assert!(has_footer(&path), "no RRD footer");
+}
+
+#[test]
+fn fail_still_finalises() {
+    let path = temp_path("fail.rrd");
+    let rec = Recorder::start(geometry(), options(Sink::Save(path.clone()))).unwrap();
+    send_run(&rec.sender(), 100);
+    let stats = rec.fail("diverged").unwrap();
+    assert_eq!(stats.frames, 100);
+    assert!(has_footer(&path));
+}
+
+#[test]
+fn drop_keeps_the_partial_file_finalised() {
+    let path = temp_path("dropped.rrd");
+    let rec = Recorder::start(geometry(), options(Sink::Save(path.clone()))).unwrap();
+    send_run(&rec.sender(), 100);
+    drop(rec);
+    assert!(!path.exists());
+    assert!(has_footer(&partial_path(&path)));
+}
+
+#[test]
+fn drop_does_not_wait_forever_for_a_live_sender() {
+    let path = temp_path("stuck.rrd");
+    let rec = Recorder::start(geometry(), options(Sink::Save(path.clone()))).unwrap();
+    let tx = rec.sender(); // kept alive on purpose
+    send_run(&tx, 10);
+    let t = Instant::now();
+    drop(rec);
+    assert!(t.elapsed() < Duration::from_secs(20));
+    assert!(has_footer(&partial_path(&path)));
+    assert!(tx.send(Frame::Step(StepFrame::default())).is_err());
+}
+
+#[test]
+fn connect_without_a_viewer_does_not_block() {
+    // A port that nobody listens on.
+    let port = std::net::TcpListener::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port();
+    let url = format!("rerun+http://127.0.0.1:{port}/proxy");
+    let t = Instant::now();
+    let rec = Recorder::start(geometry(), options(Sink::Connect(url))).unwrap();
+    send_run(&rec.sender(), 20_000);
+    let stats = rec.finish().unwrap();
+    assert_eq!(stats.frames, 20_000);
+    assert!(t.elapsed() < Duration::from_secs(15), "{:?}", t.elapsed());
+}
+
+#[test]
+fn bad_input_is_an_error() {
+    let mut g = geometry();
+    g.contact_wire_z_m.pop();
+    let e = Recorder::start(g, options(Sink::Save(temp_path("bad.rrd"))));
+    assert!(e.is_err());
+    let e = Recorder::start(
+        geometry(),
+        options(Sink::Connect("http://example.com/catalog".into())),
+    );
+    assert!(e.is_err());
+    let e = Recorder::start(
+        geometry(),
+        options(Sink::Save(PathBuf::from("/nonexistent-dir/x.rrd"))),
+    );
+    assert!(e.err().unwrap().0.contains("does not exist"));
+}
