@@ -413,7 +413,7 @@ fn open_recorder(
     };
     Recorder::start(model.geometry(), options)
         .map(Some)
-        .map_err(|e| fail(1, format!("recording: {e}")))
+        .map_err(|e| fail(e.exit_code(), e.to_string()))
 }
 
 fn run(args: RunArgs) -> Result<u8, Failure> {
@@ -493,7 +493,7 @@ fn run(args: RunArgs) -> Result<u8, Failure> {
             Some(msg) => rec.fail(msg),
             None => rec.finish(),
         }
-        .map_err(|e| fail(1, format!("recording: {e}")))?;
+        .map_err(|e| fail(e.exit_code(), e.to_string()))?;
         if let Some(p) = stats.path {
             eprintln!(
                 "recording: {} ({} frames, {} snapshots); open it with `rerun {}`",

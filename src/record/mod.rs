@@ -93,12 +93,13 @@
 //! process alive (before calling `finish`) for as long as the page should stay live.
 
 mod blueprint;
+mod file_sink;
 mod logger;
 mod scene;
 mod static_scene;
 mod viewer;
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::sync::Arc;
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
@@ -107,12 +108,14 @@ use crossbeam_channel::Sender;
 use rerun::{RecordingStream, RecordingStreamBuilder, TextLog, TimeCell};
 
 use crate::frames::{Frame, LineGeometry};
+use crate::{Error, Result};
 
 use logger::{Logger, Outcome};
 use scene::Scene;
 use static_scene::log_static_scene;
 
 pub use scene::{CLOSEUP_HALF_WIDTH_M, CLOSEUP_X_SCALE, STAGE_OFFSET_M};
+pub use viewer::LIVE_STALL_TIMEOUT;
 
 /// Rerun application id; `assets/pantocat.rbl` must use the same one.
 pub const APPLICATION_ID: &str = "pantocat";
@@ -165,20 +168,28 @@ pub struct RecorderStats {
     pub path: Option<PathBuf>,
 }
 
-/// A recorder error (opening the sink, writing the file, a crashed recorder thread).
-#[derive(Debug)]
-pub struct RecordError(pub String);
-
-impl std::fmt::Display for RecordError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(&self.0)
-    }
+/// A recorder failure (sink, file, viewer, recorder thread) as [`Error::Record`].
+fn err(context: &str, e: impl std::fmt::Display) -> Error {
+    Error::Record(format!("{context}: {e}"))
 }
 
-impl std::error::Error for RecordError {}
-
-fn err(context: &str, e: impl std::fmt::Display) -> RecordError {
-    RecordError(format!("{context}: {e}"))
+/// A recording stream over our own sink, built as `RecordingStreamBuilder::save` and
+/// `connect_grpc` build theirs (store info, properties, batcher, blueprint).
+fn custom_stream(
+    builder: RecordingStreamBuilder,
+    sink: Box<dyn rerun::sink::LogSink>,
+) -> Result<RecordingStream> {
+    let (enabled, store_info, properties, batcher_config, hooks, blueprint) = builder.into_args();
+    if !enabled {
+        return Ok(RecordingStream::disabled());
+    }
+    let rec = RecordingStream::new(store_info, properties, batcher_config, hooks, sink)
+        .map_err(|e| err("cannot create the recording stream", e))?;
+    if let Some(bp) = blueprint {
+        bp.send(&rec)
+            .map_err(|e| err("cannot send the blueprint", e))?;
+    }
+    Ok(rec)
 }
 
 /// Owns the recording; see the module documentation.
@@ -187,8 +198,10 @@ pub struct Recorder {
     stop_tx: Option<Sender<()>>,
     thread: Option<JoinHandle<Outcome>>,
     rec: Option<RecordingStream>,
-    /// `(partial, final)` for `Sink::Save`.
-    save: Option<(PathBuf, PathBuf)>,
+    /// The temporary file and the final path, for `Sink::Save`.
+    save: Option<file_sink::SaveTarget>,
+    /// For live gRPC sinks: whether the viewer had to be abandoned.
+    live: Option<Arc<viewer::LiveHealth>>,
     flush_timeout: Duration,
     started: Instant,
     /// The web viewer's HTTP server (`rerun::web_viewer::WebViewerServer`, whose crate `rerun`
@@ -207,7 +220,7 @@ enum Ending<'a> {
 
 impl Recorder {
     /// Opens the sink, logs the static scene (from `geometry`) and starts the recorder thread.
-    pub fn start(geometry: LineGeometry, options: RecordOptions) -> Result<Recorder, RecordError> {
+    pub fn start(geometry: LineGeometry, options: RecordOptions) -> Result<Recorder> {
         let started = Instant::now();
         let scene = Arc::new(Scene::new(geometry, options.exaggerate)?);
         let builder = RecordingStreamBuilder::new(APPLICATION_ID)
@@ -218,39 +231,32 @@ impl Recorder {
         let bp = blueprint::blueprint(options.exaggerate);
 
         let mut save = None;
+        let mut live = None;
         let mut flush_timeout = Duration::from_secs(600);
         #[cfg(feature = "web")]
         let mut web_server = None;
         let rec = match &options.sink {
             Sink::Save(path) => {
-                let partial = partial_path(path);
-                if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty())
-                    && !dir.is_dir()
-                {
-                    return Err(RecordError(format!(
-                        "cannot save the recording to {}: directory {} does not exist",
-                        path.display(),
-                        dir.display()
-                    )));
-                }
-                let rec = builder
-                    .with_default_blueprint(bp)
-                    .save(&partial)
-                    .map_err(|e| err(&format!("cannot create {}", partial.display()), e))?;
-                save = Some((partial, path.clone()));
+                let (target, sink) = file_sink::open(path)?;
+                let rec = custom_stream(builder.with_default_blueprint(bp), Box::new(sink))?;
+                save = Some(target);
                 rec
             }
             Sink::Spawn => {
                 let port = viewer::spawn_viewer()?;
                 flush_timeout = Duration::from_secs(60);
-                viewer::grpc_stream(
+                let (rec, health) = viewer::grpc_stream(
                     builder.with_blueprint(bp),
                     &format!("rerun+http://127.0.0.1:{port}/proxy"),
-                )?
+                )?;
+                live = Some(health);
+                rec
             }
             Sink::Connect(url) => {
                 flush_timeout = Duration::from_secs(60);
-                viewer::grpc_stream(builder.with_blueprint(bp), url)?
+                let (rec, health) = viewer::grpc_stream(builder.with_blueprint(bp), url)?;
+                live = Some(health);
+                rec
             }
             #[cfg(feature = "web")]
             Sink::Serve {
@@ -276,10 +282,8 @@ impl Recorder {
         log_static_scene(&rec, &scene, &options, &mut static_errors);
         if static_errors > 0 {
             drop(rec);
-            if let Some((partial, _)) = &save {
-                std::fs::remove_file(partial).ok();
-            }
-            return Err(RecordError(
+            drop(save); // removes the temporary file
+            return Err(Error::Record(
                 "could not log the static scene (see stderr)".into(),
             ));
         }
@@ -298,6 +302,7 @@ impl Recorder {
             thread: Some(thread),
             rec: Some(rec),
             save,
+            live,
             flush_timeout,
             started,
             #[cfg(feature = "web")]
@@ -316,17 +321,17 @@ impl Recorder {
     /// Drops the recorder's own sender, waits until all senders are dropped and the channel is
     /// drained, flushes, drops every stream handle (the `.rrd` footer is written) and, for
     /// `Sink::Save`, renames `<path>.partial` to `<path>`.
-    pub fn finish(mut self) -> Result<RecorderStats, RecordError> {
+    pub fn finish(mut self) -> Result<RecorderStats> {
         self.end(Ending::Finish)
     }
 
     /// For a failed run: like [`Recorder::finish`], but first logs `message` as an ERROR
     /// `TextLog` at `events/run` (at the last simulated time). The file is still finalised.
-    pub fn fail(mut self, message: &str) -> Result<RecorderStats, RecordError> {
+    pub fn fail(mut self, message: &str) -> Result<RecorderStats> {
         self.end(Ending::Fail(message))
     }
 
-    fn end(&mut self, ending: Ending<'_>) -> Result<RecorderStats, RecordError> {
+    fn end(&mut self, ending: Ending<'_>) -> Result<RecorderStats> {
         drop(self.tx.take());
         let mut problems: Vec<String> = Vec::new();
 
@@ -383,7 +388,7 @@ impl Recorder {
             if let Err(e) = rec.flush_with_timeout(self.flush_timeout) {
                 if self.save.is_some() {
                     problems.push(format!("flushing the recording failed: {e}"));
-                } else {
+                } else if self.live.as_ref().is_none_or(|h| h.abandoned().is_none()) {
                     eprintln!("pantocat: warning: flushing the live recording failed: {e}");
                 }
             }
@@ -392,23 +397,35 @@ impl Recorder {
             drop(rec);
         }
 
+        if let Some(m) = self.live.as_ref().and_then(|h| h.abandoned()) {
+            problems.push(m.to_owned());
+        }
+
         let mut path = None;
-        if let Some((partial, final_path)) = self.save.take() {
+        if let Some(target) = self.save.take() {
             match ending {
                 Ending::Abandon => {
-                    eprintln!(
-                        "pantocat: incomplete recording kept at {}",
-                        partial.display()
-                    );
-                    path = Some(partial);
+                    path = target.keep();
+                    if let Some(p) = &path {
+                        eprintln!("pantocat: incomplete recording kept at {}", p.display());
+                    }
                 }
-                _ => match std::fs::rename(&partial, &final_path) {
-                    Ok(()) => path = Some(final_path),
-                    Err(e) => problems.push(format!(
-                        "cannot rename {} to {}: {e}",
-                        partial.display(),
-                        final_path.display()
-                    )),
+                _ => match target.publish() {
+                    Ok(p) => path = Some(p),
+                    Err(Error::File {
+                        path,
+                        message,
+                        input,
+                    }) => {
+                        // The file error says it all (e.g. no space left on device); the
+                        // flush failure it caused is the same story.
+                        return Err(Error::File {
+                            path,
+                            message,
+                            input,
+                        });
+                    }
+                    Err(e) => problems.push(e.to_string()),
                 },
             }
         }
@@ -421,7 +438,7 @@ impl Recorder {
                 path,
             })
         } else {
-            Err(RecordError(format!("recording: {}", problems.join("; "))))
+            Err(Error::Record(problems.join("; ")))
         }
     }
 }
@@ -434,12 +451,6 @@ impl Drop for Recorder {
             eprintln!("pantocat: {e}");
         }
     }
-}
-
-fn partial_path(path: &Path) -> PathBuf {
-    let mut s = path.as_os_str().to_owned();
-    s.push(".partial");
-    PathBuf::from(s)
 }
 
 #[cfg(test)]

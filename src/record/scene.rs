@@ -3,9 +3,9 @@
 
 use rerun::Color;
 
-use crate::frames::{LineGeometry, MAX_PANTOGRAPHS, PantographState, Snapshot};
+use crate::frames::{LineGeometry, MAX_PANTOGRAPHS, MAX_STAGES, PantographState, Snapshot};
 
-use super::RecordError;
+use crate::{Error, Result};
 
 /// Half width of the moving close-up around pantograph 0 (m).
 pub const CLOSEUP_HALF_WIDTH_M: f64 = 30.0;
@@ -52,10 +52,10 @@ pub(super) struct Scene {
 }
 
 impl Scene {
-    pub(super) fn new(g: LineGeometry, k: f64) -> Result<Scene, RecordError> {
+    pub(super) fn new(g: LineGeometry, k: f64) -> Result<Scene> {
         let n = g.node_x_m.len();
         if n < 2 || g.contact_wire_z_m.len() != n || g.messenger_z_m.len() != n {
-            return Err(RecordError(format!(
+            return Err(Error::Record(format!(
                 "line geometry: {} nodes, {} contact-wire and {} messenger heights (need ≥ 2, all equal)",
                 n,
                 g.contact_wire_z_m.len(),
@@ -63,17 +63,25 @@ impl Scene {
             )));
         }
         if g.node_x_m.windows(2).any(|w| w[1] < w[0]) {
-            return Err(RecordError("line geometry: node_x_m is not sorted".into()));
+            return Err(Error::Record(
+                "line geometry: node_x_m is not sorted".into(),
+            ));
         }
         if let Some(&d) = g.dropper_node.iter().find(|&&d| d >= n) {
-            return Err(RecordError(format!(
+            return Err(Error::Record(format!(
                 "line geometry: dropper node {d} out of range (nodes: {n})"
             )));
         }
-        if !k.is_finite() {
-            return Err(RecordError(format!(
-                "exaggeration factor must be finite, got {k}"
+        if let Some(&s) = g.pantograph_stages.iter().find(|&&s| s > MAX_STAGES) {
+            return Err(Error::Record(format!(
+                "line geometry: a pantograph with {s} stages (at most {MAX_STAGES})"
             )));
+        }
+        if !(k.is_finite() && k > 0.0) {
+            return Err(Error::input(
+                "--exaggerate",
+                format!("{k} is not allowed: the display scale must be finite and > 0"),
+            ));
         }
         Ok(Scene { g, k })
     }

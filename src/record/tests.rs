@@ -11,6 +11,19 @@ use crate::frames::{
     StepFrame,
 };
 
+/// The temporary files `<name>.XXXXXX.partial` of a destination.
+fn partials(path: &Path) -> Vec<PathBuf> {
+    let name = path.file_name().unwrap().to_string_lossy().into_owned();
+    std::fs::read_dir(path.parent().unwrap())
+        .unwrap()
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| {
+            let n = p.file_name().unwrap().to_string_lossy();
+            n.starts_with(&format!("{name}.")) && n.ends_with(".partial")
+        })
+        .collect()
+}
+
 pub(super) fn geometry() -> LineGeometry {
     let n = 3 * 40 + 1; // 3 spans of 20 m, 0.5 m nodes
     let node_x_m: Vec<f64> = (0..n).map(|i| i as f64 * 0.5).collect();
@@ -38,7 +51,9 @@ fn temp_path(name: &str) -> PathBuf {
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join(name);
     std::fs::remove_file(&path).ok();
-    std::fs::remove_file(partial_path(&path)).ok();
+    for p in partials(&path) {
+        std::fs::remove_file(p).ok();
+    }
     path
 }
 
@@ -118,14 +133,14 @@ fn has_footer(path: &Path) -> bool {
 fn save_finish_writes_a_complete_file() {
     let path = temp_path("finish.rrd");
     let rec = Recorder::start(geometry(), options(Sink::Save(path.clone()))).unwrap();
-    assert!(partial_path(&path).exists() && !path.exists());
+    assert!(partials(&path).len() == 1 && !path.exists());
     let tx = rec.sender();
     let sim = std::thread::spawn(move || send_run(&tx, 3000));
     sim.join().unwrap();
     let stats = rec.finish().unwrap();
     assert_eq!((stats.frames, stats.snapshots), (3000, 300));
     assert_eq!(stats.path.as_deref(), Some(path.as_path()));
-    assert!(!partial_path(&path).exists());
+    assert!(partials(&path).is_empty());
     assert!(has_footer(&path), "no RRD footer");
 }
 
@@ -146,7 +161,9 @@ fn drop_keeps_the_partial_file_finalised() {
     send_run(&rec.sender(), 100);
     drop(rec);
     assert!(!path.exists());
-    assert!(has_footer(&partial_path(&path)));
+    let kept = partials(&path);
+    assert_eq!(kept.len(), 1);
+    assert!(has_footer(&kept[0]));
 }
 
 #[test]
@@ -158,7 +175,9 @@ fn drop_does_not_wait_forever_for_a_live_sender() {
     let t = Instant::now();
     drop(rec);
     assert!(t.elapsed() < Duration::from_secs(20));
-    assert!(has_footer(&partial_path(&path)));
+    let kept = partials(&path);
+    assert_eq!(kept.len(), 1);
+    assert!(has_footer(&kept[0]));
     assert!(tx.send(Frame::Step(StepFrame::default())).is_err());
 }
 
@@ -194,5 +213,49 @@ fn bad_input_is_an_error() {
         geometry(),
         options(Sink::Save(PathBuf::from("/nonexistent-dir/x.rrd"))),
     );
-    assert!(e.err().unwrap().0.contains("does not exist"));
+    let e = e.err().unwrap();
+    assert!(e.to_string().contains("does not exist"), "{e}");
+    assert_eq!(e.exit_code(), 2);
+    let e = Recorder::start(geometry(), options(Sink::Connect("not a url".into())));
+    assert_eq!(e.err().unwrap().field(), Some("--connect"));
+}
+
+/// A writer that fails like a full disk after `room` bytes.
+struct FullDisk {
+    room: usize,
+}
+
+impl std::io::Write for FullDisk {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        if self.room == 0 {
+            return Err(std::io::Error::from_raw_os_error(28)); // ENOSPC
+        }
+        let n = buf.len().min(self.room);
+        self.room -= n;
+        Ok(n)
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        Ok(())
+    }
+}
+
+impl file_sink::Durable for FullDisk {
+    fn sync(&mut self) -> std::io::Result<()> {
+        Ok(())
+    }
+}
+
+#[test]
+fn a_full_disk_is_reported_as_such() {
+    let (sink, state) = file_sink::FileSink::new(FullDisk { room: 100_000 }).unwrap();
+    let rec = super::custom_stream(RecordingStreamBuilder::new("t"), Box::new(sink)).unwrap();
+    for i in 0..20_000 {
+        rec.set_time_sequence("i", i);
+        rec.log("x", &rerun::Scalars::new([i as f64])).unwrap();
+    }
+    let e = rec.flush_with_timeout(Duration::from_secs(30)).unwrap_err();
+    assert!(e.to_string().contains("no space left on device"), "{e}");
+    drop(rec);
+    let text = file_sink::state_error(&state).expect("the error is kept");
+    assert!(text.contains("no space left on device"), "{text}");
 }

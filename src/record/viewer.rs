@@ -3,32 +3,45 @@
 //! servers hosted by this process.
 
 use std::path::PathBuf;
-use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::{Arc, OnceLock, Weak};
 use std::time::{Duration, Instant};
 
 use crossbeam_channel::{Receiver, Sender};
 use rerun::{RecordingStream, RecordingStreamBuilder};
 
-use super::{RecordError, err};
+use super::err;
+use crate::{Error, Result};
 
 // ------------------------------------------------------------------------------------------
 // gRPC: a sink that never blocks the simulation when no viewer is listening.
 
-/// Builds a stream to a gRPC proxy URL through [`NonBlockingGrpcSink`].
+/// Builds a stream to a gRPC proxy URL through [`NonBlockingGrpcSink`]; the health record
+/// tells the recorder whether the viewer had to be abandoned. A URL that is not a viewer
+/// proxy URL is an input error of `--connect`.
 pub(super) fn grpc_stream(
     builder: RecordingStreamBuilder,
     url: &str,
-) -> Result<RecordingStream, RecordError> {
+) -> Result<(RecordingStream, Arc<LiveHealth>)> {
     use rerun::external::re_uri;
     let uri = match url.parse::<re_uri::RedapUri>() {
         Ok(re_uri::RedapUri::Proxy(uri)) => uri,
         Ok(_) => {
-            return Err(RecordError(format!(
-                "{url} is not a viewer proxy URL (expected e.g. rerun+http://127.0.0.1:9876/proxy)"
-            )));
+            return Err(Error::input(
+                "--connect",
+                format!(
+                    "{url:?} is not a viewer proxy URL (expected e.g. rerun+http://127.0.0.1:9876/proxy)"
+                ),
+            ));
         }
-        Err(e) => return Err(err(&format!("invalid viewer URL {url:?}"), e)),
+        Err(e) => {
+            return Err(Error::input(
+                "--connect",
+                format!(
+                    "{url:?} is not a valid viewer URL ({e}); expected e.g. rerun+http://127.0.0.1:9876/proxy"
+                ),
+            ));
+        }
     };
     let host = uri.origin.host.to_string();
     let host = host
@@ -49,11 +62,22 @@ pub(super) fn grpc_stream(
              (start one with `rerun`, or use --save FILE.rrd)"
         );
     }
-    let sink = NonBlockingGrpcSink::new(rerun::sink::GrpcSink::new(uri), url.to_owned(), reachable);
+    let health = Arc::new(LiveHealth {
+        url: url.to_owned(),
+        progress: AtomicU64::new(0),
+        abandoned: OnceLock::new(),
+        dropped: AtomicU64::new(0),
+        warned: AtomicBool::new(false),
+    });
     let (enabled, store_info, properties, batcher_config, hooks, blueprint) = builder.into_args();
     if !enabled {
-        return Ok(RecordingStream::disabled());
+        return Ok((RecordingStream::disabled(), health));
     }
+    let sink = NonBlockingGrpcSink::new(
+        rerun::sink::GrpcSink::new(uri),
+        Arc::clone(&health),
+        reachable,
+    )?;
     let rec = RecordingStream::new(
         store_info,
         properties,
@@ -66,7 +90,7 @@ pub(super) fn grpc_stream(
         bp.send(&rec)
             .map_err(|e| err("cannot send the blueprint", e))?;
     }
-    Ok(rec)
+    Ok((rec, health))
 }
 
 enum GrpcCmd {
@@ -74,17 +98,88 @@ enum GrpcCmd {
     Flush(Duration, Sender<Result<(), rerun::sink::SinkFlushError>>),
 }
 
-/// Wraps a [`rerun::sink::GrpcSink`] behind a bounded queue drained by its own thread.
-/// While connected, a full queue blocks (a live viewer's back-pressure); while connecting or
-/// disconnected, messages that do not fit are dropped with one warning, so the recorder (and
-/// through it the simulation) never hangs on a missing viewer.
-struct NonBlockingGrpcSink {
-    grpc: Arc<rerun::sink::GrpcSink>,
-    queue: Option<Sender<GrpcCmd>>,
-    done: Receiver<()>,
+/// How long a live viewer may take no data at all (no message leaves our queue, or a flush
+/// does not complete) before the stream is abandoned. A viewer that accepts the TCP
+/// connection and then never reads would otherwise block the recorder, then the simulation,
+/// and then the end of the run forever (Rerun's gRPC client waits without limit).
+pub const LIVE_STALL_TIMEOUT: Duration = Duration::from_secs(10);
+
+/// State shared by the sink (inside the recording stream), its forwarding thread and the
+/// [`Recorder`](super::Recorder), which reports an abandoned stream as an error.
+pub(super) struct LiveHealth {
+    url: String,
+    /// Commands completed by the forwarding thread: its progress.
+    progress: AtomicU64,
+    /// Why the stream was abandoned (set once).
+    abandoned: OnceLock<String>,
     dropped: AtomicU64,
     warned: AtomicBool,
-    url: String,
+}
+
+impl LiveHealth {
+    /// Gives up on the viewer: from now on messages are dropped and flushes fail at once.
+    fn abandon(&self) {
+        let message = format!(
+            "the Rerun viewer at {} did not answer within {} s; the live recording was abandoned",
+            self.url,
+            LIVE_STALL_TIMEOUT.as_secs()
+        );
+        if self.abandoned.set(message.clone()).is_ok() {
+            eprintln!("pantocat: warning: {message} (the run goes on)");
+        }
+    }
+
+    /// The error to report when the run ends, if the stream was abandoned.
+    pub(super) fn abandoned(&self) -> Option<&str> {
+        self.abandoned.get().map(String::as_str)
+    }
+
+    fn drop_message(&self) {
+        self.dropped.fetch_add(1, Ordering::Relaxed);
+    }
+
+    /// Waits for `done` while the forwarding thread makes progress: returns false when it has
+    /// made none for [`LIVE_STALL_TIMEOUT`] (or `limit` passed).
+    fn wait_with_progress<T>(&self, done: &Receiver<T>, limit: Duration) -> Option<T> {
+        let start = Instant::now();
+        let mut last = self.progress.load(Ordering::Relaxed);
+        let mut last_change = Instant::now();
+        loop {
+            match done.recv_timeout(Duration::from_millis(100)) {
+                Ok(v) => return Some(v),
+                Err(crossbeam_channel::RecvTimeoutError::Disconnected) => return None,
+                Err(crossbeam_channel::RecvTimeoutError::Timeout) => {}
+            }
+            let now = self.progress.load(Ordering::Relaxed);
+            if now != last {
+                last = now;
+                last_change = Instant::now();
+            }
+            if last_change.elapsed() >= LIVE_STALL_TIMEOUT {
+                self.abandon();
+                return None;
+            }
+            if start.elapsed() >= limit {
+                return None;
+            }
+        }
+    }
+}
+
+/// Wraps a [`rerun::sink::GrpcSink`] behind a bounded queue drained by its own thread.
+/// While connected, a full queue blocks (a live viewer's back-pressure), but for at most
+/// [`LIVE_STALL_TIMEOUT`] without progress: then the stream is abandoned. While connecting or
+/// disconnected, messages that do not fit are dropped with one warning, so the recorder (and
+/// through it the simulation) never hangs on a missing or stalled viewer.
+///
+/// Only the forwarding thread owns the `GrpcSink` (this side holds a `Weak` for its status):
+/// dropping the last handle runs Rerun's client shutdown, which flushes without a time limit,
+/// so it must happen on that thread, which may be abandoned, never on the recording stream's.
+struct NonBlockingGrpcSink {
+    grpc: Weak<rerun::sink::GrpcSink>,
+    queue: Option<Sender<GrpcCmd>>,
+    done: Receiver<()>,
+    health: Arc<LiveHealth>,
     /// Whether the viewer's port accepted a TCP connection at start; if not, flushes don't
     /// wait for it.
     viewer_seen_at_start: bool,
@@ -94,84 +189,113 @@ const GRPC_QUEUE: usize = 2048;
 /// How long a flush waits for a viewer that has not connected yet.
 const GRPC_CONNECT_GRACE: Duration = Duration::from_secs(5);
 
+type State = rerun::sink::GrpcSinkConnectionState;
+
 impl NonBlockingGrpcSink {
-    fn new(grpc: rerun::sink::GrpcSink, url: String, viewer_seen_at_start: bool) -> Self {
+    fn new(
+        grpc: rerun::sink::GrpcSink,
+        health: Arc<LiveHealth>,
+        viewer_seen_at_start: bool,
+    ) -> Result<Self> {
         let grpc = Arc::new(grpc);
+        let weak = Arc::downgrade(&grpc);
         let (tx, rx) = crossbeam_channel::bounded::<GrpcCmd>(GRPC_QUEUE);
         let (done_tx, done) = crossbeam_channel::bounded::<()>(1);
-        let g = Arc::clone(&grpc);
-        let url2 = url.clone();
-        let spawned = std::thread::Builder::new()
+        let h = Arc::clone(&health);
+        std::thread::Builder::new()
             .name("pantocat-grpc".into())
             .spawn(move || {
                 use rerun::sink::LogSink as _;
                 let mut warned = false;
                 for cmd in rx {
                     match cmd {
-                        GrpcCmd::Msg(m) => g.send(m),
+                        GrpcCmd::Msg(m) => {
+                            if h.abandoned().is_some() {
+                                h.drop_message();
+                            } else {
+                                grpc.send(m);
+                            }
+                        }
                         GrpcCmd::Flush(timeout, reply) => {
-                            reply.send(g.flush_blocking(timeout)).ok();
+                            let r = if h.abandoned().is_some() {
+                                Err(rerun::sink::SinkFlushError::failed("abandoned"))
+                            } else {
+                                grpc.flush_blocking(timeout)
+                            };
+                            reply.send(r).ok();
                         }
                     }
-                    if !warned
-                        && let rerun::sink::GrpcSinkConnectionState::Disconnected(Err(e)) =
-                            g.status()
-                    {
-                        eprintln!("pantocat: warning: lost the viewer at {url2}: {e}");
+                    h.progress.fetch_add(1, Ordering::Relaxed);
+                    if !warned && let State::Disconnected(Err(e)) = grpc.status() {
+                        eprintln!("pantocat: warning: lost the viewer at {}: {e}", h.url);
                         warned = true;
                     }
                 }
-                drop(g);
+                // The last handle: Rerun's client flushes and shuts down here (unbounded).
+                drop(grpc);
                 drop(done_tx);
-            });
-        if let Err(e) = spawned {
-            eprintln!("pantocat: warning: cannot start the gRPC forwarding thread: {e}");
-        }
-        NonBlockingGrpcSink {
-            grpc,
+            })
+            .map_err(|e| Error::Record(format!("cannot start the gRPC forwarding thread: {e}")))?;
+        Ok(NonBlockingGrpcSink {
+            grpc: weak,
             queue: Some(tx),
             done,
-            dropped: AtomicU64::new(0),
-            warned: AtomicBool::new(false),
-            url,
+            health,
             viewer_seen_at_start,
-        }
+        })
+    }
+
+    fn status(&self) -> State {
+        self.grpc
+            .upgrade()
+            .map_or(State::Disconnected(Ok(())), |g| g.status())
     }
 
     fn connected(&self) -> bool {
-        matches!(
-            self.grpc.status(),
-            rerun::sink::GrpcSinkConnectionState::Connected
-        )
+        matches!(self.status(), State::Connected)
     }
 }
 
 impl rerun::sink::LogSink for NonBlockingGrpcSink {
     fn send(&self, msg: rerun::log::LogMsg) {
         let Some(queue) = &self.queue else { return };
+        if self.health.abandoned().is_some() {
+            self.health.drop_message();
+            return;
+        }
         if self.connected() {
-            queue.send(GrpcCmd::Msg(msg)).ok();
+            // Back-pressure, but a queue that does not move for the stall time means the
+            // viewer takes nothing.
+            if let Err(e) = queue.send_timeout(GrpcCmd::Msg(msg), LIVE_STALL_TIMEOUT) {
+                if matches!(e, crossbeam_channel::SendTimeoutError::Timeout(_)) {
+                    self.health.abandon();
+                }
+                self.health.drop_message();
+            }
         } else if queue.try_send(GrpcCmd::Msg(msg)).is_err() {
-            self.dropped.fetch_add(1, Ordering::Relaxed);
-            if !self.warned.swap(true, Ordering::Relaxed) {
+            self.health.drop_message();
+            if !self.health.warned.swap(true, Ordering::Relaxed) {
                 eprintln!(
                     "pantocat: warning: no Rerun viewer connected at {}; dropping recording data \
                      (the simulation continues)",
-                    self.url
+                    self.health.url
                 );
             }
         }
     }
 
     fn flush_blocking(&self, timeout: Duration) -> Result<(), rerun::sink::SinkFlushError> {
-        use rerun::sink::{GrpcSinkConnectionState as State, SinkFlushError};
+        use rerun::sink::SinkFlushError;
         let Some(queue) = &self.queue else {
             return Ok(());
         };
+        if let Some(m) = self.health.abandoned() {
+            return Err(SinkFlushError::failed(m.to_owned()));
+        }
         // No hope of progress: don't wait (the forwarding thread may be stuck in a full
         // client queue that nobody drains).
         let mut grace = Duration::ZERO;
-        let connected = match self.grpc.status() {
+        let connected = match self.status() {
             State::Connected => true,
             State::Connecting { started }
                 if self.viewer_seen_at_start && started.elapsed() < GRPC_CONNECT_GRACE =>
@@ -179,37 +303,55 @@ impl rerun::sink::LogSink for NonBlockingGrpcSink {
                 grace = GRPC_CONNECT_GRACE - started.elapsed();
                 false
             }
+            State::Connecting { .. } if self.viewer_seen_at_start => {
+                // The port accepts connections, but the gRPC handshake never completes.
+                self.health.abandon();
+                return Err(SinkFlushError::failed(
+                    self.health.abandoned().unwrap_or_default().to_owned(),
+                ));
+            }
             State::Connecting { .. } => {
                 return Err(SinkFlushError::failed(format!(
                     "no Rerun viewer connected at {}",
-                    self.url
+                    self.health.url
                 )));
             }
             State::Disconnected(_) => {
                 return Err(SinkFlushError::failed(format!(
                     "the Rerun viewer at {} disconnected",
-                    self.url
+                    self.health.url
                 )));
             }
         };
         let (reply_tx, reply_rx) = crossbeam_channel::bounded(1);
         let cmd = GrpcCmd::Flush(timeout, reply_tx);
         let queued = if connected {
-            queue.send_timeout(cmd, timeout).is_ok()
+            match queue.send_timeout(cmd, LIVE_STALL_TIMEOUT.min(timeout)) {
+                Ok(()) => true,
+                Err(_) => {
+                    if timeout >= LIVE_STALL_TIMEOUT {
+                        self.health.abandon();
+                    }
+                    false
+                }
+            }
         } else {
             queue.try_send(cmd).is_ok()
         };
         if !queued {
             return Err(SinkFlushError::Timeout);
         }
-        let wait = if connected {
-            timeout.saturating_add(Duration::from_millis(200))
+        let reply = if connected {
+            self.health.wait_with_progress(&reply_rx, timeout)
         } else {
-            grace
+            reply_rx.recv_timeout(grace).ok()
         };
-        match reply_rx.recv_timeout(wait) {
-            Ok(r) => r,
-            Err(_) => Err(SinkFlushError::Timeout),
+        match reply {
+            Some(r) => r,
+            None => match self.health.abandoned() {
+                Some(m) => Err(SinkFlushError::failed(m.to_owned())),
+                None => Err(SinkFlushError::Timeout),
+            },
         }
     }
 
@@ -220,19 +362,22 @@ impl rerun::sink::LogSink for NonBlockingGrpcSink {
 
 impl Drop for NonBlockingGrpcSink {
     fn drop(&mut self) {
+        let connected = self.connected();
         drop(self.queue.take());
-        // Let a connected viewer receive the rest; don't wait long for a missing one.
-        let wait = if self.connected() {
-            Duration::from_secs(60)
-        } else {
-            Duration::from_secs(1)
-        };
-        let _ = self.done.recv_timeout(wait);
-        let dropped = self.dropped.load(Ordering::Relaxed);
+        // Let a connected viewer receive the rest while it makes progress; don't wait long
+        // for a missing one, nor at all for an abandoned one (its thread is left behind).
+        if self.health.abandoned().is_none() {
+            if connected {
+                self.health.wait_with_progress(&self.done, Duration::MAX);
+            } else {
+                let _ = self.done.recv_timeout(Duration::from_secs(1));
+            }
+        }
+        let dropped = self.health.dropped.load(Ordering::Relaxed);
         if dropped > 0 {
             eprintln!(
-                "pantocat: {dropped} recording messages were dropped (no viewer at {})",
-                self.url
+                "pantocat: {dropped} recording messages were dropped (viewer at {})",
+                self.health.url
             );
         }
     }
@@ -249,7 +394,7 @@ pub(super) fn serve(
     builder: RecordingStreamBuilder,
     web_port: u16,
     grpc_port: u16,
-) -> Result<(RecordingStream, Box<dyn std::any::Any + Send>), RecordError> {
+) -> Result<(RecordingStream, Box<dyn std::any::Any + Send>)> {
     let rec = builder
         .serve_grpc_opts(
             "127.0.0.1",
@@ -311,23 +456,32 @@ fn port_open(port: u16) -> bool {
 /// Starts `rerun` from PATH (or reuses a viewer already on the port) and waits until it
 /// listens. The viewer's output goes to a log file, not to our stdout/stderr (a child holding
 /// our pipe would make `pantocat ... | tail` hang until the viewer closes).
-pub(super) fn spawn_viewer() -> Result<u16, RecordError> {
+pub(super) fn spawn_viewer() -> Result<u16> {
     let port = VIEWER_PORT;
     if port_open(port) {
         eprintln!("pantocat: streaming to the viewer already listening on port {port}");
         return Ok(port);
     }
     let exe = find_on_path("rerun").ok_or_else(|| {
-        RecordError(
+        Error::Record(
             "cannot spawn the Rerun viewer: no `rerun` executable on PATH. Install it with \
              `pip install rerun-sdk==0.36.3` (the viewer must match this build's Rerun 0.36.3), \
              or record to a file with --save FILE.rrd and open it later"
                 .into(),
         )
     })?;
-    let log_path = std::env::temp_dir().join("pantocat-rerun-viewer.log");
-    let log = std::fs::File::create(&log_path)
-        .map_err(|e| err(&format!("cannot create {}", log_path.display()), e))?;
+    // A private temporary file (unique name, created with O_EXCL and mode 0600: never an
+    // existing file or a planted symlink). Removed once the viewer listens (the viewer keeps
+    // its open handle); kept, and named in the message, when it fails to start.
+    let log_file = tempfile::Builder::new()
+        .prefix("pantocat-rerun-viewer.")
+        .suffix(".log")
+        .tempfile()
+        .map_err(|e| err("cannot create a temporary file for the viewer's log", e))?;
+    let log = log_file
+        .as_file()
+        .try_clone()
+        .map_err(|e| err("cannot duplicate the viewer log handle", e))?;
     let log2 = log
         .try_clone()
         .map_err(|e| err("cannot duplicate the viewer log handle", e))?;
@@ -357,18 +511,26 @@ pub(super) fn spawn_viewer() -> Result<u16, RecordError> {
         if let Ok(Some(status)) = child.try_wait() {
             // The pip `rerun` is a wrapper that may exit after starting the real viewer.
             if !status.success() {
-                return Err(RecordError(format!(
+                return Err(Error::Record(format!(
                     "the Rerun viewer ({}) exited with {status}; see {}",
                     exe.display(),
-                    log_path.display()
+                    kept(log_file)
                 )));
             }
         }
         std::thread::sleep(Duration::from_millis(100));
     }
-    Err(RecordError(format!(
+    Err(Error::Record(format!(
         "the Rerun viewer ({}) did not listen on port {port} within 20 s; see {}",
         exe.display(),
-        log_path.display()
+        kept(log_file)
     )))
+}
+
+/// Keeps the viewer's log file for the user to read, and names it.
+fn kept(log: tempfile::NamedTempFile) -> String {
+    match log.keep() {
+        Ok((_, path)) => path.display().to_string(),
+        Err(e) => format!("its log (lost: {})", e.error),
+    }
 }

@@ -9,5 +9,7 @@ mod closed_form;
 mod dynamics;
 #[cfg(feature = "record")]
 mod e2e_rerun;
+#[cfg(feature = "record")]
+mod record_sinks;
 mod statics;
 mod validation;
