@@ -14,7 +14,7 @@
 //! does, for `tests/e2e/check_rrd.py`. `--sim-us` burns that much CPU per step to stand in
 //! for the simulation (default 0); `--no-record` runs the same loop without a recorder.
 //! Exit paths: `--fail` ends with `Recorder::fail`, `--stop-early` sends a `Finished` with
-//! `stopped_early`, `--panic` panics after the loop (the `Drop` guard keeps `OUT.rrd.partial`).
+//! `stopped_early`, `--panic` panics after the loop (the `Drop` guard keeps `OUT.rrd.XXXXXX.partial`).
 
 use std::io::Write as _;
 use std::path::PathBuf;

@@ -419,7 +419,8 @@ impl Logger {
                 // no matching interval seen: the last wire displacement under this pantograph
                 self.last_step
                     .filter(|f| ev.pantograph < f.pantograph_count)
-                    .map(|f| f.pantographs[ev.pantograph].wire_displacement_m)
+                    .and_then(|f| f.pantographs.get(ev.pantograph).copied())
+                    .map(|p| p.wire_displacement_m)
             })
             .unwrap_or(0.0);
         let pos = [

@@ -85,10 +85,16 @@
 //! # Exit paths
 //!
 //! [`Recorder::finish`] and [`Recorder::fail`] drain the channel, flush, drop every stream
-//! handle (the `.rrd` footer is written then) and rename `<path>.partial` to `<path>`. If the
-//! `Recorder` is dropped without either (a panic unwinding through `main`), `Drop` still
-//! finalises the file but leaves it at `<path>.partial`, so an incomplete run is never
-//! mistaken for a complete one. `std::process::exit` skips destructors: avoid it while
+//! handle (the `.rrd` footer is written then) and rename the private temporary file
+//! `<path>.XXXXXX.partial` (unique, in the same directory) to `<path>`, after checking that
+//! every byte reached the disk; on a write error (e.g. no space left on device) the temporary
+//! file is removed and nothing is published. If the `Recorder` is dropped without either (a
+//! panic unwinding through `main`), `Drop` still finalises the file but leaves it under its
+//! temporary name, so an incomplete run is never mistaken for a complete one.
+//!
+//! A live viewer that takes no data for [`LIVE_STALL_TIMEOUT`] (it accepted the connection
+//! and never reads) is abandoned: the run goes on, its data for the viewer is dropped, and
+//! `finish` reports an [`Error::Record`] saying the viewer did not answer. `std::process::exit` skips destructors: avoid it while
 //! recording. For [`Sink::Serve`], finishing shuts the gRPC and web servers down: keep the
 //! process alive (before calling `finish`) for as long as the page should stay live.
 
@@ -132,7 +138,7 @@ pub const TIMELINE_DISTANCE: &str = "distance";
 
 /// Where a recording goes.
 pub enum Sink {
-    /// Write an `.rrd` file (via `<path>.partial`, renamed when the run ends).
+    /// Write an `.rrd` file (via a unique `<path>.XXXXXX.partial`, renamed when the run ends).
     Save(PathBuf),
     /// Start the `rerun` viewer found on PATH (or reuse one on port 9876) and stream to it.
     Spawn,
@@ -214,7 +220,7 @@ pub struct Recorder {
 enum Ending<'a> {
     Finish,
     Fail(&'a str),
-    /// Dropped without finish/fail: finalise, keep `.partial`, don't wait forever.
+    /// Dropped without finish/fail: finalise, keep the temporary file, don't wait forever.
     Abandon,
 }
 
@@ -320,7 +326,7 @@ impl Recorder {
 
     /// Drops the recorder's own sender, waits until all senders are dropped and the channel is
     /// drained, flushes, drops every stream handle (the `.rrd` footer is written) and, for
-    /// `Sink::Save`, renames `<path>.partial` to `<path>`.
+    /// `Sink::Save`, renames the temporary file to `<path>` (or removes it on a write error).
     pub fn finish(mut self) -> Result<RecorderStats> {
         self.end(Ending::Finish)
     }
