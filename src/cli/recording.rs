@@ -9,16 +9,6 @@ use pantocat::simulation::Model;
 use pantocat::{Error, Result};
 use std::path::Path;
 
-/// A recorder error as `Error::Record` (whose text already says "recording: ").
-pub fn record_error(e: impl std::fmt::Display) -> Error {
-    let text = e.to_string();
-    Error::Record(
-        text.strip_prefix("recording: ")
-            .map(str::to_string)
-            .unwrap_or(text),
-    )
-}
-
 /// Opens the sink the flags ask for; `save` is the checked `.rrd` path (the target of a
 /// symbolic link), None for `--no-save` or a live sink.
 pub fn open(
@@ -66,9 +56,7 @@ pub fn open(
         exaggerate: args.exaggerate,
         case_markdown,
     };
-    Recorder::start(model.geometry(), options)
-        .map(Some)
-        .map_err(record_error)
+    Recorder::start(model.geometry(), options).map(Some)
 }
 
 /// Ends the recording: `failure` is the run's message if it stopped early. With `--serve`
@@ -85,8 +73,7 @@ pub fn end(rec: Recorder, failure: Option<&str>, serve: bool) -> Result<()> {
     let stats = match failure {
         Some(msg) => rec.fail(msg),
         None => rec.finish(),
-    }
-    .map_err(record_error)?;
+    }?;
     if let Some(p) = stats.path {
         eprintln!(
             "recording: {} ({} frames, {} snapshots); open it with `rerun {}`",

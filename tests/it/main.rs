@@ -14,6 +14,8 @@ mod dynamics;
 #[cfg(feature = "record")]
 mod e2e_rerun;
 mod never_panics;
+#[cfg(feature = "record")]
+mod record_sinks;
 mod shape_finding;
 mod statics;
 mod validation;
