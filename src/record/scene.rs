@@ -320,6 +320,9 @@ mod tests {
         let pose = s.pantograph(0, &p, WORLD);
         let top = pose.head[2] + HEAD_HALF_SIZE[2];
         let wire = s.zc(10.0) + 20.0 * 0.01;
-        assert!((top as f64 - wire).abs() < 1e-4, "head top {top}, wire {wire}");
+        assert!(
+            (top as f64 - wire).abs() < 1e-4,
+            "head top {top}, wire {wire}"
+        );
     }
 }

@@ -47,6 +47,8 @@ fn short_run(extra: &[&str]) -> Command {
         "300",
         "--set",
         "run.end_m=150",
+        "--set",
+        "run.analysis_window_m=[60.0, 150.0]",
         "-q",
     ])
     .args(extra)
