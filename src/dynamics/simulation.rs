@@ -42,10 +42,12 @@ pub struct Model {
 }
 
 impl Model {
-    /// Builds the catenary (shape finding) and the pantographs of a validated case. Fails on
-    /// a static configuration that cannot exist, more than `MAX_PANTOGRAPHS` pantographs, or a
-    /// pantograph whose chain cannot be integrated with the case's time step.
+    /// Builds the catenary (shape finding) and the pantographs of a case. The case is
+    /// validated first (a case made in code may never have been), so nothing downstream meets
+    /// a value outside its physical range. Fails on such a value, on a static configuration
+    /// that cannot exist, or on a pantograph whose chain cannot be integrated with the time step.
     pub fn build(case: &Case) -> Result<Model> {
+        case.validate()?;
         let n_pan = case.pantographs.len();
         if n_pan == 0 || n_pan > MAX_PANTOGRAPHS {
             return Err(Error::input(
