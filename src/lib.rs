@@ -17,6 +17,7 @@ pub mod pantograph;
 #[cfg(feature = "record")]
 pub mod record;
 pub mod report;
+pub mod study;
 
 pub use dynamics::{newmark as integrator, simulation};
 pub use error::{Error, Result};

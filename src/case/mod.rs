@@ -14,7 +14,7 @@ use serde::{Deserialize, Deserializer, Serialize};
 mod source;
 mod validate;
 
-pub use source::{Loaded, MAX_CASE_FILE_BYTES, describe, load, provenance};
+pub use source::{Loaded, MAX_CASE_FILE_BYTES, describe, load, load_text, provenance, read_source};
 pub use validate::fmt_num;
 
 /// The old name of a case-input error, kept while the command line still names it: every

@@ -48,10 +48,27 @@ impl Loaded {
 /// Loads a built-in case or a file, applies the `--set PATH=VALUE` overrides, then
 /// `speed_kmh` (as `run.speed_kmh`), deserializes and validates.
 pub fn load(name_or_path: &str, speed_kmh: Option<f64>, sets: &[String]) -> Result<Loaded> {
-    let original = match builtin_text(name_or_path) {
-        Some(t) => t.to_string(),
-        None => read_case_file(Path::new(name_or_path))?,
-    };
+    let original = read_source(name_or_path)?;
+    load_text(name_or_path, original, speed_kmh, sets)
+}
+
+/// The text of a case: the built-in case of that name, or else the file (see [`load`]).
+pub fn read_source(name_or_path: &str) -> Result<String> {
+    match builtin_text(name_or_path) {
+        Some(t) => Ok(t.to_string()),
+        None => read_case_file(Path::new(name_or_path)),
+    }
+}
+
+/// As [`load`], from a case's TOML text already read (`name` is what [`Loaded::name`] keeps):
+/// the overrides, then deserialization and validation.
+pub fn load_text(
+    name: &str,
+    original: String,
+    speed_kmh: Option<f64>,
+    sets: &[String],
+) -> Result<Loaded> {
+    let name_or_path = name;
     let base = parse_document(&original)?;
     let mut doc = base.clone();
     let mut overridden = Vec::new();

@@ -44,6 +44,10 @@ pub enum Command {
     /// study), in parallel; one row per run.
     #[command(after_help = OUTPUT_FILES_HELP)]
     Sweep(SweepArgs),
+    /// Rank design parameters by their influence: each moved by ±step around the case value,
+    /// central differences of the statistics at each speed, ranked by |Δσ|.
+    #[command(after_help = OUTPUT_FILES_HELP)]
+    Influence(InfluenceArgs),
 }
 
 /// Which case, and the overrides applied to it.
@@ -155,4 +159,34 @@ pub struct SweepArgs {
     /// core.
     #[arg(long, short)]
     pub jobs: Option<usize>,
+}
+
+#[derive(Args)]
+pub struct InfluenceArgs {
+    #[command(flatten)]
+    pub case: CaseArgs,
+    /// A parameter (case path, e.g. pantograph[0].stages[0].stiffness_n_per_m; repeatable);
+    /// default: every pantograph[0] stage's stiffness, damping and mass, the static force,
+    /// the contact-wire and messenger tensions and the dropper stiffness.
+    #[arg(long = "param", value_name = "PATH")]
+    pub params: Vec<String>,
+    /// Relative step: each parameter is run at (1 ± step) × its case value.
+    #[arg(long, default_value_t = 0.1, allow_negative_numbers = true)]
+    pub step: f64,
+    /// Speeds in km/h: a list (250,300) or a range start:end:step; default: the case's.
+    #[arg(long)]
+    pub speeds: Option<String>,
+    /// Runs at the same time (worker threads, each with its own model); default: one per
+    /// core.
+    #[arg(long, short)]
+    pub jobs: Option<usize>,
+    /// Write the ranking as JSON.
+    #[arg(long)]
+    pub json: Option<PathBuf>,
+    /// Write one row per parameter and speed as CSV.
+    #[arg(long)]
+    pub csv: Option<PathBuf>,
+    /// No progress bar.
+    #[arg(long, short)]
+    pub quiet: bool,
 }

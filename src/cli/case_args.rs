@@ -4,8 +4,8 @@
 //! The work is done by the library's `case::load` (toml_edit overrides, validation after them);
 //! every subcommand goes through [`load`] (and [`input_file`] for the output checks).
 
-use pantocat::case::{self, Case};
 use pantocat::Result;
+use pantocat::case::{self, Case};
 use std::path::PathBuf;
 
 /// The file a case name refers to, or None for a built-in case (built-in names win, as in

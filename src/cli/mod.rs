@@ -6,6 +6,7 @@
 
 mod args;
 mod case_args;
+mod influence;
 mod output;
 mod progress;
 #[cfg(feature = "record")]
@@ -70,5 +71,6 @@ fn dispatch(cli: args::Cli) -> Result<()> {
         Command::Run(a) => run::run(a),
         Command::Validate(a) => validate::validate(a),
         Command::Sweep(a) => sweep::sweep(a),
+        Command::Influence(a) => influence::influence(a),
     }
 }

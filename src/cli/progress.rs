@@ -17,18 +17,6 @@ pub struct Forward {
     pub stop: Arc<AtomicBool>,
 }
 
-impl Forward {
-    /// An observer that records nothing and only obeys the stop flag.
-    pub fn stop_only() -> Forward {
-        Forward {
-            tx: None,
-            snapshot_every: None,
-            progress: Arc::new(AtomicU64::new(0)),
-            stop: signals::stop_flag(),
-        }
-    }
-}
-
 impl Observer for Forward {
     fn step(&mut self, frame: &StepFrame) {
         if frame.step.is_multiple_of(64) {

@@ -107,7 +107,7 @@ pub fn run(args: RunArgs) -> Result<()> {
     let every = snapshot_every(args.record.wire_rate, case.integration.dt_s)?;
     let outputs = plan_outputs(&args)?;
     signals::check("building the model")?;
-    let model = Arc::new(Model::build(&case).map_err(Error::from)?);
+    let model = Arc::new(Model::build(&case)?);
     signals::check("the first step")?;
 
     #[cfg(feature = "record")]

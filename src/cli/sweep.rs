@@ -6,13 +6,12 @@
 //! at most one model per worker, not one per value.
 
 use super::args::SweepArgs;
-use super::case_args::{input_file, load};
+use super::case_args::input_file;
 use super::output;
-use super::progress::{Forward, panic_message};
 use super::signals;
-use pantocat::case::{self, Case};
-use pantocat::report::{self, Summary};
-use pantocat::simulation::{self, Model};
+use pantocat::case;
+use pantocat::report::Summary;
+use pantocat::study::{self, Study, Variant};
 use pantocat::{Error, Result};
 
 /// Most runs in one sweep: each value is a model build and a full run.
@@ -139,45 +138,37 @@ fn axis_and_values(args: &SweepArgs) -> Result<(Axis, Vec<f64>)> {
     Ok((Axis { key, label, unit }, values))
 }
 
-/// One sweep run: builds the model in the worker, runs it until the end or a stop.
-fn run_one(case: &Case) -> Result<Summary> {
-    if signals::stopped() {
-        return Err(Error::Interrupted("not started".into()));
+/// The worker threads for `--jobs`: default (or 0) one per core, at most [`MAX_JOBS`].
+pub fn jobs_of(jobs: Option<usize>) -> Result<usize> {
+    match jobs {
+        Some(0) | None => Ok(rayon::current_num_threads()),
+        Some(n) if n <= MAX_JOBS => Ok(n),
+        Some(n) => Err(Error::input(
+            "--jobs",
+            format!("{n} is not allowed: at most {MAX_JOBS} worker threads"),
+        )),
     }
-    let model = Model::build(case)?;
-    let result = simulation::run(&model, &mut Forward::stop_only());
-    if result.stopped_early.is_some() && !result.diverged {
-        return Err(Error::Interrupted(result.stopped_early.unwrap_or_default()));
-    }
-    Ok(report::analyse(&model, &result).summary)
 }
 
 pub fn sweep(args: SweepArgs) -> Result<()> {
     let (axis, values) = axis_and_values(&args)?;
-    let jobs = match args.jobs {
-        Some(0) | None => rayon::current_num_threads(),
-        Some(n) if n <= MAX_JOBS => n,
-        Some(n) => {
-            return Err(Error::input(
-                "--jobs",
-                format!("{n} is not allowed: at most {MAX_JOBS} worker threads"),
-            ));
-        }
-    };
+    let jobs = jobs_of(args.jobs)?;
+    // the study: a speed sweep is the base case at each speed, a parameter sweep one
+    // variant per value at one speed
+    let mut study = Study::load(&args.case.case)?;
+    study.sets = args.case.set.clone();
+    study.jobs = jobs;
+    if args.param.is_none() {
+        study.speeds_kmh = values.clone();
+    } else {
+        study.variants = values
+            .iter()
+            .map(|v| Variant::new(&format!("{v}"), [format!("{}={v}", axis.key)]))
+            .collect();
+        study.speeds_kmh = args.speed.into_iter().collect();
+    }
     // every value loaded and validated before anything runs (cheap: no model is built)
-    let cases: Vec<(f64, Case)> = values
-        .iter()
-        .map(|&v| {
-            let (c, _) = if args.param.is_none() {
-                load(&args.case.case, Some(v), &args.case.set)?
-            } else {
-                let mut set = args.case.set.clone();
-                set.push(format!("{}={v}", axis.key));
-                load(&args.case.case, args.speed, &set)?
-            };
-            Ok((v, c))
-        })
-        .collect::<Result<_>>()?;
+    let runs = study.prepare()?;
     let csv = match &args.csv {
         Some(p) => {
             let inputs: Vec<_> = input_file(&args.case.case).into_iter().collect();
@@ -186,32 +177,17 @@ pub fn sweep(args: SweepArgs) -> Result<()> {
         None => None,
     };
     signals::check("the runs")?;
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(jobs)
-        .thread_name(|i| format!("sweep-{i}"))
-        .build()
-        .map_err(|e| Error::Run(format!("cannot start the worker threads: {e}")))?;
     eprintln!(
         "running {} values of {} on {jobs} threads",
-        cases.len(),
+        runs.len(),
         axis.key
     );
-    let rows: Vec<(f64, Result<Summary>)> = pool.install(|| {
-        use rayon::prelude::*;
-        cases
-            .par_iter()
-            .map(|(v, c)| {
-                let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| run_one(c)))
-                    .unwrap_or_else(|p| {
-                        Err(Error::Run(format!(
-                            "internal error (a bug, please report it): {}",
-                            panic_message(p.as_ref())
-                        )))
-                    });
-                (*v, r)
-            })
-            .collect()
-    });
+    let outcomes = study::run_planned(&runs, jobs, &signals::stop_flag(), &|_| {})?;
+    let rows: Vec<(f64, Result<Summary>)> = values
+        .iter()
+        .zip(outcomes)
+        .map(|(&v, o)| (v, o.summary))
+        .collect();
     print_and_write(&axis, &rows, csv.as_ref())
 }
 

@@ -16,4 +16,5 @@ mod e2e_rerun;
 mod never_panics;
 mod shape_finding;
 mod statics;
+mod study;
 mod validation;

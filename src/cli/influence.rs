@@ -1,0 +1,251 @@
+//! `pantocat influence`: which parameters matter, ranked. Each parameter is moved by ±step
+//! (relative) around its case value, every variant runs at every speed (the library's
+//! `study::influence`), and the central differences are printed as a table ranked by |Δσ|,
+//! with optional JSON and CSV.
+
+use super::args::InfluenceArgs;
+use super::case_args::input_file;
+use super::output;
+use super::signals;
+use super::sweep::{jobs_of, parse_list};
+use pantocat::study::influence::{self, Influence, Parameter};
+use pantocat::study::{self, Study};
+use pantocat::{Error, Result};
+use std::path::Path;
+
+/// Most parameters in one study (each is two runs per speed).
+const MAX_PARAMS: usize = 100;
+
+pub fn influence(args: InfluenceArgs) -> Result<()> {
+    influence::check_step(args.step)?;
+    let jobs = jobs_of(args.jobs)?;
+    let speeds = match &args.speeds {
+        Some(s) if s.trim().is_empty() => {
+            return Err(Error::input(
+                "--speeds",
+                "is empty: give at least one speed, e.g. 250,300",
+            ));
+        }
+        Some(s) => Some(parse_list(s, "--speeds")?),
+        None => None,
+    };
+    if args.params.len() > MAX_PARAMS {
+        return Err(Error::input(
+            "--param",
+            format!(
+                "{} parameters: at most {MAX_PARAMS} are allowed (each is two runs per speed)",
+                args.params.len()
+            ),
+        ));
+    }
+    let mut base_study = Study::load(&args.case.case)?;
+    base_study.sets = args.case.set.clone();
+    base_study.jobs = jobs;
+    let base = base_study.base_case(None)?;
+    let speeds = speeds.unwrap_or_else(|| vec![base.run.speed_kmh]);
+    let params: Vec<Parameter> = if args.params.is_empty() {
+        let (params, skipped) = influence::default_parameters(&base);
+        for p in skipped {
+            eprintln!(
+                "pantocat: skipping {p}: it is 0 in this case (a relative step cannot move it)"
+            );
+        }
+        params
+    } else {
+        let mut params: Vec<Parameter> = Vec::new();
+        for p in &args.params {
+            let p = p.trim();
+            if p == "run.speed_kmh" {
+                return Err(Error::input(
+                    "--param run.speed_kmh",
+                    "the speed is not a design parameter here: give the speeds with --speeds",
+                ));
+            }
+            let q = Parameter::of(&base, p).map_err(|e| match e {
+                Error::Input { field, message } => Error::Input {
+                    field: format!("--param {field}"),
+                    message,
+                },
+                other => other,
+            })?;
+            if params.iter().any(|o| o.path == q.path) {
+                return Err(Error::input(
+                    format!("--param {p}"),
+                    "is given twice: give each parameter once",
+                ));
+            }
+            params.push(q);
+        }
+        params
+    };
+    if params.is_empty() {
+        return Err(Error::input(
+            "--param",
+            "no parameter to vary (every default one is 0 in this case): name some with --param",
+        ));
+    }
+    for s in &args.case.set {
+        let set_path = s.split_once('=').map(|(p, _)| p.trim()).unwrap_or("");
+        if params.iter().any(|p| p.path == set_path) {
+            return Err(Error::input(
+                "--set",
+                format!(
+                    "`--set {s}` would be replaced by the ±step variants of `{set_path}`: drop it (the --set value would not be the centre)"
+                ),
+            ));
+        }
+    }
+    let study = influence::study(&base_study, &params, args.step, &speeds);
+    // every variant loaded and validated at every speed before anything runs
+    let runs = study.prepare()?;
+    let (json, csv) = plan_outputs(&args)?;
+    signals::check("the runs")?;
+    eprintln!(
+        "running {} parameters × 2 × {} speeds = {} runs on {jobs} threads",
+        params.len(),
+        speeds.len(),
+        runs.len()
+    );
+    let bar = progress_bar(runs.len() as u64, args.quiet);
+    let outcomes = study::run_planned(&runs, jobs, &signals::stop_flag(), &|_| bar.inc(1));
+    bar.finish_and_clear();
+    let result =
+        influence::from_outcomes(&args.case.case, &params, args.step, &speeds, &outcomes?)?;
+    print!("{}", table(&result));
+    let mut written: Result<()> = Ok(());
+    if let Some(t) = &json {
+        let text = serde_json::to_string_pretty(&result)
+            .map_err(|e| Error::Run(format!("the ranking cannot be written as JSON: {e}")));
+        written = written.and(text.and_then(|j| output::write(t, &j)));
+    }
+    if let Some(t) = &csv {
+        written = written.and(output::write(t, &csv_text(&result)));
+    }
+    written
+}
+
+fn plan_outputs(args: &InfluenceArgs) -> Result<(Option<output::Target>, Option<output::Target>)> {
+    let mut list: Vec<(&str, &Path)> = Vec::new();
+    if let Some(p) = &args.json {
+        list.push(("--json", p));
+    }
+    if let Some(p) = &args.csv {
+        list.push(("--csv", p));
+    }
+    let inputs: Vec<_> = input_file(&args.case.case).into_iter().collect();
+    let mut targets = output::plan(&inputs, &list, |_| Vec::new())?;
+    let mut take = |flag: &str| {
+        targets
+            .iter()
+            .position(|t| t.flag == flag)
+            .map(|i| targets.remove(i))
+    };
+    Ok((take("--json"), take("--csv")))
+}
+
+/// A bar over all runs (drawn only on a terminal, and not with --quiet).
+fn progress_bar(len: u64, quiet: bool) -> indicatif::ProgressBar {
+    if quiet {
+        return indicatif::ProgressBar::hidden();
+    }
+    let bar = indicatif::ProgressBar::new(len);
+    let style = indicatif::ProgressStyle::with_template(
+        "influence [{bar:40}] {pos}/{len} runs, {elapsed} (eta {eta})",
+    )
+    .map(|s| s.progress_chars("=> "))
+    .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar());
+    bar.set_style(style);
+    bar.enable_steady_tick(std::time::Duration::from_millis(200));
+    bar
+}
+
+/// The ranking as a table: one row per parameter (its first speed), the other speeds on the
+/// lines below it.
+pub fn table(r: &Influence) -> String {
+    use std::fmt::Write as _;
+    let pct = super::num(r.step * 100.0);
+    let speeds: Vec<String> = r.speeds_kmh.iter().map(|v| super::num(*v)).collect();
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "influence on {} at {} km/h: change of each statistic per +{pct} % of the parameter (central difference over ±{pct} %), ranked by |Δσ|",
+        r.case,
+        speeds.join(", ")
+    );
+    let w = r
+        .ranking
+        .iter()
+        .map(|p| p.path.chars().count())
+        .max()
+        .unwrap_or(9)
+        .max(9);
+    let _ = writeln!(
+        out,
+        "{:>4}  {:<w$} {:>11} {:<6} {:>6} {:>8} {:>8} {:>10} {:>8} {:>10} {:>8}",
+        "rank",
+        "parameter",
+        "base",
+        "unit",
+        "km/h",
+        "ΔFm N",
+        "Δσ N",
+        "ΔFm−3σ N",
+        "Δmax N",
+        "Δuplift mm",
+        "Δloss %"
+    );
+    for p in &r.ranking {
+        for (i, s) in p.per_speed.iter().enumerate() {
+            let d = &s.delta_per_step;
+            let (rank, path, base, unit) = if i == 0 {
+                (
+                    p.rank.to_string(),
+                    p.path.as_str(),
+                    super::num(p.base),
+                    p.unit,
+                )
+            } else {
+                (String::new(), "", String::new(), "")
+            };
+            let _ = writeln!(
+                out,
+                "{rank:>4}  {path:<w$} {base:>11} {unit:<6} {:>6.1} {:>8.2} {:>8.2} {:>10.2} {:>8.2} {:>10.2} {:>8.3}",
+                s.speed_kmh,
+                d.mean_n,
+                d.std_n,
+                d.stat_min_n,
+                d.max_n,
+                d.uplift_max_mm,
+                d.loss_percent
+            );
+        }
+    }
+    out
+}
+
+/// One CSV row per parameter and speed.
+pub fn csv_text(r: &Influence) -> String {
+    let mut out = String::from(
+        "rank,path,base,unit,speed_kmh,mean_n,std_n,stat_min_n,max_n,uplift_max_mm,loss_percent\n",
+    );
+    for p in &r.ranking {
+        for s in &p.per_speed {
+            let d = &s.delta_per_step;
+            out.push_str(&format!(
+                "{},{},{},{},{},{},{},{},{},{},{}\n",
+                p.rank,
+                p.path,
+                p.base,
+                p.unit,
+                s.speed_kmh,
+                d.mean_n,
+                d.std_n,
+                d.stat_min_n,
+                d.max_n,
+                d.uplift_max_mm,
+                d.loss_percent
+            ));
+        }
+    }
+    out
+}
