@@ -121,7 +121,17 @@ pub fn influence(args: InfluenceArgs) -> Result<()> {
     if let Some(t) = &csv {
         written = written.and(output::write(t, &csv_text(&result)));
     }
-    written
+    written?;
+    for f in &result.failed {
+        eprintln!(
+            "pantocat: {} left out of the ranking: {}",
+            f.path, f.message
+        );
+    }
+    match result.failed.first() {
+        Some(f) => Err(f.error.clone()),
+        None => Ok(()),
+    }
 }
 
 fn plan_outputs(args: &InfluenceArgs) -> Result<(Option<output::Target>, Option<output::Target>)> {

@@ -166,6 +166,21 @@ pub struct Influence {
     pub speeds_kmh: Vec<f64>,
     /// Largest |Δσ| first.
     pub ranking: Vec<Ranked>,
+    /// Parameters left out of the ranking because a run of theirs failed.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub failed: Vec<Failure>,
+}
+
+/// A parameter whose runs did not all give a summary (its model could not be built, or a
+/// run diverged).
+#[derive(Clone, Debug, Serialize)]
+pub struct Failure {
+    pub path: String,
+    /// The first failed run of this parameter and why.
+    pub message: String,
+    /// The error itself (its exit code is the command's).
+    #[serde(skip)]
+    pub error: Error,
 }
 
 /// The study of `params` around `base` (its variants: [`variants`]) at `speeds_kmh`.
@@ -177,7 +192,8 @@ pub fn study(base: &Study, params: &[Parameter], step: f64, speeds_kmh: &[f64]) 
 }
 
 /// The ranked influence from the outcomes of [`study`] (in its order: per parameter −, +,
-/// each at every speed). A failed or interrupted run is the error (interruption first).
+/// each at every speed). An interrupted run is the error; a parameter with a failed run is
+/// left out of the ranking and listed in [`Influence::failed`].
 pub fn from_outcomes(
     case: &str,
     params: &[Parameter],
@@ -200,7 +216,8 @@ pub fn from_outcomes(
         return Err(e.clone());
     }
     let mut ranking = Vec::with_capacity(params.len());
-    for (k, p) in params.iter().enumerate() {
+    let mut failed = Vec::new();
+    'params: for (k, p) in params.iter().enumerate() {
         let mut per_speed = Vec::with_capacity(n);
         for (j, &v) in speeds_kmh.iter().enumerate() {
             let get = |side: usize| -> Result<Deltas> {
@@ -220,9 +237,20 @@ pub fn from_outcomes(
                     Err(e) => Err(Error::Run(format!("{label}: {e}"))),
                 }
             };
+            let (minus, plus) = match (get(0), get(1)) {
+                (Ok(m), Ok(p)) => (m, p),
+                (Err(e), _) | (_, Err(e)) => {
+                    failed.push(Failure {
+                        path: p.path.clone(),
+                        message: e.to_string(),
+                        error: e,
+                    });
+                    continue 'params;
+                }
+            };
             per_speed.push(SpeedDelta {
                 speed_kmh: v,
-                delta_per_step: Deltas::central(&get(0)?, &get(1)?),
+                delta_per_step: Deltas::central(&minus, &plus),
             });
         }
         ranking.push(Ranked {
@@ -242,5 +270,6 @@ pub fn from_outcomes(
         step,
         speeds_kmh: speeds_kmh.to_vec(),
         ranking,
+        failed,
     })
 }

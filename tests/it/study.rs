@@ -357,3 +357,51 @@ fn sigterm_stops_influence_with_130() {
     assert!(err.contains("interrupted"), "{err}");
     assert!(!err.contains("panicked"), "{err}");
 }
+
+/// Without `--param`: the paper's list for the case, every stage of pantograph 1 (stiffness,
+/// damping, mass), the static force, both tensions and the dropper stiffness; a parameter
+/// that is 0 in the case is skipped, with a note.
+#[test]
+fn influence_without_param_takes_the_papers_list_and_skips_zeros() {
+    let json = common::tmp_path("influence-default.json");
+    let mut args = vec!["influence", "en50318", "-q", "--speeds", "250"];
+    args.extend_from_slice(&SHORT);
+    args.extend_from_slice(&[
+        "--set",
+        "pantograph[0].stages[0].damping_ns_per_m=0",
+        "--json",
+        json.to_str().unwrap(),
+    ]);
+    let out = common::pantocat(&args);
+    ok("default list", &out);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("skipping pantograph[0].stages[0].damping_ns_per_m"),
+        "{err}"
+    );
+    let j = json_of(&json);
+    let mut paths: Vec<&str> = j["ranking"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r["path"].as_str().unwrap())
+        .collect();
+    paths.sort();
+    assert_eq!(
+        paths,
+        [
+            "contact_wire.tension_n",
+            "droppers.stiffness_n_per_m",
+            "messenger_wire.tension_n",
+            "pantograph[0].stages[0].mass_kg",
+            "pantograph[0].stages[0].stiffness_n_per_m",
+            "pantograph[0].stages[1].damping_ns_per_m",
+            "pantograph[0].stages[1].mass_kg",
+            "pantograph[0].stages[1].stiffness_n_per_m",
+            "pantograph[0].static_force_n",
+        ]
+    );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.contains("ranked by |Δσ|"), "{stdout}");
+    assert_eq!(stdout.lines().count(), 2 + 9, "{stdout}");
+}
