@@ -18,4 +18,5 @@ mod never_panics;
 mod record_sinks;
 mod shape_finding;
 mod statics;
+mod study;
 mod validation;
