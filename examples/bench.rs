@@ -12,16 +12,8 @@ use pantocat::linalg::{BandLdlt, Dia, Factor, TwistedLdlt, combine_upper};
 use pantocat::simulation::{self, Model, NoObserver};
 use std::time::Instant;
 
-fn peak_rss_mb() -> f64 {
-    std::fs::read_to_string("/proc/self/status")
-        .ok()
-        .and_then(|s| {
-            s.lines()
-                .find(|l| l.starts_with("VmHWM:"))
-                .and_then(|l| l.split_whitespace().nth(1)?.parse::<f64>().ok())
-        })
-        .map_or(f64::NAN, |kb| kb / 1024.0)
-}
+mod common;
+use common::peak_rss_mb;
 
 fn best_of<F: FnMut()>(reps: usize, inner: usize, mut f: F) -> f64 {
     let mut best = f64::INFINITY;

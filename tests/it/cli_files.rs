@@ -352,11 +352,7 @@ fn terminate_when(mut cmd: Command, ready: impl Fn() -> bool, wait: std::time::D
         std::thread::sleep(std::time::Duration::from_millis(100));
     }
     std::thread::sleep(wait);
-    let killed = Command::new("kill")
-        .args(["-TERM", &child.id().to_string()])
-        .status()
-        .expect("kill");
-    assert!(killed.success());
+    common::send_signal(&child, "TERM");
     child.wait_with_output().expect("wait for pantocat")
 }
 

@@ -77,3 +77,14 @@ pub fn pantocat(args: &[&str]) -> Output {
         .output()
         .expect("run the pantocat binary")
 }
+
+/// Sends `signal` ("INT", "TERM", …) to a running child with `kill`, as a user's terminal or a
+/// scheduler would; panics if it cannot be delivered.
+pub fn send_signal(child: &std::process::Child, signal: &str) {
+    let st = Command::new("kill")
+        .arg(format!("-{signal}"))
+        .arg(child.id().to_string())
+        .status()
+        .expect("run kill");
+    assert!(st.success(), "kill -{signal} {} failed", child.id());
+}

@@ -3,6 +3,7 @@
 //! The Python side (`rerun-sdk[catalog]==0.36.3`) lives in a venv: `$PANTOCAT_RERUN_VENV`
 //! if set (CI makes it), else `target/rerun-venv`, created here on first use (needs PyPI).
 
+use crate::common;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::sync::OnceLock;
@@ -172,11 +173,7 @@ fn sigint_keeps_a_readable_recording() {
         .spawn()
         .unwrap();
     std::thread::sleep(Duration::from_millis(1200));
-    let st = Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
-        .status()
-        .unwrap();
-    assert!(st.success());
+    common::send_signal(&child, "INT");
     let started = Instant::now();
     let status = loop {
         if let Some(s) = child.try_wait().unwrap() {

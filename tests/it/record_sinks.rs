@@ -1,6 +1,7 @@
 //! Recording sinks under stress: a viewer that accepts the connection and never answers, two
 //! runs saving to the same path at once, a full disk, a bad `--connect` URL.
 
+use crate::common;
 use std::net::TcpListener;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
@@ -121,11 +122,7 @@ fn ctrl_c_works_while_the_viewer_stalls() {
         .spawn()
         .unwrap();
     std::thread::sleep(Duration::from_millis(1500));
-    let st = Command::new("kill")
-        .args(["-INT", &child.id().to_string()])
-        .status()
-        .unwrap();
-    assert!(st.success());
+    common::send_signal(&child, "INT");
     let out = wait(child, Duration::from_secs(120));
     let err = String::from_utf8_lossy(&out.stderr);
     // Interrupted (130), or the abandoned viewer reported (1): never a hang.

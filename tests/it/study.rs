@@ -341,11 +341,7 @@ fn sigterm_stops_influence_with_130() {
         .spawn()
         .expect("start pantocat");
     std::thread::sleep(std::time::Duration::from_millis(1500));
-    let killed = Command::new("kill")
-        .args(["-TERM", &child.id().to_string()])
-        .status()
-        .expect("kill");
-    assert!(killed.success());
+    common::send_signal(&child, "TERM");
     let out = child.wait_with_output().expect("wait");
     let err = String::from_utf8_lossy(&out.stderr);
     println!(

@@ -1,0 +1,207 @@
+//! Sparse linear algebra for the catenary, one concern per file: symmetric assembly from
+//! triplets (here); faer's sparse Cholesky with its scratch memory (`sparse`); the band LDLᵀ
+//! in the interleaved DOF order (`band`) and its twisted variant that runs two recurrences side
+//! by side (`twisted`); the mass product by diagonals (`dia`). Every factor is computed once
+//! and solves in place without allocating.
+
+mod band;
+mod dia;
+mod sparse;
+mod twisted;
+
+pub use band::BandLdlt;
+pub use dia::Dia;
+pub use sparse::Factor;
+pub use twisted::TwistedLdlt;
+
+use faer::sparse::{SparseColMat, Triplet};
+
+/// A matrix entry (row, column, value) in the free-DOF numbering.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Entry {
+    pub row: u32,
+    pub col: u32,
+    pub val: f64,
+}
+
+/// Triplets of a symmetric matrix; duplicates are summed when it is built.
+#[derive(Clone, Debug, Default)]
+pub struct Triplets {
+    pub n: usize,
+    pub entries: Vec<Entry>,
+}
+
+impl Triplets {
+    pub fn new(n: usize) -> Self {
+        Triplets {
+            n,
+            entries: Vec::new(),
+        }
+    }
+
+    /// Adds `v` at (i, j) and, off the diagonal, at (j, i).
+    pub fn add_sym(&mut self, i: usize, j: usize, v: f64) {
+        if v == 0.0 {
+            return;
+        }
+        self.entries.push(Entry {
+            row: i as u32,
+            col: j as u32,
+            val: v,
+        });
+        if i != j {
+            self.entries.push(Entry {
+                row: j as u32,
+                col: i as u32,
+                val: v,
+            });
+        }
+    }
+
+    /// y = A·x (reference product, for checks and statics; not used in the time loop).
+    pub fn mul(&self, x: &[f64], y: &mut [f64]) {
+        y.iter_mut().for_each(|v| *v = 0.0);
+        for e in &self.entries {
+            y[e.row as usize] += e.val * x[e.col as usize];
+        }
+    }
+}
+
+/// Combination Σ cᵢ·Aᵢ of symmetric matrices as the upper triangle in CSC, for faer.
+pub fn combine_upper(parts: &[(f64, &Triplets)]) -> SparseColMat<u32, f64> {
+    let n = parts[0].1.n;
+    let mut t = Vec::new();
+    for (c, a) in parts {
+        for e in &a.entries {
+            if e.row <= e.col {
+                t.push(Triplet::new(e.row, e.col, c * e.val));
+            }
+        }
+    }
+    SparseColMat::try_new_from_triplets(n, n, &t).expect("valid triplets")
+}
+
+/// Error from the factorisation: the matrix is not positive definite.
+#[derive(Debug, Clone)]
+pub struct NotPositiveDefinite;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn factor_solves_a_tridiagonal_system_with_two_columns() {
+        let n = 50;
+        let mut t = Triplets::new(n);
+        for i in 0..n {
+            t.add_sym(i, i, 4.0);
+            if i + 1 < n {
+                t.add_sym(i, i + 1, -1.0);
+            }
+        }
+        let a = combine_upper(&[(1.0, &t)]);
+        let mut f = Factor::new(&a, 2, true).unwrap();
+        let x: Vec<f64> = (0..2 * n).map(|i| (i as f64 * 0.37).sin()).collect();
+        let mut b = vec![0.0; 2 * n];
+        t.mul(&x[..n], &mut b[..n]);
+        t.mul(&x[n..], &mut b[n..]);
+        f.solve_in_place(&mut b, 2);
+        for i in 0..2 * n {
+            assert!((b[i] - x[i]).abs() < 1e-12);
+        }
+    }
+
+    /// A banded SPD matrix shaped like the catenary's (interleaved two-wire stencil,
+    /// half-bandwidth 5, diagonally dominant).
+    fn catenary_like(n: usize) -> Triplets {
+        let mut t = Triplets::new(n);
+        for i in 0..n {
+            t.add_sym(i, i, 10.0 + (i % 7) as f64);
+            for (off, v) in [(1, -1.5), (2, 0.7), (4, -2.0), (5, 0.3)] {
+                if i + off < n {
+                    t.add_sym(i, i + off, v * (1.0 + 0.01 * (i % 3) as f64));
+                }
+            }
+        }
+        t
+    }
+
+    /// The band factor against faer's sparse Cholesky on a catenary-like matrix.
+    #[test]
+    fn band_ldlt_matches_faer() {
+        let n = 403;
+        let t = catenary_like(n);
+        let a = combine_upper(&[(1.0, &t)]);
+        let band = BandLdlt::new(&a).unwrap();
+        assert_eq!(band.bandwidth_of_factor(), 5);
+        let mut f = Factor::new(&a, 3, false).unwrap();
+        let b: Vec<f64> = (0..3 * n)
+            .map(|i| ((i * 7919) % 113) as f64 - 50.0)
+            .collect();
+        let mut x1 = b.clone();
+        let mut x2 = b.clone();
+        band.solve_in_place(&mut x1, 3);
+        f.solve_in_place(&mut x2, 3);
+        for i in 0..3 * n {
+            assert!((x1[i] - x2[i]).abs() < 1e-10 * (1.0 + x2[i].abs()), "{i}");
+        }
+        let mut r = vec![0.0; n];
+        t.mul(&x1[..n], &mut r);
+        for i in 0..n {
+            assert!((r[i] - b[i]).abs() < 1e-9);
+        }
+    }
+
+    /// The twisted factor against the one-sided band factor, for several sizes (odd and even
+    /// halves) and 1–4 right-hand sides (the last through the reference path).
+    #[test]
+    fn twisted_ldlt_matches_band_ldlt() {
+        for n in [44, 57, 403, 1000] {
+            let t = catenary_like(n);
+            let a = combine_upper(&[(1.0, &t)]);
+            let band = BandLdlt::new(&a).unwrap();
+            let tw = TwistedLdlt::new(&a).unwrap();
+            for k in 1..=4 {
+                let b: Vec<f64> = (0..k * n)
+                    .map(|i| ((i * 7919) % 113) as f64 - 50.0)
+                    .collect();
+                let mut x1 = b.clone();
+                let mut x2 = b.clone();
+                band.solve_in_place(&mut x1, k);
+                tw.solve_in_place(&mut x2, k);
+                for i in 0..k * n {
+                    assert!(
+                        (x1[i] - x2[i]).abs() < 1e-10 * (1.0 + x1[i].abs()),
+                        "n {n} k {k} row {i}: {} vs {}",
+                        x1[i],
+                        x2[i]
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn dia_product_matches_triplets() {
+        let n = 40;
+        let mut a = Triplets::new(n);
+        for i in 0..n {
+            a.add_sym(i, i, 2.0 + i as f64);
+            if i + 3 < n {
+                a.add_sym(i, i + 3, 0.5 + 0.1 * i as f64);
+            }
+        }
+        // a rare far entry goes to the remainder list
+        a.add_sym(1, 30, 0.25);
+        let d = Dia::new(&a);
+        assert_eq!(d.shape(), (2, 1));
+        let x: Vec<f64> = (0..n).map(|i| (i as f64).sin()).collect();
+        let mut y = vec![0.0; n];
+        d.mul(&x, &mut y);
+        let mut yt = vec![0.0; n];
+        a.mul(&x, &mut yt);
+        for i in 0..n {
+            assert!((y[i] - yt[i]).abs() < 1e-13);
+        }
+    }
+}
