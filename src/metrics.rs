@@ -194,7 +194,7 @@ pub fn lowpass_zero_phase(
 // ---------------------------------------------------------------------------------------
 
 /// The EN 50317 contact-force statistics over the analysis window.
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ForceStatistics {
     /// Mean of the filtered force `Fm` (N).
     pub mean_n: f64,

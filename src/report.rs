@@ -4,13 +4,13 @@
 
 use crate::metrics::{self, ForceStatistics};
 use crate::simulation::{Model, RunResult};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 
 /// Order of the Butterworth low-pass applied forward and backward (zero phase).
 pub const FILTER_ORDER: usize = 4;
 
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct EventSummary {
     pub start_s: f64,
     pub end_s: f64,
@@ -21,7 +21,7 @@ pub struct EventSummary {
     pub in_window: bool,
 }
 
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct PantographSummary {
     pub name: String,
     /// Statistics of the filtered force (0 to `filter_cutoff_hz`) over the window; loss from
@@ -39,7 +39,7 @@ pub struct PantographSummary {
     pub contact_loss_events: Vec<EventSummary>,
 }
 
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct SupportUplift {
     pub x_m: f64,
     /// Largest contact-wire uplift at the support over the run (mm).
@@ -47,14 +47,14 @@ pub struct SupportUplift {
 }
 
 /// One value per span (span 1 first) for each wire.
-#[derive(Clone, Debug, Default, Serialize)]
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
 pub struct PerWire {
     pub contact_wire: Vec<f64>,
     pub messenger: Vec<f64>,
 }
 
 /// What the report says about the catenary (also the `catenary` object of `--json`).
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct CatenarySummary {
     /// Every support inside the analysis window.
     pub uplift_at_supports: Vec<SupportUplift>,
@@ -78,7 +78,7 @@ pub struct CatenarySummary {
     pub stress_static_mpa: PerWire,
 }
 
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Summary {
     pub case: String,
     pub speed_kmh: f64,

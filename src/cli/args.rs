@@ -48,6 +48,58 @@ pub enum Command {
     /// central differences of the statistics at each speed, ranked by |Δσ|.
     #[command(after_help = OUTPUT_FILES_HELP)]
     Influence(InfluenceArgs),
+    /// Write a study (sweep or influence, same arguments) as a job directory instead of
+    /// running it: DIR/jobs.jsonl, its case, and DIR/slurm.sbatch, a Slurm job array.
+    Plan(PlanArgs),
+    /// Run one job of a job directory (the array task): DIR/results/I.json, or
+    /// I.error.json if it failed; a job whose result exists is skipped.
+    Job(JobArgs),
+    /// Assemble a job directory's results into the study's table, JSON and CSV, exactly as
+    /// the local command gives them; exit 1 if a job has no result.
+    #[command(after_help = OUTPUT_FILES_HELP)]
+    Collect(CollectArgs),
+}
+
+#[derive(Args)]
+pub struct PlanArgs {
+    #[command(subcommand)]
+    pub study: PlanStudy,
+    /// The job directory to write (required; created, or an empty or same-plan one).
+    #[arg(long, global = true, value_name = "DIR")]
+    pub out: Option<PathBuf>,
+    /// Most array tasks running at once (`#SBATCH --array=0-N%K`); default: Slurm's choice.
+    #[arg(long, global = true, value_name = "K")]
+    pub max_running: Option<usize>,
+}
+
+/// The studies `plan` writes as jobs.
+#[derive(Subcommand)]
+pub enum PlanStudy {
+    /// The runs of `pantocat sweep` with these arguments.
+    Sweep(SweepArgs),
+    /// The runs of `pantocat influence` with these arguments.
+    Influence(InfluenceArgs),
+}
+
+#[derive(Args)]
+pub struct JobArgs {
+    /// The job directory (written by `pantocat plan`).
+    pub dir: PathBuf,
+    /// Which job: its line in jobs.jsonl, from 0 (Slurm: $SLURM_ARRAY_TASK_ID).
+    #[arg(long)]
+    pub index: usize,
+}
+
+#[derive(Args)]
+pub struct CollectArgs {
+    /// The job directory (written by `pantocat plan`, run by `pantocat job`).
+    pub dir: PathBuf,
+    /// Write the study's JSON (as its local command's --json).
+    #[arg(long)]
+    pub json: Option<PathBuf>,
+    /// Write the study's CSV (as its local command's --csv).
+    #[arg(long)]
+    pub csv: Option<PathBuf>,
 }
 
 /// Which case, and the overrides applied to it.
@@ -155,6 +207,9 @@ pub struct SweepArgs {
     /// Write the rows as CSV.
     #[arg(long)]
     pub csv: Option<PathBuf>,
+    /// Write every run's summary (as `run --json`) with its value as JSON.
+    #[arg(long)]
+    pub json: Option<PathBuf>,
     /// Runs at the same time (worker threads, each with its own model); default: one per
     /// core.
     #[arg(long, short)]

@@ -16,7 +16,18 @@ use std::path::Path;
 /// Most parameters in one study (each is two runs per speed).
 const MAX_PARAMS: usize = 100;
 
-pub fn influence(args: InfluenceArgs) -> Result<()> {
+/// An influence study set up from its arguments, not yet run: the parameters, the speeds
+/// and the study (every parameter at ±step at every speed). The local run ([`influence`]) and
+/// a job directory (`pantocat plan`, `collect`) are both made from it.
+pub(crate) struct Setup {
+    pub study: Study,
+    params: Vec<Parameter>,
+    speeds: Vec<f64>,
+}
+
+/// Sets an influence study up. `text` is the case text when it is already at hand (a job
+/// directory's copy); otherwise the case named by the arguments is read.
+pub(crate) fn setup(args: &InfluenceArgs, text: Option<String>) -> Result<Setup> {
     influence::check_step(args.step)?;
     let jobs = jobs_of(args.jobs)?;
     let speeds = match &args.speeds {
@@ -38,7 +49,10 @@ pub fn influence(args: InfluenceArgs) -> Result<()> {
             ),
         ));
     }
-    let mut base_study = Study::load(&args.case.case)?;
+    let mut base_study = match text {
+        Some(t) => Study::from_text(&args.case.case, t),
+        None => Study::load(&args.case.case)?,
+    };
     base_study.sets = args.case.set.clone();
     base_study.jobs = jobs;
     let base = base_study.base_case(None)?;
@@ -95,7 +109,17 @@ pub fn influence(args: InfluenceArgs) -> Result<()> {
             ));
         }
     }
-    let study = influence::study(&base_study, &params, args.step, &speeds);
+    Ok(Setup {
+        study: influence::study(&base_study, &params, args.step, &speeds),
+        params,
+        speeds,
+    })
+}
+
+pub fn influence(args: InfluenceArgs) -> Result<()> {
+    let setup = setup(&args, None)?;
+    let (study, params, speeds, jobs) =
+        (&setup.study, &setup.params, &setup.speeds, setup.study.jobs);
     // every variant loaded and validated at every speed before anything runs
     let runs = study.prepare()?;
     let (json, csv) = plan_outputs(&args)?;
@@ -109,28 +133,43 @@ pub fn influence(args: InfluenceArgs) -> Result<()> {
     let bar = progress_bar(runs.len() as u64, args.quiet);
     let outcomes = study::run_planned(&runs, jobs, &signals::stop_flag(), &|_| bar.inc(1));
     bar.finish_and_clear();
-    let result =
-        influence::from_outcomes(&args.case.case, &params, args.step, &speeds, &outcomes?)?;
-    print!("{}", table(&result));
-    let mut written: Result<()> = Ok(());
-    if let Some(t) = &json {
-        let text = serde_json::to_string_pretty(&result)
-            .map_err(|e| Error::Run(format!("the ranking cannot be written as JSON: {e}")));
-        written = written.and(text.and_then(|j| output::write(t, &j)));
-    }
-    if let Some(t) = &csv {
-        written = written.and(output::write(t, &csv_text(&result)));
-    }
-    written?;
-    for f in &result.failed {
-        eprintln!(
-            "pantocat: {} left out of the ranking: {}",
-            f.path, f.message
-        );
-    }
-    match result.failed.first() {
-        Some(f) => Err(f.error.clone()),
-        None => Ok(()),
+    setup.finish(&args, &outcomes?, json.as_ref(), csv.as_ref())
+}
+
+impl Setup {
+    /// Ranks the outcomes of the study's runs (in its order), prints the table, writes the
+    /// JSON and CSV, and returns the study's outcome (the first failed parameter's error).
+    pub(crate) fn finish(
+        &self,
+        args: &InfluenceArgs,
+        outcomes: &[study::Outcome],
+        json: Option<&output::Target>,
+        csv: Option<&output::Target>,
+    ) -> Result<()> {
+        let (params, speeds) = (&self.params, &self.speeds);
+        let result =
+            influence::from_outcomes(&args.case.case, &params, args.step, &speeds, outcomes)?;
+        print!("{}", table(&result));
+        let mut written: Result<()> = Ok(());
+        if let Some(t) = json {
+            let text = serde_json::to_string_pretty(&result)
+                .map_err(|e| Error::Run(format!("the ranking cannot be written as JSON: {e}")));
+            written = written.and(text.and_then(|j| output::write(t, &j)));
+        }
+        if let Some(t) = csv {
+            written = written.and(output::write(t, &csv_text(&result)));
+        }
+        written?;
+        for f in &result.failed {
+            eprintln!(
+                "pantocat: {} left out of the ranking: {}",
+                f.path, f.message
+            );
+        }
+        match result.failed.first() {
+            Some(f) => Err(f.error.clone()),
+            None => Ok(()),
+        }
     }
 }
 

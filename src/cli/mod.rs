@@ -6,8 +6,11 @@
 
 mod args;
 mod case_args;
+mod collect;
 mod influence;
+mod job;
 mod output;
+mod plan;
 mod progress;
 #[cfg(feature = "record")]
 mod recording;
@@ -72,5 +75,8 @@ fn dispatch(cli: args::Cli) -> Result<()> {
         Command::Validate(a) => validate::validate(a),
         Command::Sweep(a) => sweep::sweep(a),
         Command::Influence(a) => influence::influence(a),
+        Command::Plan(a) => plan::plan(a),
+        Command::Job(a) => job::job(a),
+        Command::Collect(a) => collect::collect(a),
     }
 }

@@ -13,6 +13,7 @@ use pantocat::case;
 use pantocat::report::Summary;
 use pantocat::study::{self, Study, Variant};
 use pantocat::{Error, Result};
+use std::path::Path;
 
 /// Most runs in one sweep: each value is a model build and a full run.
 pub const MAX_VALUES: usize = 1000;
@@ -150,12 +151,26 @@ pub fn jobs_of(jobs: Option<usize>) -> Result<usize> {
     }
 }
 
-pub fn sweep(args: SweepArgs) -> Result<()> {
-    let (axis, values) = axis_and_values(&args)?;
+/// A sweep set up from its arguments, not yet run: what varies, its values, and the study
+/// (one run per value). The local run ([`sweep`]) and a job directory (`pantocat plan`,
+/// `collect`) are both made from it, so they run and report the same thing.
+pub(crate) struct Setup {
+    axis: Axis,
+    values: Vec<f64>,
+    pub study: Study,
+}
+
+/// Sets a sweep up. `text` is the case text when it is already at hand (a job directory's
+/// copy); otherwise the case named by the arguments is read.
+pub(crate) fn setup(args: &SweepArgs, text: Option<String>) -> Result<Setup> {
+    let (axis, values) = axis_and_values(args)?;
     let jobs = jobs_of(args.jobs)?;
     // the study: a speed sweep is the base case at each speed, a parameter sweep one
     // variant per value at one speed
-    let mut study = Study::load(&args.case.case)?;
+    let mut study = match text {
+        Some(t) => Study::from_text(&args.case.case, t),
+        None => Study::load(&args.case.case)?,
+    };
     study.sets = args.case.set.clone();
     study.jobs = jobs;
     if args.param.is_none() {
@@ -167,36 +182,84 @@ pub fn sweep(args: SweepArgs) -> Result<()> {
             .collect();
         study.speeds_kmh = args.speed.into_iter().collect();
     }
-    // every value loaded and validated before anything runs (cheap: no model is built)
-    let runs = study.prepare()?;
-    let csv = match &args.csv {
-        Some(p) => {
-            let inputs: Vec<_> = input_file(&args.case.case).into_iter().collect();
-            output::plan(&inputs, &[("--csv", p.as_path())], |_| Vec::new())?.pop()
-        }
-        None => None,
+    Ok(Setup {
+        axis,
+        values,
+        study,
+    })
+}
+
+impl Setup {
+    /// Prints and writes the outcomes of the study's runs (in its order) and returns the
+    /// sweep's outcome ([`print_and_write`]).
+    pub(crate) fn finish(
+        &self,
+        outcomes: Vec<study::Outcome>,
+        csv: Option<&output::Target>,
+        json: Option<&output::Target>,
+    ) -> Result<()> {
+        let rows: Vec<(f64, Result<Summary>)> = self
+            .values
+            .iter()
+            .zip(outcomes)
+            .map(|(&v, o)| (v, o.summary))
+            .collect();
+        print_and_write(&self.axis, &rows, csv, json)
+    }
+}
+
+/// The `--json` and `--csv` outputs of a study of `case`, checked (each may be absent).
+pub(crate) fn json_csv_targets(
+    case: &str,
+    json: Option<&Path>,
+    csv: Option<&Path>,
+) -> Result<(Option<output::Target>, Option<output::Target>)> {
+    let mut list: Vec<(&str, &Path)> = Vec::new();
+    if let Some(p) = json {
+        list.push(("--json", p));
+    }
+    if let Some(p) = csv {
+        list.push(("--csv", p));
+    }
+    if list.is_empty() {
+        return Ok((None, None));
+    }
+    let inputs: Vec<_> = input_file(case).into_iter().collect();
+    let mut targets = output::plan(&inputs, &list, |_| Vec::new())?;
+    let mut take = |flag: &str| {
+        targets
+            .iter()
+            .position(|t| t.flag == flag)
+            .map(|i| targets.remove(i))
     };
+    Ok((take("--json"), take("--csv")))
+}
+
+pub fn sweep(args: SweepArgs) -> Result<()> {
+    let setup = setup(&args, None)?;
+    // every value loaded and validated before anything runs (cheap: no model is built)
+    let runs = setup.study.prepare()?;
+    let (json, csv) = json_csv_targets(&args.case.case, args.json.as_deref(), args.csv.as_deref())?;
     signals::check("the runs")?;
+    let jobs = setup.study.jobs;
     eprintln!(
         "running {} values of {} on {jobs} threads",
         runs.len(),
-        axis.key
+        setup.axis.key
     );
     let outcomes = study::run_planned(&runs, jobs, &signals::stop_flag(), &|_| {})?;
-    let rows: Vec<(f64, Result<Summary>)> = values
-        .iter()
-        .zip(outcomes)
-        .map(|(&v, o)| (v, o.summary))
-        .collect();
-    print_and_write(&axis, &rows, csv.as_ref())
+    setup.finish(outcomes, csv.as_ref(), json.as_ref())
 }
 
-/// Prints the table of the rows done, writes them as CSV, and returns the sweep's outcome:
-/// interrupted (130) if any run was stopped, else the first failure, else Ok.
+/// Prints the table of the rows done, writes them as CSV and JSON (`{"axis", "unit",
+/// "runs": [{"value", "summary"} or {"value", "error", "exit_code"}]}`, the summary as
+/// `run --json` writes it), and returns the sweep's outcome: interrupted (130) if any run
+/// was stopped, else the first failure, else Ok.
 fn print_and_write(
     axis: &Axis,
     rows: &[(f64, Result<Summary>)],
     csv: Option<&output::Target>,
+    json: Option<&output::Target>,
 ) -> Result<()> {
     let width = axis.label.chars().count().max(8);
     println!(
@@ -224,6 +287,7 @@ fn print_and_write(
     let mut interrupted = 0;
     let mut diverged = 0;
     let mut failure: Option<&Error> = None;
+    let mut runs_json = Vec::with_capacity(rows.len());
     for (v, row) in rows {
         let s = match row {
             Ok(s) => s,
@@ -234,9 +298,17 @@ fn print_and_write(
             Err(e) => {
                 eprintln!("  {}{unit}: {e}", axis.fmt(*v));
                 failure = failure.or(Some(e));
+                runs_json.push(serde_json::json!({
+                    "value": v, "error": e.to_string(), "exit_code": e.exit_code()
+                }));
                 continue;
             }
         };
+        if json.is_some() {
+            let summary = serde_json::to_value(s)
+                .map_err(|e| Error::Run(format!("a summary cannot be written as JSON: {e}")))?;
+            runs_json.push(serde_json::json!({ "value": v, "summary": summary }));
+        }
         let p = &s.pantographs[0];
         let f = &p.contact_force;
         let ev = p.contact_loss_events.iter().filter(|e| e.in_window).count();
@@ -265,9 +337,18 @@ fn print_and_write(
             eprintln!("  {}{unit}: {r}", axis.fmt(*v));
         }
     }
+    // every output is attempted even if one fails; the first failure is reported
+    let mut written: Result<()> = Ok(());
     if let Some(t) = csv {
-        output::write(t, &out)?;
+        written = written.and(output::write(t, &out));
     }
+    if let Some(t) = json {
+        let doc = serde_json::json!({ "axis": axis.key, "unit": axis.unit, "runs": runs_json });
+        let text = serde_json::to_string_pretty(&doc)
+            .map_err(|e| Error::Run(format!("the sweep cannot be written as JSON: {e}")));
+        written = written.and(text.and_then(|j| output::write(t, &j)));
+    }
+    written?;
     let done = rows.len() - interrupted;
     if interrupted > 0 {
         return Err(Error::Interrupted(format!(

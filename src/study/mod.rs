@@ -10,6 +10,8 @@
 //! diverges, it panics) is a result, not a crash: its [`Outcome::summary`] is the error.
 //!
 //! - [`variant`]: [`Variant`] and the values of case fields by path;
+//! - [`jobs`]: the study as a list of independent jobs for a batch system (`pantocat plan`,
+//!   `job`, `collect`);
 //! - [`influence`]: central differences of the statistics over relative parameter steps,
 //!   ranked (`pantocat influence`).
 //!
@@ -53,6 +55,7 @@
 //! ```
 
 pub mod influence;
+pub mod jobs;
 pub mod variant;
 
 pub use variant::{Variant, value_at};
@@ -127,6 +130,11 @@ impl Study {
         let text = toml::to_string(case)
             .map_err(|e| Error::input("", format!("the case cannot be written as TOML: {e}")))?;
         Ok(Study::from_text(&case.name, text))
+    }
+
+    /// The base case's TOML text, as read.
+    pub fn text(&self) -> &str {
+        &self.text
     }
 
     /// The base case with the common overrides, at `speed_kmh` (None: its own), validated.

@@ -13,6 +13,7 @@ mod corpus;
 mod dynamics;
 #[cfg(feature = "record")]
 mod e2e_rerun;
+mod jobs;
 mod never_panics;
 #[cfg(feature = "record")]
 mod record_sinks;
