@@ -34,6 +34,8 @@ command -v apt-get >/dev/null || skip "no apt-get to install slurm-wlm and munge
 t0=$(date +%s.%N)
 elapsed() { awk -v a="$(date +%s.%N)" -v b="$1" 'BEGIN { printf "%.3f", a - b }'; }
 seconds() { printf '%.1f s' "$1"; }
+# seconds from START until the last result file of DIR was written
+last_result() { find "$2/results" -name '*.json' -printf '%T@\n' | sort -n | tail -1 | awk -v b="$1" '{ printf "%.3f", $1 - b }'; }
 
 echo "== slurm: install"
 if ! command -v slurmctld >/dev/null || ! command -v munged >/dev/null; then
@@ -116,7 +118,7 @@ collect() { "$bin" collect "$1" --json "$2.json" --csv "$2.csv" >"$2.txt"; }
 
 echo "== small study: locally (pantocat sweep, 2 threads)"
 s=$(date +%s.%N)
-"$bin" sweep "${study[@]}" --jobs 2 --json "$work/local.json" --csv "$work/local.csv" >"$work/local.txt"
+"$bin" "${study[@]}" --jobs 2 --json "$work/local.json" --csv "$work/local.csv" >"$work/local.txt"
 t_local=$(elapsed "$s")
 cat "$work/local.txt"
 
@@ -125,6 +127,7 @@ echo "== small study: xargs -P 2"
 s=$(date +%s.%N)
 seq 0 5 | xargs -P 2 -I{} "$bin" job "$work/xargs" --index {} 2>/dev/null
 t_xargs=$(elapsed "$s")
+t_xargs_jobs=$(last_result "$s" "$work/xargs")
 collect "$work/xargs" "$work/xargs-out"
 same_as "$work/local" "$work/xargs-out"
 echo "collect of the xargs run = the local run"
@@ -135,12 +138,13 @@ grep '^#SBATCH --array' "$work/slurm/slurm.sbatch"
 s=$(date +%s.%N)
 sbatch --wait "$work/slurm/slurm.sbatch"
 t_slurm=$(elapsed "$s")
+t_slurm_jobs=$(last_result "$s" "$work/slurm")
 collect "$work/slurm" "$work/slurm-out"
 same_as "$work/local" "$work/slurm-out"
 echo "collect of the Slurm run = the local run"
 
 echo "== kill + resubmit: task 0 killed (SIGKILL) mid-run, the array submitted again"
-"$bin" sweep "${kstudy[@]}" --jobs 2 --json "$work/klocal.json" --csv "$work/klocal.csv" >"$work/klocal.txt"
+"$bin" "${kstudy[@]}" --jobs 2 --json "$work/klocal.json" --csv "$work/klocal.csv" >"$work/klocal.txt"
 k="$work/kill"
 "$bin" plan "${kstudy[@]}" --out "$k" --max-running 2 >/dev/null
 jobid=$(sbatch --parsable "$k/slurm.sbatch")
@@ -169,6 +173,7 @@ before=$(stat -c %y "$k/results/1.json"; md5sum <"$k/results/1.json")
 s=$(date +%s.%N)
 sbatch --wait "$k/slurm.sbatch"
 t_resubmit=$(elapsed "$s")
+t_resubmit_jobs=$(last_result "$s" "$k")
 grep -q "job 1 of 2 (300 km/h) is done already: skipped" "$k/logs/1.out" ||
   { echo "task 1 ran again" >&2; cat "$k/logs/1.out" >&2; exit 1; }
 [ "$before" = "$(stat -c %y "$k/results/1.json"; md5sum <"$k/results/1.json")" ]
@@ -178,8 +183,8 @@ echo "resubmitted: only task 0 ran; collect = the local run"
 
 echo "== slurm study: passed"
 printf 'small study (6 jobs, en50318, 0.5 m elements, 200..300 km/h) on %s CPUs:\n' "$(nproc)"
-printf '  locally (sweep --jobs 2)   %s\n' "$(seconds "$t_local")"
-printf '  xargs -P 2                 %s\n' "$(seconds "$t_xargs")"
-printf '  Slurm (sbatch --wait, %%2)  %s\n' "$(seconds "$t_slurm")"
-printf 'kill study resubmitted (1 of 2 jobs runs): %s\n' "$(seconds "$t_resubmit")"
+printf '  locally (sweep --jobs 2)        %s\n' "$(seconds "$t_local")"
+printf '  xargs -P 2                      %s (last result written after %s)\n' "$(seconds "$t_xargs")" "$(seconds "$t_xargs_jobs")"
+printf '  Slurm (sbatch --wait, 2 at once) %s (last result written after %s; sbatch --wait polls after 2, 10, 42 s, ...)\n' "$(seconds "$t_slurm")" "$(seconds "$t_slurm_jobs")"
+printf 'kill study resubmitted (1 of 2 jobs runs): %s (its result written after %s)\n' "$(seconds "$t_resubmit")" "$(seconds "$t_resubmit_jobs")"
 printf 'Slurm install + start: %s; whole script: %s\n' "$(seconds "$t_setup")" "$(seconds "$(elapsed "$t0")")"
