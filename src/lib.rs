@@ -14,6 +14,7 @@ pub mod frames;
 pub mod linalg;
 pub mod metrics;
 pub mod pantograph;
+pub mod plot;
 #[cfg(feature = "record")]
 pub mod record;
 pub mod report;

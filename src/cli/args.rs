@@ -18,7 +18,7 @@ pub struct Cli {
 
 /// How output files are written (shown by `--help`).
 pub const OUTPUT_FILES_HELP: &str = "\
-Output files (--csv, --json, --save): every path is checked before the run starts (exit 2): \
+Output files (--csv, --json, --plot, --save): every path is checked before the run starts (exit 2): \
 its directory must exist and be writable, it must not be a directory, device, fifo or socket, \
 not the input case file, and not the path of another output. A symbolic link is followed: \
 its target is replaced, the link is kept. Files are written to a temporary file in the same \
@@ -121,6 +121,11 @@ pub struct RunArgs {
     /// Write the summary as JSON.
     #[arg(long)]
     pub json: Option<PathBuf>,
+    /// Write the force figure (force raw and filtered against position, window, Fm, Fm ± 3σ,
+    /// spans, droppers, losses; pan-head and uplift below): SVG, or PNG if the name ends in
+    /// .png.
+    #[arg(long, value_name = "F.svg|F.png")]
+    pub plot: Option<PathBuf>,
     #[command(flatten)]
     pub record: RecordArgs,
     /// No progress bar.
@@ -155,6 +160,10 @@ pub struct SweepArgs {
     /// Write the rows as CSV.
     #[arg(long)]
     pub csv: Option<PathBuf>,
+    /// Write a figure of the statistics against the swept value (EN 50318 ranges drawn for
+    /// a speed sweep of en50318): SVG, or PNG if the name ends in .png.
+    #[arg(long, value_name = "F.svg|F.png")]
+    pub plot: Option<PathBuf>,
     /// Runs at the same time (worker threads, each with its own model); default: one per
     /// core.
     #[arg(long, short)]
@@ -186,6 +195,14 @@ pub struct InfluenceArgs {
     /// Write one row per parameter and speed as CSV.
     #[arg(long)]
     pub csv: Option<PathBuf>,
+    /// Write a tornado chart (one bar per parameter and side, one panel per speed): SVG, or
+    /// PNG if the name ends in .png.
+    #[arg(long, value_name = "F.svg|F.png")]
+    pub plot: Option<PathBuf>,
+    /// The statistic of the tornado chart: std_n, mean_n, stat_min_n, max_n, uplift_max_mm
+    /// or loss_percent.
+    #[arg(long, default_value = "std_n", requires = "plot")]
+    pub plot_stat: String,
     /// No progress bar.
     #[arg(long, short)]
     pub quiet: bool,

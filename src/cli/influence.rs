@@ -8,6 +8,7 @@ use super::case_args::input_file;
 use super::output;
 use super::signals;
 use super::sweep::{jobs_of, parse_list};
+use pantocat::plot::{self, tornado::Stat, tornado::Tornado};
 use pantocat::study::influence::{self, Influence, Parameter};
 use pantocat::study::{self, Study};
 use pantocat::{Error, Result};
@@ -95,14 +96,20 @@ pub fn influence(args: InfluenceArgs) -> Result<()> {
             ));
         }
     }
-    let study = influence::study(&base_study, &params, args.step, &speeds);
+    let stat = match &args.plot {
+        Some(_) => Some(Stat::parse("--plot-stat", &args.plot_stat)?),
+        None => None,
+    };
+    // with the base case at every speed (each side of a tornado bar is measured from it)
+    let study = influence::study_with_base(&base_study, &params, args.step, &speeds);
     // every variant loaded and validated at every speed before anything runs
     let runs = study.prepare()?;
-    let (json, csv) = plan_outputs(&args)?;
+    let (json, csv, plot_target) = plan_outputs(&args)?;
     signals::check("the runs")?;
     eprintln!(
-        "running {} parameters × 2 × {} speeds = {} runs on {jobs} threads",
+        "running {} parameters × 2 × {} speeds + {} base = {} runs on {jobs} threads",
         params.len(),
+        speeds.len(),
         speeds.len(),
         runs.len()
     );
@@ -121,6 +128,11 @@ pub fn influence(args: InfluenceArgs) -> Result<()> {
     if let Some(t) = &csv {
         written = written.and(output::write(t, &csv_text(&result)));
     }
+    if let (Some((t, format)), Some(stat)) = (&plot_target, stat) {
+        let figure = Tornado::of_influence(&result, stat);
+        written =
+            written.and(plot::render(&figure, *format).and_then(|b| output::write_bytes(t, &b)));
+    }
     written?;
     for f in &result.failed {
         eprintln!(
@@ -134,8 +146,22 @@ pub fn influence(args: InfluenceArgs) -> Result<()> {
     }
 }
 
-fn plan_outputs(args: &InfluenceArgs) -> Result<(Option<output::Target>, Option<output::Target>)> {
+/// The checked outputs: `--json`, `--csv`, and `--plot` with its format.
+type Outputs = (
+    Option<output::Target>,
+    Option<output::Target>,
+    Option<(output::Target, plot::Format)>,
+);
+
+fn plan_outputs(args: &InfluenceArgs) -> Result<Outputs> {
     let mut list: Vec<(&str, &Path)> = Vec::new();
+    let format = match &args.plot {
+        Some(p) => {
+            list.push(("--plot", p));
+            Some(plot::Format::of_path("--plot", p)?)
+        }
+        None => None,
+    };
     if let Some(p) = &args.json {
         list.push(("--json", p));
     }
@@ -150,7 +176,7 @@ fn plan_outputs(args: &InfluenceArgs) -> Result<(Option<output::Target>, Option<
             .position(|t| t.flag == flag)
             .map(|i| targets.remove(i))
     };
-    Ok((take("--json"), take("--csv")))
+    Ok((take("--json"), take("--csv"), take("--plot").zip(format)))
 }
 
 /// A bar over all runs (drawn only on a terminal, and not with --quiet).

@@ -6,6 +6,7 @@ use super::output::{self, Target};
 use super::progress::simulate;
 use super::signals;
 use pantocat::frames::Frame;
+use pantocat::plot;
 use pantocat::report;
 use pantocat::simulation::Model;
 use pantocat::{Error, Result};
@@ -72,6 +73,7 @@ struct Outputs {
     csv: Option<Target>,
     json: Option<Target>,
     save: Option<Target>,
+    plot: Option<(Target, plot::Format)>,
 }
 
 fn plan_outputs(args: &RunArgs) -> Result<Outputs> {
@@ -86,6 +88,13 @@ fn plan_outputs(args: &RunArgs) -> Result<Outputs> {
     if let Some(p) = &save {
         list.push(("--save", p));
     }
+    let format = match &args.plot {
+        Some(p) => {
+            list.push(("--plot", p));
+            Some(plot::Format::of_path("--plot", p)?)
+        }
+        None => None,
+    };
     let inputs: Vec<PathBuf> = input_file(&args.case.case).into_iter().collect();
     let mut targets = output::plan(&inputs, &list, recorder_partial)?;
     let mut take = |flag: &str| {
@@ -98,6 +107,7 @@ fn plan_outputs(args: &RunArgs) -> Result<Outputs> {
         csv: take("--csv"),
         json: take("--json"),
         save: take("--save"),
+        plot: take("--plot").zip(format),
     })
 }
 
@@ -152,6 +162,11 @@ pub fn run(args: RunArgs) -> Result<()> {
         let json = serde_json::to_string_pretty(&analysis.summary)
             .map_err(|e| Error::Run(format!("the summary cannot be written as JSON: {e}")));
         written = written.and(json.and_then(|j| output::write(t, &j)));
+    }
+    if let Some((t, format)) = &outputs.plot {
+        let figure = plot::force::ForcePlot::of_run(&model, &result, &analysis);
+        written =
+            written.and(plot::render(&figure, *format).and_then(|b| output::write_bytes(t, &b)));
     }
     #[cfg(feature = "record")]
     if let Some(rec) = recorder {

@@ -10,6 +10,10 @@ use super::case_args::input_file;
 use super::output;
 use super::signals;
 use pantocat::case;
+use pantocat::plot::{
+    self,
+    sweep::{SweepPlot, SweepRow},
+};
 use pantocat::report::Summary;
 use pantocat::study::{self, Study, Variant};
 use pantocat::{Error, Result};
@@ -169,13 +173,27 @@ pub fn sweep(args: SweepArgs) -> Result<()> {
     }
     // every value loaded and validated before anything runs (cheap: no model is built)
     let runs = study.prepare()?;
-    let csv = match &args.csv {
+    let mut list: Vec<(&str, &std::path::Path)> = Vec::new();
+    if let Some(p) = &args.csv {
+        list.push(("--csv", p));
+    }
+    let format = match &args.plot {
         Some(p) => {
-            let inputs: Vec<_> = input_file(&args.case.case).into_iter().collect();
-            output::plan(&inputs, &[("--csv", p.as_path())], |_| Vec::new())?.pop()
+            list.push(("--plot", p));
+            Some(plot::Format::of_path("--plot", p)?)
         }
         None => None,
     };
+    let inputs: Vec<_> = input_file(&args.case.case).into_iter().collect();
+    let mut targets = output::plan(&inputs, &list, |_| Vec::new())?;
+    let mut take = |flag: &str| {
+        targets
+            .iter()
+            .position(|t| t.flag == flag)
+            .map(|i| targets.remove(i))
+    };
+    let csv = take("--csv");
+    let plot_target = take("--plot").zip(format);
     signals::check("the runs")?;
     eprintln!(
         "running {} values of {} on {jobs} threads",
@@ -188,7 +206,55 @@ pub fn sweep(args: SweepArgs) -> Result<()> {
         .zip(outcomes)
         .map(|(&v, o)| (v, o.summary))
         .collect();
-    print_and_write(&axis, &rows, csv.as_ref())
+    let outcome = print_and_write(&axis, &rows, csv.as_ref());
+    let drawn = match &plot_target {
+        Some((t, format)) => {
+            let en50318 =
+                args.param.is_none() && args.case.set.is_empty() && study.name == "en50318";
+            let figure = figure(&study.name, &axis, &rows, en50318);
+            plot::render(&figure, *format).and_then(|b| output::write_bytes(t, &b))
+        }
+        None => Ok(()),
+    };
+    // an interruption or a failed run is the sweep's outcome; then a failed figure
+    outcome.and(drawn)
+}
+
+/// The sweep figure of the rows that have a summary. The EN 50318 ranges are drawn for a
+/// speed sweep of the unmodified reference case only: they are the reference model's.
+fn figure(case: &str, axis: &Axis, rows: &[(f64, Result<Summary>)], en50318: bool) -> SweepPlot {
+    let rows: Vec<SweepRow> = rows
+        .iter()
+        .filter_map(|(v, r)| r.as_ref().ok().map(|s| (v, s)))
+        .map(|(&x, s)| {
+            let f = &s.pantographs[0].contact_force;
+            SweepRow {
+                x,
+                mean_n: f.mean_n,
+                std_n: f.std_n,
+                stat_min_n: f.stat_min_n,
+                max_n: f.max_n,
+                loss_percent: f.loss_percent,
+            }
+        })
+        .collect();
+    let speeds: Vec<f64> = rows.iter().map(|r| r.x).collect();
+    let (x_label, what) = if axis.key == "speed_kmh" {
+        ("speed (km/h)".to_string(), "speed".to_string())
+    } else {
+        (axis.label.clone(), axis.key.clone())
+    };
+    SweepPlot {
+        title: format!("{case}: contact force statistics (pantograph 1, filtered) against {what}"),
+        x_label,
+        ranges: if en50318 {
+            SweepPlot::en50318_ranges(&speeds)
+        } else {
+            Vec::new()
+        },
+        ranges_label: "EN 50318:2002 acceptance range".to_string(),
+        rows,
+    }
 }
 
 /// Prints the table of the rows done, writes them as CSV, and returns the sweep's outcome:

@@ -135,6 +135,20 @@ impl Deltas {
 pub struct SpeedDelta {
     pub speed_kmh: f64,
     pub delta_per_step: Deltas,
+    /// The statistics themselves at −step, at the base value and at +step (present when the
+    /// study ran the base case too: [`study_with_base`]); a tornado chart's bars are
+    /// `minus − base` and `plus − base`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub values: Option<Sides>,
+}
+
+/// The statistics (values, not changes) of one parameter at one speed on both sides of the
+/// base.
+#[derive(Clone, Copy, Debug, Serialize, PartialEq)]
+pub struct Sides {
+    pub minus: Deltas,
+    pub base: Deltas,
+    pub plus: Deltas,
 }
 
 /// One parameter's influence at every speed.
@@ -191,9 +205,19 @@ pub fn study(base: &Study, params: &[Parameter], step: f64, speeds_kmh: &[f64]) 
     s
 }
 
+/// [`study`] with the base case (no override) as a last variant, so that each side's change
+/// from the base is known (one more run per speed); [`from_outcomes`] then fills
+/// [`SpeedDelta::values`].
+pub fn study_with_base(base: &Study, params: &[Parameter], step: f64, speeds_kmh: &[f64]) -> Study {
+    let mut s = study(base, params, step, speeds_kmh);
+    s.variants.push(Variant::base());
+    s
+}
+
 /// The ranked influence from the outcomes of [`study`] (in its order: per parameter −, +,
-/// each at every speed). An interrupted run is the error; a parameter with a failed run is
-/// left out of the ranking and listed in [`Influence::failed`].
+/// each at every speed) or of [`study_with_base`] (the base runs last). An interrupted run
+/// is the error, and so is a failed base run (every side is measured from it); a parameter
+/// with a failed run is left out of the ranking and listed in [`Influence::failed`].
 pub fn from_outcomes(
     case: &str,
     params: &[Parameter],
@@ -202,7 +226,8 @@ pub fn from_outcomes(
     outcomes: &[Outcome],
 ) -> Result<Influence> {
     let n = speeds_kmh.len();
-    if outcomes.len() != params.len() * 2 * n {
+    let with_base = outcomes.len() == (params.len() * 2 + 1) * n;
+    if outcomes.len() != params.len() * 2 * n && !with_base {
         return Err(Error::Run(format!(
             "{} outcomes for {} parameters at {n} speeds",
             outcomes.len(),
@@ -215,6 +240,21 @@ pub fn from_outcomes(
     }) {
         return Err(e.clone());
     }
+    let base: Vec<Deltas> = if with_base {
+        outcomes[params.len() * 2 * n..]
+            .iter()
+            .zip(speeds_kmh)
+            .map(|(o, v)| match &o.summary {
+                Ok(s) => match &s.stopped_early {
+                    Some(why) => Err(Error::Run(format!("the base case at {v} km/h: {why}"))),
+                    None => Ok(Deltas::of(s)),
+                },
+                Err(e) => Err(e.clone()),
+            })
+            .collect::<Result<_>>()?
+    } else {
+        Vec::new()
+    };
     let mut ranking = Vec::with_capacity(params.len());
     let mut failed = Vec::new();
     'params: for (k, p) in params.iter().enumerate() {
@@ -251,6 +291,11 @@ pub fn from_outcomes(
             per_speed.push(SpeedDelta {
                 speed_kmh: v,
                 delta_per_step: Deltas::central(&minus, &plus),
+                values: base.get(j).map(|&b| Sides {
+                    minus,
+                    base: b,
+                    plus,
+                }),
             });
         }
         ranking.push(Ranked {

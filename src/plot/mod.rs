@@ -1,0 +1,301 @@
+//! Figures as files (the `--plot` of `run`, `sweep` and `influence`), drawn with `plotters`.
+//!
+//! Each figure takes plain data ([`force::ForcePlot`], [`sweep::SweepPlot`],
+//! [`tornado::Tornado`]) and renders to bytes in memory ([`Format::Svg`] or [`Format::Png`]);
+//! the caller writes them (the CLI through its atomic output files), so a failed figure
+//! never leaves a half-written file.
+//!
+//! Text: SVG carries its text as `<text>` elements (the viewer's sans-serif font draws it);
+//! PNG text is rasterised from DejaVu Sans, embedded in the binary (`assets/fonts`, its
+//! licence beside it), so no system font is needed. The embedded font is registered with
+//! plotters as `sans-serif` by [`register_fonts`], which every figure calls first; code
+//! drawing its own plotters charts in this crate must call it too (plotters' `ab_glyph`
+//! text layout knows only registered fonts).
+
+pub mod force;
+pub mod sweep;
+pub mod tornado;
+
+use crate::{Error, Result};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use std::path::Path;
+
+/// DejaVu Sans 2.37 (Bitstream Vera licence, `assets/fonts/LICENSE-DejaVu.txt`).
+static DEJAVU_SANS: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
+
+/// The font family every figure uses.
+pub const FONT: &str = "sans-serif";
+
+/// Registers the embedded font as plotters' `sans-serif` (once per process).
+pub fn register_fonts() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        // the embedded file is a valid TrueType font (checked by a unit test)
+        let _ = plotters::style::register_font(FONT, FontStyle::Normal, DEJAVU_SANS);
+    });
+}
+
+/// A figure's file format, from its file name.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Format {
+    Svg,
+    Png,
+}
+
+impl Format {
+    /// `.svg` or `.png` (any case); anything else is an input error naming `flag`.
+    pub fn of_path(flag: &str, path: &Path) -> Result<Format> {
+        let ext = path
+            .extension()
+            .map(|e| e.to_string_lossy().to_ascii_lowercase());
+        match ext.as_deref() {
+            Some("svg") => Ok(Format::Svg),
+            Some("png") => Ok(Format::Png),
+            _ => Err(Error::input(
+                flag,
+                format!(
+                    "{}: the figure's format is chosen by the file name, which must end in .svg or .png",
+                    path.display()
+                ),
+            )),
+        }
+    }
+}
+
+/// What a figure draws on any plotters backend.
+pub trait Figure {
+    /// Width and height in pixels (SVG user units).
+    fn size(&self) -> (u32, u32);
+    /// Draws the figure on `root` (already filled white).
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> DrawResult<DB>;
+}
+
+/// The result of drawing on a backend.
+pub type DrawResult<DB> =
+    std::result::Result<(), DrawingAreaErrorKind<<DB as DrawingBackend>::ErrorType>>;
+
+/// Renders a figure to the bytes of an SVG or PNG file.
+pub fn render(figure: &impl Figure, format: Format) -> Result<Vec<u8>> {
+    register_fonts();
+    let (w, h) = figure.size();
+    let fail = |e: &dyn std::fmt::Display| Error::Run(format!("the figure cannot be drawn: {e}"));
+    match format {
+        Format::Svg => {
+            let mut text = String::new();
+            {
+                let root = SVGBackend::with_string(&mut text, (w, h)).into_drawing_area();
+                root.fill(&WHITE).map_err(|e| fail(&e))?;
+                figure.draw(&root).map_err(|e| fail(&e))?;
+                root.present().map_err(|e| fail(&e))?;
+            }
+            Ok(text.into_bytes())
+        }
+        Format::Png => {
+            let mut rgb = vec![255u8; w as usize * h as usize * 3];
+            {
+                let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
+                root.fill(&WHITE).map_err(|e| fail(&e))?;
+                figure.draw(&root).map_err(|e| fail(&e))?;
+                root.present().map_err(|e| fail(&e))?;
+            }
+            encode_png(&rgb, w, h).map_err(|e| fail(&e))
+        }
+    }
+}
+
+/// An 8-bit RGB image as PNG bytes.
+fn encode_png(rgb: &[u8], w: u32, h: u32) -> std::result::Result<Vec<u8>, png::EncodingError> {
+    let mut out = Vec::new();
+    {
+        let mut enc = png::Encoder::new(&mut out, w, h);
+        enc.set_color(png::ColorType::Rgb);
+        enc.set_depth(png::BitDepth::Eight);
+        let mut writer = enc.write_header()?;
+        writer.write_image_data(rgb)?;
+        writer.finish()?;
+    }
+    Ok(out)
+}
+
+/// Text style of the given size in the figures' font.
+pub(crate) fn font(size: f64) -> TextStyle<'static> {
+    (FONT, size).into_font().into()
+}
+
+/// How a legend entry is drawn.
+#[derive(Clone, Copy, Debug)]
+pub(crate) enum Key {
+    /// A line of this colour and width.
+    Line(RGBColor, u32),
+    /// A dashed line.
+    Dashed(RGBColor),
+    /// A filled box.
+    Fill(RGBColor),
+    /// A short vertical tick.
+    Tick(RGBColor),
+    Triangle(RGBColor),
+    Dot(RGBColor),
+}
+
+/// A legend box with its top-left corner at `(x, y)` of `area` (pixels), one row per entry:
+/// drawn by hand so that it can sit beside a chart instead of over its data.
+pub(crate) fn legend<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    (x, y): (i32, i32),
+    width: i32,
+    entries: &[(Key, String)],
+) -> DrawResult<DB> {
+    const ROW: i32 = 19;
+    let h = ROW * entries.len() as i32 + 10;
+    area.draw(&Rectangle::new(
+        [(x, y), (x + width, y + h)],
+        BLACK.mix(0.35).stroke_width(1),
+    ))?;
+    for (i, (key, text)) in entries.iter().enumerate() {
+        let cy = y + 5 + ROW * i as i32 + ROW / 2;
+        let (a, b) = (x + 8, x + 30);
+        match *key {
+            Key::Line(c, w) => {
+                area.draw(&PathElement::new(vec![(a, cy), (b, cy)], c.stroke_width(w)))?
+            }
+            Key::Dashed(c) => {
+                for k in 0..3 {
+                    let s = a + 8 * k;
+                    area.draw(&PathElement::new(
+                        vec![(s, cy), (s + 5, cy)],
+                        c.stroke_width(2),
+                    ))?;
+                }
+            }
+            Key::Fill(c) => area.draw(&Rectangle::new([(a, cy - 6), (b, cy + 6)], c.filled()))?,
+            Key::Tick(c) => area.draw(&PathElement::new(
+                vec![((a + b) / 2, cy - 7), ((a + b) / 2, cy + 7)],
+                c.stroke_width(1),
+            ))?,
+            Key::Triangle(c) => {
+                area.draw(&TriangleMarker::new(((a + b) / 2, cy), 6, c.filled()))?
+            }
+            Key::Dot(c) => area.draw(&Circle::new(((a + b) / 2, cy), 5, c.filled()))?,
+        }
+        area.draw(&Text::new(
+            text.as_str(),
+            (b + 8, cy),
+            font(13.0).pos(plotters::style::text_anchor::Pos::new(
+                plotters::style::text_anchor::HPos::Left,
+                plotters::style::text_anchor::VPos::Center,
+            )),
+        ))?;
+    }
+    Ok(())
+}
+
+/// `[lo, hi]` widened by `pad` of its span on both sides (a flat range by ±1 or ±|v|/10).
+pub(crate) fn padded(lo: f64, hi: f64, pad: f64) -> (f64, f64) {
+    if !(lo.is_finite() && hi.is_finite()) {
+        return (-1.0, 1.0);
+    }
+    let span = hi - lo;
+    if span <= 0.0 {
+        let d = (lo.abs() * 0.1).max(1.0);
+        return (lo - d, hi + d);
+    }
+    (lo - pad * span, hi + pad * span)
+}
+
+/// Min/max decimation of a series sampled along `x` (sorted ascending): at most two points
+/// per bucket of `buckets` equal x-intervals, the smallest and the largest value in their
+/// order, so peaks survive and a 10⁵-step run becomes a few thousand SVG points.
+pub fn decimate(x: &[f64], y: &[f64], buckets: usize) -> Vec<(f64, f64)> {
+    let n = x.len().min(y.len());
+    if n <= 2 * buckets.max(1) {
+        return x.iter().copied().zip(y.iter().copied()).take(n).collect();
+    }
+    let (x0, x1) = (x[0], x[n - 1]);
+    let width = (x1 - x0) / buckets as f64;
+    let mut out = Vec::with_capacity(2 * buckets + 2);
+    let mut i = 0;
+    while i < n {
+        let b = if width > 0.0 {
+            (((x[i] - x0) / width) as usize).min(buckets - 1)
+        } else {
+            0
+        };
+        let (mut lo, mut hi) = (i, i);
+        let mut j = i;
+        while j < n {
+            let bj = if width > 0.0 {
+                (((x[j] - x0) / width) as usize).min(buckets - 1)
+            } else {
+                0
+            };
+            if bj != b {
+                break;
+            }
+            if y[j] < y[lo] {
+                lo = j;
+            }
+            if y[j] > y[hi] {
+                hi = j;
+            }
+            j += 1;
+        }
+        let (a, c) = if lo <= hi { (lo, hi) } else { (hi, lo) };
+        out.push((x[a], y[a]));
+        if c != a {
+            out.push((x[c], y[c]));
+        }
+        i = j;
+    }
+    out
+}
+
+/// Writes a figure to a path directly (for examples and library users; the CLI writes
+/// through its checked, atomic output files instead).
+pub fn save(figure: &impl Figure, path: &Path) -> Result<()> {
+    let format = Format::of_path("plot", path)?;
+    let bytes = render(figure, format)?;
+    std::fs::write(path, bytes).map_err(|e| Error::File {
+        path: path.to_path_buf(),
+        message: format!("cannot write the figure: {e}"),
+        input: false,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_embedded_font_parses() {
+        assert!(
+            plotters::style::register_font("pantocat-test", FontStyle::Normal, DEJAVU_SANS).is_ok()
+        );
+    }
+
+    #[test]
+    fn decimation_keeps_the_extremes_and_bounds_the_points() {
+        let x: Vec<f64> = (0..100_000).map(|i| i as f64 * 0.01).collect();
+        let y: Vec<f64> = x.iter().map(|v| (v * 7.0).sin() * v).collect();
+        let d = decimate(&x, &y, 500);
+        assert!(d.len() <= 1000, "{} points", d.len());
+        let max = y.iter().copied().fold(f64::MIN, f64::max);
+        let min = y.iter().copied().fold(f64::MAX, f64::min);
+        assert!(d.iter().any(|p| p.1 == max) && d.iter().any(|p| p.1 == min));
+        assert!(d.windows(2).all(|w| w[0].0 <= w[1].0));
+    }
+
+    #[test]
+    fn format_by_extension() {
+        assert_eq!(
+            Format::of_path("f", Path::new("a/b.SVG")).unwrap(),
+            Format::Svg
+        );
+        assert_eq!(
+            Format::of_path("f", Path::new("b.png")).unwrap(),
+            Format::Png
+        );
+        assert!(Format::of_path("f", Path::new("b.pdf")).is_err());
+        assert!(Format::of_path("f", Path::new("b")).is_err());
+    }
+}

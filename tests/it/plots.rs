@@ -1,0 +1,396 @@
+//! Figures as files (`--plot` of `run`, `sweep`, `influence`; issues 7 and 8): the files are
+//! valid SVG (parsed as XML) or PNG (decoded), with the series, bars and markers the data
+//! call for; a tornado's bars have the lengths of the influence JSON's numbers; bad paths
+//! and formats are refused with exit 2 before anything runs.
+//!
+//! Cheap: the short en50318 runs of the study tests (0.5 m elements, 180 m).
+
+use crate::common;
+use std::path::Path;
+use std::process::Output;
+
+const SHORT: [&str; 6] = [
+    "--set",
+    "line.element_length_m=0.5",
+    "--set",
+    "run.end_m=180",
+    "--set",
+    "run.analysis_window_m=[120,180]",
+];
+
+fn ok(what: &str, out: &Output) {
+    assert!(
+        out.status.success(),
+        "{what}: exit {:?}: {}",
+        out.status.code(),
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+fn json_of(path: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(path).expect("the JSON file")).expect("JSON")
+}
+
+/// The figure file as text, checked to be one well-formed SVG document.
+fn svg_text(path: &Path) -> String {
+    let text = std::fs::read_to_string(path).expect("the SVG file");
+    let doc = roxmltree::Document::parse(&text).expect("the SVG is well-formed XML");
+    assert_eq!(doc.root_element().tag_name().name(), "svg");
+    text
+}
+
+/// Elements named `tag` whose attribute `attr` is `value`.
+fn elements<'a>(
+    doc: &'a roxmltree::Document,
+    tag: &str,
+    attr: &str,
+    value: &str,
+) -> Vec<roxmltree::Node<'a, 'a>> {
+    doc.descendants()
+        .filter(|n| n.has_tag_name(tag) && n.attribute(attr) == Some(value))
+        .collect()
+}
+
+fn num(n: &roxmltree::Node, attr: &str) -> f64 {
+    n.attribute(attr)
+        .and_then(|v| v.parse().ok())
+        .unwrap_or_else(|| panic!("attribute {attr} of {n:?}"))
+}
+
+fn points(n: &roxmltree::Node) -> usize {
+    n.attribute("points")
+        .map(|p| p.split_whitespace().count())
+        .unwrap_or(0)
+}
+
+fn run_plot(name: &str, case: &str, extra: &[&str]) -> (std::path::PathBuf, serde_json::Value) {
+    let plot = common::tmp_path(name);
+    let json = common::tmp_path(&format!("{name}.json"));
+    let mut args = vec!["run", case, "-q", "--no-save"];
+    args.extend_from_slice(&SHORT);
+    args.extend_from_slice(extra);
+    args.extend_from_slice(&[
+        "--plot",
+        plot.to_str().unwrap(),
+        "--json",
+        json.to_str().unwrap(),
+    ]);
+    let out = common::pantocat(&args);
+    ok(name, &out);
+    (plot, json_of(&json))
+}
+
+/// The force figure of a run: per pantograph one raw and one filtered series (decimated to a
+/// bounded number of points), one red marker per contact loss of the JSON, and the JSON's Fm
+/// in the legend.
+#[test]
+fn run_plot_svg_has_one_force_panel_per_pantograph() {
+    let text = common::en50318_text()
+        + "\n[[pantograph]]\nname = \"trailing\"\noffset_m = 30.0\nstatic_force_n = 120.0\n\
+           [[pantograph.stages]]\nname = \"head\"\nmass_kg = 7.2\nstiffness_n_per_m = 4200.0\ndamping_ns_per_m = 10.0\n\
+           [[pantograph.stages]]\nname = \"frame\"\nmass_kg = 15.0\nstiffness_n_per_m = 50.0\ndamping_ns_per_m = 90.0\n";
+    let case = common::tmp_path("two-pantographs.toml");
+    std::fs::write(&case, text).unwrap();
+    for (n, case, speed) in [(1, "en50318", "340"), (2, case.to_str().unwrap(), "300")] {
+        let window = "run.analysis_window_m=[100,150]";
+        let extra = if n == 1 {
+            vec!["--speed", speed]
+        } else {
+            vec!["--speed", speed, "--set", window]
+        };
+        let (plot, json) = run_plot(&format!("force-{n}.svg"), case, &extra);
+        let text = svg_text(&plot);
+        let doc = roxmltree::Document::parse(&text).unwrap();
+        let pans = json["pantographs"].as_array().unwrap();
+        assert_eq!(pans.len(), n);
+        let series = |color: &str| {
+            elements(&doc, "polyline", "stroke", color)
+                .into_iter()
+                .filter(|p| points(p) > 100)
+                .collect::<Vec<_>>()
+        };
+        let raw = series("#A0B2CD");
+        assert_eq!(raw.len(), n, "one raw force series per pantograph");
+        for p in &raw {
+            assert!(points(p) <= 2 * 1500 + 2, "{} points", points(p));
+        }
+        let filtered: Vec<_> = series("#143CA0")
+            .into_iter()
+            .filter(|p| p.attribute("stroke-width") == Some("2"))
+            .collect();
+        assert_eq!(
+            filtered.len(),
+            n,
+            "one filtered force series per pantograph"
+        );
+        let losses: usize = pans
+            .iter()
+            .map(|p| p["contact_loss_events"].as_array().unwrap().len())
+            .sum();
+        let legends = pans
+            .iter()
+            .filter(|p| !p["contact_loss_events"].as_array().unwrap().is_empty())
+            .count();
+        let markers = elements(&doc, "polygon", "fill", "#DC0000").len();
+        assert_eq!(
+            markers,
+            losses + legends,
+            "a marker per loss (+ its legend)"
+        );
+        for (i, p) in pans.iter().enumerate() {
+            assert!(text.contains(&format!("pantograph {}:", i + 1)));
+            let fm = p["contact_force"]["mean_n"].as_f64().unwrap();
+            assert!(
+                text.contains(&format!("Fm = {fm:.1} N")),
+                "Fm {fm:.1} in the legend"
+            );
+        }
+        assert!(text.contains("position along the track (m)"));
+        assert!(text.contains("contact force (N)"));
+    }
+}
+
+/// PNG: decodes, has the size of the figure (1600 wide, 50 + 710 per pantograph high) and is
+/// not blank (many colours: text, series, shading).
+#[test]
+fn run_plot_png_decodes_with_the_figure_size() {
+    let (plot, _) = run_plot("force.png", "en50318", &[]);
+    let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(&plot).unwrap()));
+    let mut reader = decoder.read_info().expect("a PNG header");
+    let mut buf = vec![0; reader.output_buffer_size().unwrap()];
+    let info = reader.next_frame(&mut buf).expect("PNG data");
+    assert_eq!((info.width, info.height), (1600, 50 + 430 + 280));
+    let bytes = &buf[..info.buffer_size()];
+    let step = info.color_type.samples();
+    let colours: std::collections::HashSet<&[u8]> = bytes.chunks(step).collect();
+    assert!(colours.len() > 20, "{} colours", colours.len());
+    // the title's text is drawn: dark pixels in the top band
+    let row = info.width as usize * step;
+    let dark = bytes[..40 * row]
+        .chunks(step)
+        .filter(|p| p.iter().all(|&c| c < 100))
+        .count();
+    assert!(dark > 200, "{dark} dark pixels in the title band");
+}
+
+/// The sweep figure: four statistics (a marker per run each), the loss on the second axis,
+/// and the EN 50318 ranges at 250 and 300 km/h as eight bars.
+#[test]
+fn sweep_plot_draws_the_statistics_and_the_en50318_ranges() {
+    let plot = common::tmp_path("sweep.svg");
+    let mut args = vec!["sweep", "en50318", "--speeds", "250,300", "--plot"];
+    args.push(plot.to_str().unwrap());
+    args.extend_from_slice(&SHORT);
+    // --set changes the model: no ranges
+    let out = common::pantocat(&args);
+    ok("sweep", &out);
+    let text = svg_text(&plot);
+    let doc = roxmltree::Document::parse(&text).unwrap();
+    let circles = doc
+        .descendants()
+        .filter(|n| n.has_tag_name("circle"))
+        .count();
+    assert_eq!(circles, 4 * 2, "a marker per statistic and run");
+    assert!(!text.contains("EN 50318:2002 acceptance range"));
+    assert!(text.contains("contact loss (%)") && text.contains("speed (km/h)"));
+    // the reference model itself: its ranges at both speeds, for Fm, σ, Fm − 3σ and max
+    let out = common::pantocat(&[
+        "sweep",
+        "en50318",
+        "--speeds",
+        "250,300",
+        "--plot",
+        plot.to_str().unwrap(),
+    ]);
+    ok("sweep en50318", &out);
+    let text = svg_text(&plot);
+    let doc = roxmltree::Document::parse(&text).unwrap();
+    let ranges = doc
+        .descendants()
+        .filter(|n| n.has_tag_name("rect") && n.attribute("opacity") == Some("0.3"))
+        .filter(|n| n.attribute("fill") != Some("#000000")) // the legend's key
+        .count();
+    assert_eq!(ranges, 4 * 2, "a range bar per statistic and speed");
+    assert!(text.contains("EN 50318:2002 acceptance range"));
+}
+
+/// A tornado's bars are the JSON's numbers: for each speed and parameter, the −step bar is
+/// `minus − base` and the +step bar `plus − base` of σ, on one scale for all panels, on the
+/// side of the zero line their sign says.
+#[test]
+fn tornado_bars_are_the_numbers_of_the_influence_json() {
+    let plot = common::tmp_path("tornado.svg");
+    let json = common::tmp_path("tornado.json");
+    let mut args = vec![
+        "influence",
+        "en50318",
+        "-q",
+        "--speeds",
+        "250,300",
+        "--param",
+        "pantograph[0].static_force_n",
+        "--param",
+        "contact_wire.tension_n",
+        "--param",
+        "pantograph[0].stages[0].mass_kg",
+        "--plot",
+        plot.to_str().unwrap(),
+        "--json",
+        json.to_str().unwrap(),
+    ];
+    args.extend_from_slice(&SHORT);
+    let out = common::pantocat(&args);
+    ok("influence", &out);
+    let r = json_of(&json);
+    let text = svg_text(&plot);
+    let doc = roxmltree::Document::parse(&text).unwrap();
+    let ranking = r["ranking"].as_array().unwrap();
+    let speeds = r["speeds_kmh"].as_array().unwrap().len();
+    assert_eq!((ranking.len(), speeds), (3, 2));
+    for (color, side) in [("#2864C8", "minus"), ("#E67814", "plus")] {
+        let bars = elements(&doc, "rect", "fill", color);
+        assert_eq!(bars.len(), ranking.len() * speeds, "{side} bars");
+        // document order: panel by panel, rank 1 first
+        let mut expect = Vec::new();
+        for j in 0..speeds {
+            for p in ranking {
+                let v = &p["per_speed"][j]["values"];
+                let d = v[side]["std_n"].as_f64().unwrap() - v["base"]["std_n"].as_f64().unwrap();
+                expect.push(d);
+            }
+        }
+        let (k, big) = expect
+            .iter()
+            .enumerate()
+            .max_by(|a, b| a.1.abs().total_cmp(&b.1.abs()))
+            .unwrap();
+        let px_per_unit = num(&bars[k], "width") / big.abs();
+        assert!(px_per_unit > 0.0);
+        for (j, panel) in bars.chunks(ranking.len()).enumerate() {
+            let ex = &expect[j * ranking.len()..(j + 1) * ranking.len()];
+            // the zero line of the panel, from its largest bar
+            let (m, _) = ex
+                .iter()
+                .enumerate()
+                .max_by(|a, b| a.1.abs().total_cmp(&b.1.abs()))
+                .unwrap();
+            let zero = |i: usize| {
+                let x = num(&panel[i], "x");
+                if ex[i] >= 0.0 {
+                    x
+                } else {
+                    x + num(&panel[i], "width")
+                }
+            };
+            let z = zero(m);
+            for (i, (bar, &d)) in panel.iter().zip(ex).enumerate() {
+                let w = num(bar, "width");
+                assert!(
+                    (w - d.abs() * px_per_unit).abs() <= 1.5,
+                    "{side} bar {i} of panel {j}: {w} px for {d} N at {px_per_unit} px/N"
+                );
+                if w > 2.0 {
+                    assert!(
+                        (zero(i) - z).abs() <= 1.0,
+                        "{side} bar {i} starts at the zero line"
+                    );
+                }
+            }
+        }
+    }
+    assert!(text.contains("250 km/h") && text.contains("300 km/h"));
+    assert!(text.contains("1. "), "ranked labels");
+}
+
+/// Bad `--plot` paths and formats, and a bad `--plot-stat`, are refused with exit 2 before
+/// any run (nothing printed on stdout, no file made).
+#[test]
+fn bad_plot_arguments_exit_2_before_the_run() {
+    let dir = common::tmp_path("plot-dir");
+    std::fs::create_dir_all(&dir).unwrap();
+    let missing = common::tmp_path("no-such-dir/f.svg");
+    let pdf = common::tmp_path("f.pdf");
+    let svg = common::tmp_path("never.svg");
+    let cases: Vec<(Vec<&str>, &str)> = vec![
+        (
+            vec![
+                "run",
+                "en50318",
+                "--no-save",
+                "--plot",
+                missing.to_str().unwrap(),
+            ],
+            "does not exist",
+        ),
+        (
+            vec![
+                "run",
+                "en50318",
+                "--no-save",
+                "--plot",
+                pdf.to_str().unwrap(),
+            ],
+            ".svg or .png",
+        ),
+        (
+            vec![
+                "run",
+                "en50318",
+                "--no-save",
+                "--plot",
+                dir.to_str().unwrap(),
+            ],
+            "--plot",
+        ),
+        (
+            vec![
+                "sweep",
+                "en50318",
+                "--speeds",
+                "250,300",
+                "--plot",
+                pdf.to_str().unwrap(),
+            ],
+            ".svg or .png",
+        ),
+        (
+            vec![
+                "sweep",
+                "en50318",
+                "--speeds",
+                "250",
+                "--plot",
+                missing.to_str().unwrap(),
+            ],
+            "does not exist",
+        ),
+        (
+            vec!["influence", "en50318", "--plot", pdf.to_str().unwrap()],
+            ".svg or .png",
+        ),
+        (
+            vec![
+                "influence",
+                "en50318",
+                "--plot",
+                svg.to_str().unwrap(),
+                "--plot-stat",
+                "nonsense",
+            ],
+            "std_n",
+        ),
+        (
+            vec!["influence", "en50318", "--plot-stat", "std_n"],
+            "--plot",
+        ),
+    ];
+    for (args, says) in cases {
+        let out = common::pantocat(&args);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(says), "{args:?}: {err}");
+        assert!(out.stdout.is_empty(), "{args:?}: a run started");
+        assert!(!err.contains("running"), "{args:?}: a run started: {err}");
+    }
+    assert!(!pdf.exists() && !svg.exists());
+}
