@@ -34,14 +34,14 @@ pub fn collect(args: CollectArgs) -> Result<()> {
             let outcomes = gather(&d, &setup.study)?;
             let (json, csv) =
                 sweep::json_csv_targets(&a.case.case, args.json.as_deref(), args.csv.as_deref())?;
-            setup.finish(outcomes, csv.as_ref(), json.as_ref())
+            setup.finish(outcomes, csv.as_ref(), json.as_ref(), None)
         }
         Command::Influence(a) => {
             let setup = influence::setup(&a, Some(text))?;
             let outcomes = gather(&d, &setup.study)?;
             let (json, csv) =
                 sweep::json_csv_targets(&a.case.case, args.json.as_deref(), args.csv.as_deref())?;
-            setup.finish(&a, &outcomes, json.as_ref(), csv.as_ref())
+            setup.finish(&a, &outcomes, json.as_ref(), csv.as_ref(), None)
         }
         _ => Err(Error::input(
             format!("{} study", jobs::PLAN_FILE),

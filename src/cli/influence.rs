@@ -8,6 +8,7 @@ use super::case_args::input_file;
 use super::output;
 use super::signals;
 use super::sweep::{jobs_of, parse_list};
+use pantocat::plot::{self, tornado::Stat, tornado::Tornado};
 use pantocat::study::influence::{self, Influence, Parameter};
 use pantocat::study::{self, Study};
 use pantocat::{Error, Result};
@@ -110,7 +111,8 @@ pub(crate) fn setup(args: &InfluenceArgs, text: Option<String>) -> Result<Setup>
         }
     }
     Ok(Setup {
-        study: influence::study(&base_study, &params, args.step, &speeds),
+        // with the base case at every speed (each side of a tornado bar is measured from it)
+        study: influence::study_with_base(&base_study, &params, args.step, &speeds),
         params,
         speeds,
     })
@@ -120,35 +122,43 @@ pub fn influence(args: InfluenceArgs) -> Result<()> {
     let setup = setup(&args, None)?;
     let (study, params, speeds, jobs) =
         (&setup.study, &setup.params, &setup.speeds, setup.study.jobs);
+    let stat = match &args.plot {
+        Some(_) => Some(Stat::parse("--plot-stat", &args.plot_stat)?),
+        None => None,
+    };
     // every variant loaded and validated at every speed before anything runs
     let runs = study.prepare()?;
-    let (json, csv) = plan_outputs(&args)?;
+    let (json, csv, plot_target) = plan_outputs(&args)?;
     signals::check("the runs")?;
     eprintln!(
-        "running {} parameters × 2 × {} speeds = {} runs on {jobs} threads",
+        "running {} parameters × 2 × {} speeds + {} base = {} runs on {jobs} threads",
         params.len(),
+        speeds.len(),
         speeds.len(),
         runs.len()
     );
     let bar = progress_bar(runs.len() as u64, args.quiet);
     let outcomes = study::run_planned(&runs, jobs, &signals::stop_flag(), &|_| bar.inc(1));
     bar.finish_and_clear();
-    setup.finish(&args, &outcomes?, json.as_ref(), csv.as_ref())
+    let plot = plot_target.as_ref().zip(stat).map(|((t, f), s)| (t, *f, s));
+    setup.finish(&args, &outcomes?, json.as_ref(), csv.as_ref(), plot)
 }
 
 impl Setup {
     /// Ranks the outcomes of the study's runs (in its order), prints the table, writes the
-    /// JSON and CSV, and returns the study's outcome (the first failed parameter's error).
+    /// JSON, CSV and tornado chart, and returns the study's outcome (the first failed
+    /// parameter's error).
     pub(crate) fn finish(
         &self,
         args: &InfluenceArgs,
         outcomes: &[study::Outcome],
         json: Option<&output::Target>,
         csv: Option<&output::Target>,
+        plot: Option<(&output::Target, plot::Format, Stat)>,
     ) -> Result<()> {
         let (params, speeds) = (&self.params, &self.speeds);
         let result =
-            influence::from_outcomes(&args.case.case, &params, args.step, &speeds, outcomes)?;
+            influence::from_outcomes(&args.case.case, params, args.step, speeds, outcomes)?;
         print!("{}", table(&result));
         let mut written: Result<()> = Ok(());
         if let Some(t) = json {
@@ -158,6 +168,11 @@ impl Setup {
         }
         if let Some(t) = csv {
             written = written.and(output::write(t, &csv_text(&result)));
+        }
+        if let Some((t, format, stat)) = plot {
+            let figure = Tornado::of_influence(&result, stat);
+            written =
+                written.and(plot::render(&figure, format).and_then(|b| output::write_bytes(t, &b)));
         }
         written?;
         for f in &result.failed {
@@ -173,8 +188,22 @@ impl Setup {
     }
 }
 
-fn plan_outputs(args: &InfluenceArgs) -> Result<(Option<output::Target>, Option<output::Target>)> {
+/// The checked outputs: `--json`, `--csv`, and `--plot` with its format.
+type Outputs = (
+    Option<output::Target>,
+    Option<output::Target>,
+    Option<(output::Target, plot::Format)>,
+);
+
+fn plan_outputs(args: &InfluenceArgs) -> Result<Outputs> {
     let mut list: Vec<(&str, &Path)> = Vec::new();
+    let format = match &args.plot {
+        Some(p) => {
+            list.push(("--plot", p));
+            Some(plot::Format::of_path("--plot", p)?)
+        }
+        None => None,
+    };
     if let Some(p) = &args.json {
         list.push(("--json", p));
     }
@@ -189,7 +218,7 @@ fn plan_outputs(args: &InfluenceArgs) -> Result<(Option<output::Target>, Option<
             .position(|t| t.flag == flag)
             .map(|i| targets.remove(i))
     };
-    Ok((take("--json"), take("--csv")))
+    Ok((take("--json"), take("--csv"), take("--plot").zip(format)))
 }
 
 /// A bar over all runs (drawn only on a terminal, and not with --quiet).

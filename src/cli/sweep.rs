@@ -10,6 +10,10 @@ use super::case_args::input_file;
 use super::output;
 use super::signals;
 use pantocat::case;
+use pantocat::plot::{
+    self,
+    sweep::{SweepPlot, SweepRow},
+};
 use pantocat::report::Summary;
 use pantocat::study::{self, Study, Variant};
 use pantocat::{Error, Result};
@@ -191,12 +195,14 @@ pub(crate) fn setup(args: &SweepArgs, text: Option<String>) -> Result<Setup> {
 
 impl Setup {
     /// Prints and writes the outcomes of the study's runs (in its order) and returns the
-    /// sweep's outcome ([`print_and_write`]).
+    /// sweep's outcome ([`print_and_write`]); then draws the figure, if asked for
+    /// (`en50318`: draw the EN 50318 ranges, see [`figure`]).
     pub(crate) fn finish(
         &self,
         outcomes: Vec<study::Outcome>,
         csv: Option<&output::Target>,
         json: Option<&output::Target>,
+        plot: Option<(&output::Target, plot::Format, bool)>,
     ) -> Result<()> {
         let rows: Vec<(f64, Result<Summary>)> = self
             .values
@@ -204,16 +210,34 @@ impl Setup {
             .zip(outcomes)
             .map(|(&v, o)| (v, o.summary))
             .collect();
-        print_and_write(&self.axis, &rows, csv, json)
+        let outcome = print_and_write(&self.axis, &rows, csv, json);
+        let drawn = match plot {
+            Some((t, format, en50318)) => {
+                let figure = figure(&self.study.name, &self.axis, &rows, en50318);
+                plot::render(&figure, format).and_then(|b| output::write_bytes(t, &b))
+            }
+            None => Ok(()),
+        };
+        // an interruption or a failed run is the sweep's outcome; then a failed figure
+        outcome.and(drawn)
     }
 }
 
-/// The `--json` and `--csv` outputs of a study of `case`, checked (each may be absent).
-pub(crate) fn json_csv_targets(
+/// The checked `--json`, `--csv` and `--plot` outputs of a study of `case` (each may be
+/// absent).
+pub(crate) type Targets = (
+    Option<output::Target>,
+    Option<output::Target>,
+    Option<(output::Target, plot::Format)>,
+);
+
+/// The `--json`, `--csv` and `--plot` outputs of a study of `case`, checked.
+pub(crate) fn output_targets(
     case: &str,
     json: Option<&Path>,
     csv: Option<&Path>,
-) -> Result<(Option<output::Target>, Option<output::Target>)> {
+    plot: Option<&Path>,
+) -> Result<Targets> {
     let mut list: Vec<(&str, &Path)> = Vec::new();
     if let Some(p) = json {
         list.push(("--json", p));
@@ -221,8 +245,15 @@ pub(crate) fn json_csv_targets(
     if let Some(p) = csv {
         list.push(("--csv", p));
     }
+    let format = match plot {
+        Some(p) => {
+            list.push(("--plot", p));
+            Some(plot::Format::of_path("--plot", p)?)
+        }
+        None => None,
+    };
     if list.is_empty() {
-        return Ok((None, None));
+        return Ok((None, None, None));
     }
     let inputs: Vec<_> = input_file(case).into_iter().collect();
     let mut targets = output::plan(&inputs, &list, |_| Vec::new())?;
@@ -232,14 +263,29 @@ pub(crate) fn json_csv_targets(
             .position(|t| t.flag == flag)
             .map(|i| targets.remove(i))
     };
-    Ok((take("--json"), take("--csv")))
+    Ok((take("--json"), take("--csv"), take("--plot").zip(format)))
+}
+
+/// The `--json` and `--csv` outputs of a study of `case`, checked (each may be absent).
+pub(crate) fn json_csv_targets(
+    case: &str,
+    json: Option<&Path>,
+    csv: Option<&Path>,
+) -> Result<(Option<output::Target>, Option<output::Target>)> {
+    let (json, csv, _) = output_targets(case, json, csv, None)?;
+    Ok((json, csv))
 }
 
 pub fn sweep(args: SweepArgs) -> Result<()> {
     let setup = setup(&args, None)?;
     // every value loaded and validated before anything runs (cheap: no model is built)
     let runs = setup.study.prepare()?;
-    let (json, csv) = json_csv_targets(&args.case.case, args.json.as_deref(), args.csv.as_deref())?;
+    let (json, csv, plot_target) = output_targets(
+        &args.case.case,
+        args.json.as_deref(),
+        args.csv.as_deref(),
+        args.plot.as_deref(),
+    )?;
     signals::check("the runs")?;
     let jobs = setup.study.jobs;
     eprintln!(
@@ -248,7 +294,46 @@ pub fn sweep(args: SweepArgs) -> Result<()> {
         setup.axis.key
     );
     let outcomes = study::run_planned(&runs, jobs, &signals::stop_flag(), &|_| {})?;
-    setup.finish(outcomes, csv.as_ref(), json.as_ref())
+    let en50318 = args.param.is_none() && args.case.set.is_empty() && setup.study.name == "en50318";
+    let plot = plot_target.as_ref().map(|(t, f)| (t, *f, en50318));
+    setup.finish(outcomes, csv.as_ref(), json.as_ref(), plot)
+}
+
+/// The sweep figure of the rows that have a summary. The EN 50318 ranges are drawn for a
+/// speed sweep of the unmodified reference case only: they are the reference model's.
+fn figure(case: &str, axis: &Axis, rows: &[(f64, Result<Summary>)], en50318: bool) -> SweepPlot {
+    let rows: Vec<SweepRow> = rows
+        .iter()
+        .filter_map(|(v, r)| r.as_ref().ok().map(|s| (v, s)))
+        .map(|(&x, s)| {
+            let f = &s.pantographs[0].contact_force;
+            SweepRow {
+                x,
+                mean_n: f.mean_n,
+                std_n: f.std_n,
+                stat_min_n: f.stat_min_n,
+                max_n: f.max_n,
+                loss_percent: f.loss_percent,
+            }
+        })
+        .collect();
+    let speeds: Vec<f64> = rows.iter().map(|r| r.x).collect();
+    let (x_label, what) = if axis.key == "speed_kmh" {
+        ("speed (km/h)".to_string(), "speed".to_string())
+    } else {
+        (axis.label.clone(), axis.key.clone())
+    };
+    SweepPlot {
+        title: format!("{case}: contact force statistics (pantograph 1, filtered) against {what}"),
+        x_label,
+        ranges: if en50318 {
+            SweepPlot::en50318_ranges(&speeds)
+        } else {
+            Vec::new()
+        },
+        ranges_label: "EN 50318:2002 acceptance range".to_string(),
+        rows,
+    }
 }
 
 /// Prints the table of the rows done, writes them as CSV and JSON (`{"axis", "unit",

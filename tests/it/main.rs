@@ -15,6 +15,7 @@ mod dynamics;
 mod e2e_rerun;
 mod jobs;
 mod never_panics;
+mod plots;
 #[cfg(feature = "record")]
 mod record_sinks;
 mod shape_finding;
