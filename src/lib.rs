@@ -6,6 +6,7 @@
 
 pub mod case;
 pub mod catenary;
+pub mod compare;
 pub mod dynamics;
 pub mod error;
 /// The beam element matrices, kept at their former path (now `catenary::element`).

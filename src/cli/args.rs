@@ -48,6 +48,10 @@ pub enum Command {
     /// central differences of the statistics at each speed, ranked by |Δσ|.
     #[command(after_help = OUTPUT_FILES_HELP)]
     Influence(InfluenceArgs),
+    /// Compare a measured contact-force record (a line test) with a run of the case: align
+    /// them on one position grid, statistics side by side, spectra.
+    #[command(after_help = OUTPUT_FILES_HELP)]
+    Compare(CompareArgs),
 }
 
 /// Which case, and the overrides applied to it.
@@ -186,6 +190,52 @@ pub struct InfluenceArgs {
     /// Write one row per parameter and speed as CSV.
     #[arg(long)]
     pub csv: Option<PathBuf>,
+    /// No progress bar.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+#[derive(Args)]
+pub struct CompareArgs {
+    #[command(flatten)]
+    pub case: CaseArgs,
+    /// The measured record: CSV or whitespace-separated text with a header line (pantocat's
+    /// own `run --csv` output is accepted as it is).
+    #[arg(long)]
+    pub measured: PathBuf,
+    /// Speed of the measurement (km/h); default: the case's run.speed_kmh.
+    #[arg(long, allow_negative_numbers = true)]
+    pub speed: Option<f64>,
+    /// Columns: x=COL,force=COL (position-based) or t=COL,force=COL (time-based, x = x0 + v·t
+    /// with x0 the simulated pantograph's start) [default: x_m or t_s/time_s, force_n or
+    /// contact_force_raw_n].
+    #[arg(long)]
+    pub columns: Option<String>,
+    /// Unit of the position column.
+    #[arg(long, default_value = "m", value_parser = ["m", "km"])]
+    pub x_unit: String,
+    /// Unit of the force column.
+    #[arg(long, default_value = "N", value_parser = ["N", "kN"])]
+    pub force_unit: String,
+    /// Window of the comparison A:B in simulated positions (m); default: the case's
+    /// analysis window.
+    #[arg(long, allow_hyphen_values = true)]
+    pub window: Option<String>,
+    /// Largest offset between the records searched, either way (m).
+    #[arg(long, default_value_t = 30.0, allow_negative_numbers = true)]
+    pub max_shift: f64,
+    /// Write the comparison as JSON.
+    #[arg(long)]
+    pub json: Option<PathBuf>,
+    /// Write the aligned, filtered pair on the grid as CSV.
+    #[arg(long)]
+    pub csv: Option<PathBuf>,
+    /// Draw both forces and both spectra as SVG.
+    #[arg(long)]
+    pub plot: Option<PathBuf>,
+    /// Write both forces into one Rerun recording on the distance timeline.
+    #[arg(long)]
+    pub save: Option<PathBuf>,
     /// No progress bar.
     #[arg(long, short)]
     pub quiet: bool,

@@ -6,6 +6,7 @@
 
 mod args;
 mod case_args;
+mod compare;
 mod influence;
 mod output;
 mod progress;
@@ -72,5 +73,6 @@ fn dispatch(cli: args::Cli) -> Result<()> {
         Command::Validate(a) => validate::validate(a),
         Command::Sweep(a) => sweep::sweep(a),
         Command::Influence(a) => influence::influence(a),
+        Command::Compare(a) => compare::compare(a),
     }
 }

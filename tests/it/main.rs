@@ -8,6 +8,7 @@ mod case_input;
 mod cli;
 mod cli_files;
 mod closed_form;
+mod compare;
 mod constraints;
 mod corpus;
 mod dynamics;

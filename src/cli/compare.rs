@@ -1,0 +1,298 @@
+//! `pantocat compare`: a measured contact-force record against a run of the case at the
+//! measured speed (the library's `compare` module does the work). The measured file and
+//! every output path are checked before the run.
+
+use super::args::CompareArgs;
+use super::case_args::{input_file, load};
+use super::output::{self, Target};
+use super::progress::simulate;
+use super::signals;
+use pantocat::compare::{self, Columns, ForceUnit, Line, ReadOptions, XUnit};
+use pantocat::simulation::Model;
+use pantocat::{Error, Result};
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+/// The comparison as `--json` writes it.
+#[derive(serde::Serialize)]
+struct Json<'a> {
+    case: &'a str,
+    speed_kmh: f64,
+    measured: MeasuredJson<'a>,
+    simulated: SimulatedJson<'a>,
+    offset_m: f64,
+    correlation: f64,
+    rms_difference_n: f64,
+    grid_step_m: f64,
+    filter_cutoff_hz: f64,
+    spectra: &'a compare::Spectra,
+}
+
+#[derive(serde::Serialize)]
+struct MeasuredJson<'a> {
+    file: String,
+    samples: usize,
+    columns: [&'a str; 2],
+    time_based: bool,
+    /// Common window in the record's own positions (m).
+    window_m: [f64; 2],
+    stats: &'a pantocat::metrics::ForceStatistics,
+}
+
+#[derive(serde::Serialize)]
+struct SimulatedJson<'a> {
+    /// Common window in simulated positions (m).
+    window_m: [f64; 2],
+    stats: &'a pantocat::metrics::ForceStatistics,
+}
+
+fn parse_window(s: &str) -> Result<[f64; 2]> {
+    let bad = || {
+        Error::input(
+            "--window",
+            format!(
+                "`{}` is not A:B (two positions in m, A < B)",
+                super::echo(s)
+            ),
+        )
+    };
+    let (a, b) = s.split_once(':').ok_or_else(bad)?;
+    let a: f64 = a.trim().parse().map_err(|_| bad())?;
+    let b: f64 = b.trim().parse().map_err(|_| bad())?;
+    if !(a.is_finite() && b.is_finite() && a < b) {
+        return Err(bad());
+    }
+    Ok([a, b])
+}
+
+/// Spans and droppers of the model, for the spectra and the plot.
+fn line_of(model: &Model) -> Line {
+    let case = &model.case;
+    let mut d = case.line.dropper_positions_m.clone();
+    d.sort_by(f64::total_cmp);
+    let gaps: Vec<f64> = d.windows(2).map(|w| w[1] - w[0]).collect();
+    let spacing = if gaps.is_empty() {
+        case.line.span_length_m
+    } else {
+        gaps.iter().sum::<f64>() / gaps.len() as f64
+    };
+    Line {
+        supports_m: model.catenary.supports.iter().map(|s| s.x_m).collect(),
+        droppers_m: model.catenary.droppers.iter().map(|d| d.x_m).collect(),
+        span_length_m: case.line.span_length_m,
+        dropper_spacing_m: spacing,
+    }
+}
+
+struct Outputs {
+    json: Option<Target>,
+    csv: Option<Target>,
+    plot: Option<Target>,
+    save: Option<Target>,
+}
+
+fn plan_outputs(args: &CompareArgs) -> Result<Outputs> {
+    let mut list: Vec<(&str, &Path)> = Vec::new();
+    for (flag, p) in [
+        ("--json", &args.json),
+        ("--csv", &args.csv),
+        ("--plot", &args.plot),
+        ("--save", &args.save),
+    ] {
+        if let Some(p) = p {
+            list.push((flag, p.as_path()));
+        }
+    }
+    let mut inputs: Vec<PathBuf> = input_file(&args.case.case).into_iter().collect();
+    inputs.push(args.measured.clone());
+    let mut targets = output::plan(&inputs, &list, |_| Vec::new())?;
+    let mut take = |flag: &str| {
+        targets
+            .iter()
+            .position(|t| t.flag == flag)
+            .map(|i| targets.remove(i))
+    };
+    Ok(Outputs {
+        json: take("--json"),
+        csv: take("--csv"),
+        plot: take("--plot"),
+        save: take("--save"),
+    })
+}
+
+pub fn compare(args: CompareArgs) -> Result<()> {
+    #[cfg(not(feature = "record"))]
+    if args.save.is_some() {
+        return Err(Error::input(
+            "--save",
+            "this build has no recording: rebuild with the default feature `record`",
+        ));
+    }
+    if !(args.max_shift.is_finite() && args.max_shift >= 0.0) {
+        return Err(Error::input(
+            "--max-shift",
+            format!(
+                "{} is not allowed: must be ≥ 0 (m)",
+                super::num(args.max_shift)
+            ),
+        ));
+    }
+    let columns = match &args.columns {
+        Some(c) => Columns::parse(c)?,
+        None => Columns::default(),
+    };
+    let window = args.window.as_deref().map(parse_window).transpose()?;
+    let (case, _) = load(&args.case.case, args.speed, &args.case.set)?;
+    let window = window.unwrap_or_else(|| case.analysis_window_m());
+    let [start, end] = case.run_range_m();
+    if window[0] < start || window[1] > end {
+        return Err(Error::input(
+            "--window",
+            format!(
+                "[{}, {}] m is not inside the run ({start} to {end} m)",
+                window[0], window[1]
+            ),
+        ));
+    }
+    let opts = ReadOptions {
+        columns,
+        x_unit: if args.x_unit == "km" {
+            XUnit::Km
+        } else {
+            XUnit::M
+        },
+        force_unit: if args.force_unit == "kN" {
+            ForceUnit::KN
+        } else {
+            ForceUnit::N
+        },
+        speed_mps: case.speed_mps(),
+        x0_m: start + case.max_offset_m() - case.pantographs[0].offset_m,
+        min_length_m: case.line.span_length_m,
+    };
+    let measured = compare::measured::read_file(&args.measured, &opts)?;
+    let outputs = plan_outputs(&args)?;
+    signals::check("building the model")?;
+    let model = Arc::new(Model::build(&case)?);
+    signals::check("the first step")?;
+    let label = format!("{} at {} km/h", case.name, case.run.speed_kmh);
+    let result = simulate(model.clone(), None, None, args.quiet, &label)?;
+    if let Some(msg) = &result.stopped_early {
+        return Err(if result.diverged {
+            Error::Run(format!("{msg}: nothing to compare"))
+        } else {
+            Error::Interrupted(format!("{msg}: nothing to compare"))
+        });
+    }
+    let line = line_of(&model);
+    let pan = &result.pantographs[0];
+    let c = compare::compare(
+        compare::Simulated {
+            x_m: &pan.x_m,
+            force_n: &pan.contact_force_n,
+        },
+        &measured,
+        &line,
+        &compare::Options {
+            speed_mps: case.speed_mps(),
+            cutoff_hz: case.run.filter_cutoff_hz,
+            window_m: window,
+            max_shift_m: args.max_shift,
+        },
+    )?;
+    println!(
+        "{} at {} km/h against {} ({} samples, {})",
+        case.name,
+        case.run.speed_kmh,
+        args.measured.display(),
+        measured.x_m.len(),
+        if measured.time_based {
+            "time-based"
+        } else {
+            "position-based"
+        }
+    );
+    print!("{}", compare::table(&c));
+
+    let mut written: Result<()> = Ok(());
+    if let Some(t) = &outputs.json {
+        let j = Json {
+            case: &case.name,
+            speed_kmh: case.run.speed_kmh,
+            measured: MeasuredJson {
+                file: args.measured.display().to_string(),
+                samples: measured.x_m.len(),
+                columns: [&measured.columns.0, &measured.columns.1],
+                time_based: measured.time_based,
+                window_m: [c.window_m[0] + c.offset_m, c.window_m[1] + c.offset_m],
+                stats: &c.measured,
+            },
+            simulated: SimulatedJson {
+                window_m: c.window_m,
+                stats: &c.simulated,
+            },
+            offset_m: c.offset_m,
+            correlation: c.correlation,
+            rms_difference_n: c.rms_difference_n,
+            grid_step_m: c.dx_m,
+            filter_cutoff_hz: case.run.filter_cutoff_hz,
+            spectra: &c.spectra,
+        };
+        let text = serde_json::to_string_pretty(&j)
+            .map_err(|e| Error::Run(format!("the comparison cannot be written as JSON: {e}")));
+        written = written.and(text.and_then(|s| output::write(t, &s)));
+    }
+    if let Some(t) = &outputs.csv {
+        written = written.and(output::write(t, &compare::csv(&c)));
+    }
+    if let Some(t) = &outputs.plot {
+        let title = format!(
+            "{} at {} km/h vs {}",
+            case.name,
+            case.run.speed_kmh,
+            args.measured.display()
+        );
+        written =
+            written.and(compare::plot::svg(&c, &line, &title).and_then(|s| output::write(t, &s)));
+    }
+    #[cfg(feature = "record")]
+    if let Some(t) = &outputs.save {
+        written = written.and(record(&c).and_then(|b| output::write_bytes(t, &b)));
+    }
+    #[cfg(not(feature = "record"))]
+    let _ = &outputs.save;
+    written
+}
+
+/// Both filtered forces (and the difference) as scalars on the `distance` timeline (mm of
+/// simulated position), in one recording.
+#[cfg(feature = "record")]
+fn record(c: &compare::Comparison) -> Result<Vec<u8>> {
+    use pantocat::record::{APPLICATION_ID, TIMELINE_DISTANCE};
+    let fail = |e: &dyn std::fmt::Display| Error::Record(format!("compare recording: {e}"));
+    let (rec, storage) = rerun::RecordingStreamBuilder::new(APPLICATION_ID)
+        .memory()
+        .map_err(|e| fail(&e))?;
+    let mm: Vec<i64> = c.x_m.iter().map(|x| (x * 1e3).round() as i64).collect();
+    let series = [
+        ("compare/force/measured", &c.measured_filtered_n),
+        ("compare/force/simulated", &c.simulated_filtered_n),
+    ];
+    for (path, v) in series {
+        let cols = rerun::Scalars::new(v.iter().copied())
+            .columns(std::iter::repeat_n(1, v.len()))
+            .map_err(|e| fail(&e))?;
+        rec.send_columns(
+            path,
+            [rerun::TimeColumn::new_sequence(
+                TIMELINE_DISTANCE,
+                mm.iter().copied(),
+            )],
+            cols,
+        )
+        .map_err(|e| fail(&e))?;
+    }
+    rec.flush_blocking().map_err(|e| fail(&e))?;
+    drop(rec);
+    storage.drain_as_bytes().map_err(|e| fail(&e))
+}
