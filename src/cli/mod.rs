@@ -7,6 +7,7 @@
 mod args;
 mod case_args;
 mod collect;
+mod compare;
 mod influence;
 mod job;
 mod output;
@@ -78,5 +79,6 @@ fn dispatch(cli: args::Cli) -> Result<()> {
         Command::Plan(a) => plan::plan(a),
         Command::Job(a) => job::job(a),
         Command::Collect(a) => collect::collect(a),
+        Command::Compare(a) => compare::compare(a),
     }
 }
