@@ -148,7 +148,7 @@ impl Setup {
     ) -> Result<()> {
         let (params, speeds) = (&self.params, &self.speeds);
         let result =
-            influence::from_outcomes(&args.case.case, &params, args.step, &speeds, outcomes)?;
+            influence::from_outcomes(&args.case.case, params, args.step, speeds, outcomes)?;
         print!("{}", table(&result));
         let mut written: Result<()> = Ok(());
         if let Some(t) = json {

@@ -135,7 +135,8 @@ fn prepare_dir(out: &Path, plan_text: &str, jobs_text: &str) -> Result<PathBuf> 
                 .map_err(|e| refuse(format!("cannot be read: {e}")))?
                 .next()
                 .is_none();
-            if !empty && !(same(jobs::PLAN_FILE, plan_text) && same(jobs::JOBS_FILE, jobs_text)) {
+            let same_plan = same(jobs::PLAN_FILE, plan_text) && same(jobs::JOBS_FILE, jobs_text);
+            if !empty && !same_plan {
                 return Err(refuse(
                     "is not empty and holds no plan, or another plan: choose a new directory (a job directory holds one study)".into(),
                 ));
