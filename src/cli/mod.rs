@@ -28,6 +28,9 @@ pub fn main() -> ExitCode {
     let cli = args::Cli::parse();
     // before any work, so that Ctrl-C or SIGTERM is never left to the default action
     signals::stop_flag();
+    // plotters' text layout (feature ab_glyph) knows only registered fonts: every figure of
+    // any subcommand uses the embedded one
+    pantocat::plot::register_fonts();
     let outcome = std::panic::catch_unwind(|| dispatch(cli)).unwrap_or_else(|p| {
         Err(Error::Run(format!(
             "internal error (a bug, please report it): {}",

@@ -115,6 +115,8 @@ impl Figure for SweepPlot {
             .bold_line_style(BLACK.mix(0.08))
             .x_desc(&self.x_label)
             .y_desc("contact force statistic (N)")
+            .y_label_formatter(&|v| format!("{v:.0}"))
+            .x_label_formatter(&|v| tick(*v, xhi - xlo))
             .label_style(font(14.0))
             .axis_desc_style(font(15.0))
             .draw()?;
@@ -125,7 +127,7 @@ impl Figure for SweepPlot {
             .axis_desc_style(font(15.0))
             .draw()?;
         chart.draw_series([PathElement::new(vec![(xlo, 0.0), (xhi, 0.0)], BLACK)])?;
-        let half = 0.006 * (xhi - xlo);
+        let half = 0.01 * (xhi - xlo);
         for (k, name) in Self::SERIES.iter().enumerate() {
             let c = COLORS[k];
             let bars: Vec<_> = self
@@ -177,4 +179,14 @@ impl Figure for SweepPlot {
             .draw()?;
         Ok(())
     }
+}
+
+/// A tick label: whole numbers on a wide axis, else as many decimals as the span needs.
+fn tick(v: f64, span: f64) -> String {
+    let decimals = if span >= 20.0 {
+        0
+    } else {
+        (2.0 - span.log10().floor()).clamp(0.0, 6.0) as usize
+    };
+    format!("{v:.decimals$}")
 }

@@ -246,6 +246,7 @@ impl Figure for Tornado {
                 .bold_line_style(BLACK.mix(0.1))
                 .x_desc(&self.axis)
                 .x_labels(7)
+                .x_label_formatter(&|v| format!("{v:.1}"))
                 .label_style(font(13.0))
                 .axis_desc_style(font(14.0))
                 .draw()?;
@@ -286,7 +287,7 @@ impl Figure for Tornado {
                     Pos::new(HPos::Right, VPos::Center)
                 };
                 let gap = ext * 0.015 * if v >= 0.0 { 1.0 } else { -1.0 };
-                Text::new(format!("{v:+.2}"), (v + gap, y), font(11.0).pos(pos))
+                Text::new(format!("{v:+.2}"), (v + gap, y), font(12.0).pos(pos))
             };
             chart.draw_series(
                 panel
