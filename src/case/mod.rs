@@ -56,6 +56,46 @@ pub struct Case {
     #[serde(default)]
     pub integration: Integration,
     pub run: Run,
+    /// Irregularities of a real line (none: the line as designed).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub irregularity: Option<Irregularity>,
+}
+
+/// Irregularities of a real line, which line tests contain and a designed line does not:
+/// a contact-wire height deviation (a seeded random profile with an RMS over a wavelength
+/// band, or given points) and dropper-length errors. The deviation enters as a change of
+/// the designed heights at the droppers, which the shape finding meets; the supports keep
+/// their designed height (the steady arm sets it).
+#[derive(Deserialize, Serialize, Clone, Debug, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Irregularity {
+    /// Seed of the random profile and the dropper errors: the same seed gives the same line.
+    #[serde(default)]
+    pub seed: u64,
+    /// RMS of the random contact-wire height deviation (m); 0: none.
+    #[serde(default)]
+    pub rms_m: f64,
+    /// Shortest wavelength of the random deviation (m).
+    #[serde(default = "default_wavelength_min")]
+    pub wavelength_min_m: f64,
+    /// Longest wavelength of the random deviation (m).
+    #[serde(default = "default_wavelength_max")]
+    pub wavelength_max_m: f64,
+    /// A given height deviation instead of the random one: points `[x_m, dz_m]` along the
+    /// line (dz upwards), linearly interpolated, 0 outside; e.g. a surveyed profile.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub profile_m: Vec<[f64; 2]>,
+    /// RMS of the dropper-length errors (m): each dropper is off by a seeded normal error
+    /// `e` (longer: the contact wire there hangs `e` lower); 0: none.
+    #[serde(default)]
+    pub dropper_length_rms_m: f64,
+}
+
+fn default_wavelength_min() -> f64 {
+    2.0
+}
+fn default_wavelength_max() -> f64 {
+    50.0
 }
 
 /// Geometry of the line: equal spans between supports, anchored at both ends.

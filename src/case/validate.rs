@@ -9,6 +9,7 @@
 use super::{Case, Damping, Scheme, Wire};
 use crate::{Error, Result};
 
+mod irregularity;
 mod run;
 use run::{filter, run_range, speed, step_count, time_step, window};
 
@@ -102,7 +103,8 @@ pub fn validate(c: &Case) -> Result<()> {
     run_range(c)?;
     step_count(c)?;
     window(c)?;
-    filter(c)
+    filter(c)?;
+    irregularity::irregularity(c)
 }
 
 fn line(c: &Case) -> Result<()> {

@@ -159,6 +159,13 @@ pub(super) fn droppers(case: &Case, mesh: &Mesh) -> Result<(Vec<Dropper>, Vec<f6
             targets.push(-l.presag_m.get(j).copied().unwrap_or(0.0));
         }
     }
+    // a real line's irregularity moves the targets (none: as designed, bit for bit)
+    let xs: Vec<f64> = droppers.iter().map(|d| d.x_m).collect();
+    if let Some(dz) = super::irregularity::target_changes(case, &xs) {
+        for (t, d) in targets.iter_mut().zip(dz) {
+            *t += d;
+        }
+    }
     Ok((droppers, targets))
 }
 

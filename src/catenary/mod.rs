@@ -17,6 +17,7 @@
 
 mod assembly;
 pub mod element;
+pub mod irregularity;
 mod statics;
 
 use crate::Result;

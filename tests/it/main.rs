@@ -14,6 +14,7 @@ mod corpus;
 mod dynamics;
 #[cfg(feature = "record")]
 mod e2e_rerun;
+mod irregularity;
 mod never_panics;
 #[cfg(feature = "record")]
 mod record_sinks;
