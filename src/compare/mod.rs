@@ -267,6 +267,9 @@ pub fn csv(c: &Comparison) -> String {
     o
 }
 
+/// One statistic of a [`ForceStatistics`].
+type Stat = fn(&ForceStatistics) -> f64;
+
 /// The side-by-side table printed by `pantocat compare`.
 pub fn table(c: &Comparison) -> String {
     use std::fmt::Write;
@@ -280,7 +283,7 @@ pub fn table(c: &Comparison) -> String {
         c.x_m.len()
     );
     let _ = writeln!(o, "{:<24}{:>12}{:>12}", "", "measured", "simulated");
-    let rows: [(&str, fn(&ForceStatistics) -> f64); 7] = [
+    let rows: [(&str, Stat); 7] = [
         ("Fm (N)", |s| s.mean_n),
         ("sigma (N)", |s| s.std_n),
         ("Fm + 3 sigma (N)", |s| s.stat_max_n),

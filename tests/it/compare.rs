@@ -379,3 +379,34 @@ fn bad_files_are_refused_naming_line_and_column() {
         .collect();
     refused("far", &far, &[], &["does not overlap"]);
 }
+
+/// `--save` writes both forces into one recording (the file is complete: renamed into place).
+#[cfg(feature = "record")]
+#[test]
+fn save_writes_a_recording() {
+    let lines: Vec<String> = std::iter::once("x_m,force_n".to_string())
+        .chain((0..3000).map(|i| {
+            let x = 200.0 + i as f64 * 0.07;
+            format!("{x},{}", 120.0 + 30.0 * (x * 0.9).sin())
+        }))
+        .collect();
+    let path = common::tmp_path("save-measured.csv");
+    std::fs::write(&path, lines.join("\n")).unwrap();
+    let rrd = common::tmp_path("compare.rrd");
+    let out = common::pantocat(&[
+        "compare",
+        "en50318",
+        "-q",
+        "--measured",
+        path.to_str().unwrap(),
+        "--save",
+        rrd.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let bytes = std::fs::read(&rrd).unwrap();
+    assert!(bytes.len() > 1000, "{} bytes", bytes.len());
+}
