@@ -15,6 +15,8 @@ mod dynamics;
 #[cfg(feature = "record")]
 mod e2e_rerun;
 mod jobs;
+
+mod irregularity;
 mod never_panics;
 mod plots;
 #[cfg(feature = "record")]
