@@ -1,15 +1,18 @@
 #!/usr/bin/env python3
-"""Generate assets/pantocat.rbl, the viewer layout for pantocat recordings.
+"""Generate the viewer layouts for pantocat recordings.
 
-    python assets/make_blueprint.py [OUT.rbl]      # default: assets/pantocat.rbl
+    python assets/make_blueprint.py                 # assets/pantocat.rbl (1 pantograph)
+                                                    # and assets/pantocat-2p.rbl (2)
+    python assets/make_blueprint.py OUT.rbl N X     # N pantographs, 3-D camera on x = X m
     rerun run.rrd assets/pantocat.rbl               # open a run with it
 
 Needs `pip install rerun-sdk==0.36.3` (the same version as the Rust crate). The layout is the
-one `src/record.rs` embeds in every recording, plus what the Rust SDK 0.36 cannot set:
-  * the 3D line view follows pantograph 0's head (`tracking_entity`), seen from beside and
-    above the track, a few spans wide;
-  * the close-up (x' = (x − x_head) × 0.2, see CLOSEUP_X_SCALE) is seen from the side;
-  * the time panel starts playing on `sim_time`.
+one `src/record/blueprint.rs` embeds in every recording, plus what the Rust SDK 0.36 cannot set:
+  * the 3-D line view has a fixed camera beside and above the track, about three spans
+    around CENTER_M (the middle of en50318's analysis window), which the pantograph crosses;
+  * each close-up (x' = (x − x_head) × 0.2, see CLOSEUP_X_SCALE) is seen from the side, at the
+    height of the wire, so the head–wire gap (drawn ×500) is plain;
+  * plot legends in a corner; the time panel plays at 0.2× real time on `sim_time`.
 The application id must equal the Rust one ("pantocat"), or the viewer ignores the file.
 """
 
@@ -19,51 +22,67 @@ from pathlib import Path
 import rerun.blueprint as rrb
 
 APPLICATION_ID = "pantocat"
+K = 20  # the default --exaggerate (the names say so; other K values keep their geometry)
+PLAYBACK_SPEED = 0.2
+# where the fixed 3-D camera looks (m along the track): the middle of en50318's analysis
+# window (240–360 m); `make_blueprint.py OUT.rbl N CENTER_M` for another line
+CENTER_M = 300.0
 
 
-def blueprint() -> rrb.Blueprint:
-    world = rrb.Spatial3DView(
-        name="Line (vertical displacement exaggerated, see Case)",
-        origin="/world",
+def closeup(n: int) -> rrb.Spatial3DView:
+    return rrb.Spatial3DView(
+        name=f"Close-up P{n} ±30 m (x ×0.2, displacement ×{K}, gap ×500)",
+        origin=f"/closeup/p{n}",
         eye_controls=rrb.EyeControls3D(
             kind=rrb.Eye3DKind.Orbital,
-            # relative to the tracked head: behind it, beside and above the track
-            position=[-75.0, -60.0, 22.0],
-            look_target=[0.0, 0.0, 5.3],
-            eye_up=[0.0, 0.0, 1.0],
-            tracking_entity="/world/pantograph/0/head",
-        ),
-    )
-    closeup = rrb.Spatial3DView(
-        name="Close-up ±30 m around pantograph 0 (x − x_head compressed 5×)",
-        origin="/closeup",
-        eye_controls=rrb.EyeControls3D(
-            kind=rrb.Eye3DKind.Orbital,
-            # the close-up spans x' = ±6 (±30 m × 0.2) and z ≈ 4.3–7 m: seen from the side
-            position=[0.0, -7.0, 5.6],
-            look_target=[0.0, 0.0, 5.3],
+            # x' = ±6 (±30 m × 0.2), z ≈ 4.5–7 m: from the side, level with the wire
+            position=[0.0, -10.0, 5.6],
+            look_target=[0.0, 0.0, 5.5],
             eye_up=[0.0, 0.0, 1.0],
         ),
         line_grid=False,
     )
-    force = rrb.TimeSeriesView(name="Contact force (N)", origin="/plots/contact_force")
-    head = rrb.TimeSeriesView(name="Head displacement (mm)", origin="/plots/head")
-    uplift = rrb.TimeSeriesView(name="Uplift at the nearest support (mm)", origin="/plots/uplift")
+
+
+def blueprint(pantographs: int, center_m: float = CENTER_M) -> rrb.Blueprint:
+    world = rrb.Spatial3DView(
+        name=f"Line 3-D (displacement ×{K}; fixed camera on {center_m:.0} m)",
+        origin="/world",
+        eye_controls=rrb.EyeControls3D(
+            kind=rrb.Eye3DKind.Orbital,
+            # fixed, beside and above the track: about three 60 m spans around center_m,
+            # which the pantograph crosses (a tracking camera drifts away in 0.36)
+            position=[center_m - 60.0, -95.0, 24.0],
+            look_target=[center_m, 0.0, 5.5],
+            eye_up=[0.0, 0.0, 1.0],
+        ),
+        line_grid=False,
+    )
+    profile = rrb.Spatial2DView(name="Side profile (x ×0.1, z ×40 relative to x, displacement ×10)", origin="/profile")
+    legend = rrb.PlotLegend(corner=rrb.Corner2D.LeftTop)
+    force = rrb.TimeSeriesView(name="Contact force (N)", origin="/plots/contact_force", plot_legend=legend)
+    force_x = rrb.Spatial2DView(name="Force against position (filtered, N vs m)", origin="/force_x")
+    head = rrb.TimeSeriesView(name="Head displacement (mm)", origin="/plots/head", plot_legend=legend)
+    uplift = rrb.TimeSeriesView(name="Uplift at each support (mm)", origin="/plots/uplift", plot_legend=legend)
+    droppers = rrb.BarChartView(name="Dropper forces now (N, D1…)", origin="/plots/droppers")
+    fmap = rrb.TensorView(name="Dropper force map (dropper × snapshot, N)", origin="/droppers")
+    stress = rrb.BarChartView(name="Max stress per span (MPa)", origin="/plots/stress")
     events = rrb.TextLogView(name="Events", origin="/events")
-    report = rrb.TextDocumentView(name="Report", origin="/report")
-    case = rrb.TextDocumentView(name="Case", origin="/case")
+    docs = [rrb.TextDocumentView(name=n.capitalize(), origin=f"/{n}") for n in ("legend", "report", "case")]
+    closeups = [closeup(n) for n in range(1, pantographs + 1)]
+    near = closeups[0] if len(closeups) == 1 else rrb.Horizontal(*closeups)
     return rrb.Blueprint(
         rrb.Horizontal(
-            rrb.Vertical(world, closeup, row_shares=[1.0, 1.0]),
+            rrb.Vertical(world, profile, near, row_shares=[1.0, 0.8, 1.2]),
             rrb.Vertical(
                 force,
-                rrb.Tabs(head, uplift),
-                rrb.Tabs(events, report, case),
-                row_shares=[1.4, 1.0, 1.0],
+                rrb.Tabs(force_x, head, uplift, droppers, fmap, stress),
+                rrb.Tabs(events, *docs),
+                row_shares=[1.3, 1.0, 1.0],
             ),
-            column_shares=[1.5, 1.0],
+            column_shares=[1.4, 1.0],
         ),
-        rrb.TimePanel(timeline="sim_time", play_state="playing", state="collapsed"),
+        rrb.TimePanel(timeline="sim_time", play_state="playing", playback_speed=PLAYBACK_SPEED, state="collapsed"),
         rrb.BlueprintPanel(state="collapsed"),
         rrb.SelectionPanel(state="collapsed"),
         auto_views=False,
@@ -71,9 +90,15 @@ def blueprint() -> rrb.Blueprint:
 
 
 def main() -> None:
-    out = Path(sys.argv[1]) if len(sys.argv) > 1 else Path(__file__).with_name("pantocat.rbl")
-    blueprint().save(APPLICATION_ID, str(out))
-    print(f"wrote {out} ({out.stat().st_size} bytes)")
+    here = Path(__file__).parent
+    outs = [(1, here / "pantocat.rbl"), (2, here / "pantocat-2p.rbl")]
+    center = CENTER_M
+    if len(sys.argv) > 1:
+        outs = [(int(sys.argv[2]) if len(sys.argv) > 2 else 1, Path(sys.argv[1]))]
+        center = float(sys.argv[3]) if len(sys.argv) > 3 else CENTER_M
+    for n, out in outs:
+        blueprint(n, center).save(APPLICATION_ID, str(out))
+        print(f"wrote {out} ({out.stat().st_size} bytes)")
 
 
 if __name__ == "__main__":

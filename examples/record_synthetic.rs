@@ -387,6 +387,7 @@ fn main() {
         stopped_early: args
             .stop_early
             .then(|| "synthetic early stop (--stop-early)".to_owned()),
+        summary: None,
     })));
     drop(tx);
 

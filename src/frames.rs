@@ -135,4 +135,7 @@ pub struct FinishedRun {
     pub time_s: Vec<f64>,
     /// Whether the run stopped early (divergence, Ctrl-C) and why.
     pub stopped_early: Option<String>,
+    /// The report's numbers (statistics over the analysis window, events, stresses), for the
+    /// reference lines and end-of-run plots; `None` leaves those out.
+    pub summary: Option<Box<crate::report::Summary>>,
 }

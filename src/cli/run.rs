@@ -160,6 +160,7 @@ pub fn run(args: RunArgs) -> Result<()> {
             filtered_force_n: analysis.filtered_force_n.clone(),
             time_s: result.time_s.clone(),
             stopped_early: result.stopped_early.clone(),
+            summary: Some(Box::new(analysis.summary.clone())),
         };
         let _ = rec.sender().send(Frame::Finished(Box::new(fin)));
         written = written.and(super::recording::end(

@@ -99,8 +99,11 @@
 //! process alive (before calling `finish`) for as long as the page should stay live.
 
 mod blueprint;
+mod events;
 mod file_sink;
+mod finished;
 mod logger;
+mod profile;
 mod scene;
 mod static_scene;
 mod viewer;
@@ -120,7 +123,11 @@ use logger::{Logger, Outcome};
 use scene::Scene;
 use static_scene::log_static_scene;
 
-pub use scene::{CLOSEUP_HALF_WIDTH_M, CLOSEUP_X_SCALE, STAGE_OFFSET_M};
+pub use finished::FORCE_X_SCALE_PER_N;
+pub use scene::{
+    CLOSEUP_HALF_WIDTH_M, CLOSEUP_X_SCALE, GAP_SCALE, PROFILE_DISP_SCALE, PROFILE_X_SCALE,
+    PROFILE_Z_SCALE, PROFILE_Z0_M, STAGE_OFFSET_M,
+};
 pub use viewer::LIVE_STALL_TIMEOUT;
 
 /// Rerun application id; `assets/pantocat.rbl` must use the same one.
@@ -129,11 +136,12 @@ pub const APPLICATION_ID: &str = "pantocat";
 pub const CHANNEL_CAPACITY: usize = 256;
 /// Per-step scalars are buffered and sent in column batches of this many rows.
 pub const SCALAR_BATCH_ROWS: usize = 1024;
-/// Smallest interval of simulated time between two logged pantograph poses (s); 0 = every step.
+/// Smallest interval of simulated time between two logged pantograph poses (s): 0, every
+/// step is logged (world view, close-ups, side profile), so no contact loss is missed.
 pub const PANTOGRAPH_VISUAL_PERIOD_S: f64 = 0.0;
 /// Name of the simulated-time timeline.
 pub const TIMELINE_SIM_TIME: &str = "sim_time";
-/// Name of the distance timeline (pantograph 0's position, integer millimetres).
+/// Name of the distance timeline (pantograph 1's position, integer millimetres).
 pub const TIMELINE_DISTANCE: &str = "distance";
 
 /// Where a recording goes.
@@ -234,7 +242,7 @@ impl Recorder {
         // Files carry the layout as the *default* blueprint, so an `.rbl` opened with them
         // (assets/pantocat.rbl) takes over; live streams make it active, because a default
         // blueprint loses to the viewer's heuristic layout over gRPC.
-        let bp = blueprint::blueprint(options.exaggerate);
+        let bp = blueprint::blueprint(options.exaggerate, scene.pantograph_count());
 
         let mut save = None;
         let mut live = None;

@@ -7,17 +7,32 @@ use crate::frames::{LineGeometry, MAX_PANTOGRAPHS, MAX_STAGES, PantographState, 
 
 use crate::{Error, Result};
 
-/// Half width of the moving close-up around pantograph 0 (m).
+/// Half width of the moving close-up around each pantograph (m).
 pub const CLOSEUP_HALF_WIDTH_M: f64 = 30.0;
 /// Horizontal scale of the close-up: x' = (x − x_head) × this (display only), so that the
 /// local uplift reads well in a ±30 m window; z is drawn as in `world`.
 pub const CLOSEUP_X_SCALE: f64 = 0.2;
 /// Vertical distance between the drawn stages of a pantograph (m, display only).
 pub const STAGE_OFFSET_M: f64 = 0.45;
+/// Scale of the head–wire gap in the close-ups: a separation g (m) is drawn as `GAP_SCALE` × g
+/// below the (already exaggerated) wire, so 1 mm shows as 50 cm; the wire itself is drawn
+/// with the displacement scale K. Display only.
+pub const GAP_SCALE: f64 = 500.0;
+/// 2-D side profile of the whole line: x' = x × this (per m along the track).
+pub const PROFILE_X_SCALE: f64 = 0.1;
+/// 2-D side profile: z' = (z − [`PROFILE_Z0_M`]) × this, so heights are magnified
+/// `PROFILE_Z_SCALE / PROFILE_X_SCALE` times relative to x (displacements also × K).
+pub const PROFILE_Z_SCALE: f64 = 4.0;
+/// Displacement scale of the side profile (its own, smaller than K: over 40× magnified
+/// heights, K = 20 would lift the contact wire over the messenger).
+pub const PROFILE_DISP_SCALE: f64 = 10.0;
+/// Lowest height drawn in the side profile (m above rail).
+pub const PROFILE_Z0_M: f64 = 4.0;
 
 pub(super) const HEAD_HALF_SIZE: [f32; 3] = [0.15, 0.95, 0.04];
 pub(super) const STAGE_HALF_SIZE: [f32; 3] = [0.25, 0.45, 0.05];
-pub(super) const CLOSEUP_HEAD_HALF_SIZE: [f32; 3] = [0.4, 0.95, HEAD_HALF_SIZE[2]];
+/// Thin (1 cm thick) so that the gap under the wire is what one sees.
+pub(super) const CLOSEUP_HEAD_HALF_SIZE: [f32; 3] = [0.4, 0.95, 0.005];
 pub(super) const CLOSEUP_STAGE_HALF_SIZE: [f32; 3] = [0.3, 0.45, 0.05];
 pub(super) const MAST_Y_M: f64 = -2.5;
 pub(super) const RAIL_HALF_GAUGE_M: f64 = 0.7175;
@@ -33,6 +48,16 @@ pub(super) const COLOR_SLACK: Color = rgb(255, 40, 40);
 pub(super) const COLOR_LOSS: Color = rgb(255, 30, 30);
 pub(super) const COLOR_IN_CONTACT: Color = rgb(60, 220, 90);
 pub(super) const COLOR_STAGE: Color = rgb(150, 160, 175);
+pub(super) const COLOR_WINDOW: Color = rgb(60, 200, 90);
+pub(super) const COLOR_REFERENCE: Color = rgb(200, 200, 200);
+pub(super) const COLOR_DROPPER_BAR: Color = rgb(150, 150, 220);
+/// Filtered force, per pantograph: bright, drawn over the translucent raw force.
+pub(super) const FILTERED_COLORS: [Color; MAX_PANTOGRAPHS] = [
+    rgb(90, 230, 255),
+    rgb(255, 230, 80),
+    rgb(255, 120, 120),
+    rgb(200, 255, 140),
+];
 pub(super) const PANTOGRAPH_COLORS: [Color; MAX_PANTOGRAPHS] = [
     rgb(60, 130, 255),
     rgb(230, 90, 200),
@@ -184,6 +209,33 @@ impl Scene {
     /// Display geometry of one pantograph: head centre, lower-stage centres, frame polyline,
     /// contact point.
     pub(super) fn pantograph(&self, i: usize, p: &PantographState, at: Place) -> PantographPose {
+        self.pantograph_drawn(i, p, at, None)
+    }
+
+    /// Head–wire separation under pantograph `p` (m, ≥ 0; 0 while in contact): the wire's
+    /// displacement from its static shape minus the head's, both in one datum.
+    pub(super) fn gap_m(p: &PantographState) -> f64 {
+        (p.wire_displacement_m - (p.stage_displacement_m[0] - p.static_contact_wire_m)).max(0.0)
+    }
+
+    /// Close-up drawing: the thin head's top sits [`GAP_SCALE`] × gap below the contact
+    /// point on the (K-exaggerated) wire, so a separation of 1 mm is a 50 cm gap.
+    pub(super) fn closeup_pantograph(
+        &self,
+        i: usize,
+        p: &PantographState,
+        at: Place,
+    ) -> PantographPose {
+        self.pantograph_drawn(i, p, at, Some(GAP_SCALE))
+    }
+
+    fn pantograph_drawn(
+        &self,
+        i: usize,
+        p: &PantographState,
+        at: Place,
+        gap_scale: Option<f64>,
+    ) -> PantographPose {
         let stages = self
             .g
             .pantograph_stages
@@ -198,8 +250,17 @@ impl Scene {
         // supports); the drawing's baseline z0 is the static wire under the head, so each stage
         // is drawn by its displacement from that static height (one datum with the wire).
         let rel = |j: usize| p.stage_displacement_m[j] - p.static_contact_wire_m;
-        let head_top = z0 + k * rel(0).min(p.wire_displacement_m);
-        let head = [x, 0.0, (head_top - HEAD_HALF_SIZE[2] as f64) as f32];
+        let (head_top, half) = match gap_scale {
+            None => (
+                z0 + k * rel(0).min(p.wire_displacement_m),
+                HEAD_HALF_SIZE[2],
+            ),
+            Some(g) => (
+                z0 + k * p.wire_displacement_m - g * Self::gap_m(p),
+                CLOSEUP_HEAD_HALF_SIZE[2],
+            ),
+        };
+        let head = [x, 0.0, (head_top - half as f64) as f32];
         // Lower stages zig-zag along x like the knees of a pantograph arm.
         let lower: Vec<[f32; 3]> = (1..stages)
             .map(|j| {
@@ -212,7 +273,7 @@ impl Scene {
         let mut frame = Vec::with_capacity(stages + 1);
         frame.push([x - 0.9, 0.0, roof as f32]);
         frame.extend(lower.iter().rev().copied());
-        frame.push([x, 0.0, head[2] - HEAD_HALF_SIZE[2]]);
+        frame.push([x, 0.0, head[2] - half]);
         let contact = [x, 0.0, (z0 + k * p.wire_displacement_m) as f32];
         PantographPose {
             head,
@@ -267,12 +328,65 @@ pub(super) fn fmt_k(k: f64) -> String {
     s.trim_end_matches('0').trim_end_matches('.').to_owned()
 }
 
-pub(super) fn series_names(base: &str, n: usize) -> Vec<String> {
-    if n == 1 {
-        vec![base.to_owned()]
-    } else {
-        (0..n).map(|i| format!("{base} P{i}")).collect()
+/// Pantographs are numbered from 1 everywhere (report, CSV, JSON, viewer): index 0 is "P1".
+pub(super) fn pan_label(i: usize) -> String {
+    format!("P{}", i + 1)
+}
+
+/// Entity-path segment of pantograph index `i` (0-based): `p1`, `p2`, ...
+pub(super) fn pan_path(i: usize) -> String {
+    format!("p{}", i + 1)
+}
+
+impl Scene {
+    /// Span (1-based: span j lies between supports Mj and Mj+1) containing x, if any.
+    pub(super) fn span_of(&self, x: f64) -> Option<usize> {
+        let s = &self.g.support_x_m;
+        let i = s.partition_point(|&v| v <= x);
+        (i >= 1 && i < s.len()).then_some(i)
     }
+
+    /// Nearest dropper to x: (0-based index, signed distance x − x_dropper in m).
+    pub(super) fn nearest_dropper(&self, x: f64) -> Option<(usize, f64)> {
+        self.g
+            .dropper_node
+            .iter()
+            .map(|&n| x - self.g.node_x_m[n])
+            .enumerate()
+            .min_by(|a, b| a.1.abs().total_cmp(&b.1.abs()))
+    }
+
+    /// Node nearest to every support (for the uplift at each support).
+    pub(super) fn support_nodes(&self) -> Vec<usize> {
+        let xs = &self.g.node_x_m;
+        self.g
+            .support_x_m
+            .iter()
+            .map(|&x| {
+                let i = xs.partition_point(|&v| v < x).min(xs.len() - 1);
+                if i > 0 && (xs[i - 1] - x).abs() < (xs[i] - x).abs() {
+                    i - 1
+                } else {
+                    i
+                }
+            })
+            .collect()
+    }
+
+    /// Whether x lies in the analysis window (the report's test: start inside [a, b]).
+    pub(super) fn in_window(&self, x: f64) -> bool {
+        let [a, b] = self.g.analysis_window_m;
+        x >= a && x <= b
+    }
+}
+
+/// 2-D side profile coordinates of (x, z): x' = x × PROFILE_X_SCALE, y' = −(z − z0) × scale
+/// (the 2-D view's y points down).
+pub(super) fn profile_xy(x: f64, z: f64) -> [f32; 2] {
+    [
+        (x * PROFILE_X_SCALE) as f32,
+        (-(z - PROFILE_Z0_M) * PROFILE_Z_SCALE) as f32,
+    ]
 }
 
 #[cfg(test)]
@@ -324,5 +438,31 @@ mod tests {
             (top as f64 - wire).abs() < 1e-4,
             "head top {top}, wire {wire}"
         );
+    }
+
+    /// In the close-up the gap is drawn GAP_SCALE times: 1 mm of separation puts the head's
+    /// top GAP_SCALE mm below the contact point on the (K-exaggerated) wire; in contact the
+    /// head touches the wire.
+    #[test]
+    fn closeup_gap_is_magnified_by_its_own_factor() {
+        let s = Scene::new(geometry(), 20.0).unwrap();
+        let mut p = PantographState {
+            x_m: 10.0,
+            wire_displacement_m: 0.02,
+            static_contact_wire_m: -0.01,
+            ..Default::default()
+        };
+        p.stage_displacement_m[0] = -0.01 + 0.02 - 0.001; // 1 mm below the wire
+        assert!((Scene::gap_m(&p) - 0.001).abs() < 1e-12);
+        let pose = s.closeup_pantograph(0, &p, Place::closeup(10.0));
+        let top = (pose.head[2] + CLOSEUP_HEAD_HALF_SIZE[2]) as f64;
+        assert!(((pose.contact[2] as f64 - top) - GAP_SCALE * 0.001).abs() < 1e-5);
+        assert!((pose.contact[2] as f64 - (s.zc(10.0) + 20.0 * 0.02)).abs() < 1e-5);
+        p.stage_displacement_m[0] = -0.01 + 0.02 + 0.0002; // penetrating: in contact
+        p.contact_force_n = 100.0;
+        let pose = s.closeup_pantograph(0, &p, Place::closeup(10.0));
+        let top = pose.head[2] + CLOSEUP_HEAD_HALF_SIZE[2];
+        assert!((pose.contact[2] - top).abs() < 1e-5);
+        assert!(pose.in_contact);
     }
 }

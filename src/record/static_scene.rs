@@ -3,12 +3,13 @@
 //! document.
 
 use rerun::{
-    Boxes3D, Color, LineStrips3D, Points3D, Radius, RecordingStream, SeriesLines, TextDocument,
-    ViewCoordinates,
+    Boxes3D, Color, LineStrips3D, Points2D, Points3D, Radius, RecordingStream, SeriesLines,
+    SeriesPoints, TextDocument, ViewCoordinates,
 };
 
 use crate::frames::MAX_PANTOGRAPHS;
 
+use super::profile::log_static_profile;
 use super::scene::*;
 use super::{RecordOptions, TIMELINE_DISTANCE, TIMELINE_SIM_TIME};
 
@@ -34,9 +35,12 @@ pub(super) fn log_static_scene(
     let faint = Color::from_unmultiplied_rgba(150, 150, 150, 110);
     let e = errors;
 
-    for origin in ["world", "closeup"] {
+    let np = s.pantograph_count();
+    let mut origins = vec!["world".to_owned()];
+    origins.extend((0..np).map(|i| format!("closeup/{}", pan_path(i))));
+    for origin in &origins {
         check(
-            rec.log_static(origin, &ViewCoordinates::RIGHT_HAND_Z_UP()),
+            rec.log_static(origin.as_str(), &ViewCoordinates::RIGHT_HAND_Z_UP()),
             origin,
             e,
         );
@@ -109,11 +113,13 @@ pub(super) fn log_static_scene(
     );
 
     // Styling of the per-snapshot entities (static; per snapshot only the strips change).
-    for (prefix, label) in [("world", true), ("closeup", false)] {
+    let mut prefixes = vec![("world".to_owned(), true)];
+    prefixes.extend((0..np).map(|i| (format!("closeup/{}", pan_path(i)), false)));
+    for (prefix, label) in &prefixes {
         let cw = LineStrips3D::update_fields()
             .with_colors([COLOR_CONTACT])
             .with_radii([Radius::new_ui_points(1.75)]);
-        let cw = if label {
+        let cw = if *label {
             cw.with_labels([format!("contact wire (displacement ×{k})")])
                 .with_show_labels(false)
         } else {
@@ -142,30 +148,32 @@ pub(super) fn log_static_scene(
             "dropper style",
             e,
         );
+        if *label {
+            continue;
+        }
+        check(
+            rec.log_static(
+                format!("{prefix}/catenary/undeformed"),
+                &LineStrips3D::update_fields()
+                    .with_colors([faint])
+                    .with_radii([Radius::new_ui_points(0.75)]),
+            ),
+            "close-up undeformed style",
+            e,
+        );
+        check(
+            rec.log_static(
+                format!("{prefix}/supports"),
+                &LineStrips3D::update_fields()
+                    .with_colors([Color::from_rgb(140, 140, 150)])
+                    .with_radii([Radius::new_ui_points(1.5)]),
+            ),
+            "close-up supports style",
+            e,
+        );
     }
-    check(
-        rec.log_static(
-            "closeup/catenary/undeformed",
-            &LineStrips3D::update_fields()
-                .with_colors([faint])
-                .with_radii([Radius::new_ui_points(0.75)]),
-        ),
-        "close-up undeformed style",
-        e,
-    );
-    check(
-        rec.log_static(
-            "closeup/supports",
-            &LineStrips3D::update_fields()
-                .with_colors([Color::from_rgb(140, 140, 150)])
-                .with_radii([Radius::new_ui_points(1.5)]),
-        ),
-        "close-up supports style",
-        e,
-    );
 
     // Pantographs: sizes, colours and labels are static; per step only the centres change.
-    let np = s.pantograph_count();
     for i in 0..np {
         let stages = g.pantograph_stages.get(i).copied().unwrap_or(1).max(1);
         let names: Vec<String> = (1..stages)
@@ -178,15 +186,16 @@ pub(super) fn log_static_scene(
             })
             .collect();
         let pc = PANTOGRAPH_COLORS[i % MAX_PANTOGRAPHS];
+        let pp = pan_path(i);
         // The close-up is compressed along x: draw its boxes longer so they stay visible.
         let variants = [
             (
-                format!("world/pantograph/{i}"),
+                format!("world/pantograph/{pp}"),
                 HEAD_HALF_SIZE,
                 STAGE_HALF_SIZE,
             ),
             (
-                format!("closeup/pantograph/{i}"),
+                format!("closeup/{pp}/pantograph"),
                 CLOSEUP_HEAD_HALF_SIZE,
                 CLOSEUP_STAGE_HALF_SIZE,
             ),
@@ -195,12 +204,8 @@ pub(super) fn log_static_scene(
             let head = Boxes3D::update_fields()
                 .with_half_sizes([*head_size])
                 .with_colors([pc])
-                .with_fill_mode(rerun::FillMode::Solid);
-            let head = if prefix.starts_with("world") {
-                head.with_labels([format!("P{i}")])
-            } else {
-                head
-            };
+                .with_fill_mode(rerun::FillMode::Solid)
+                .with_labels([pan_label(i)]);
             check(
                 rec.log_static(format!("{prefix}/head"), &head),
                 "pantograph head style",
@@ -240,6 +245,16 @@ pub(super) fn log_static_scene(
                 e,
             );
         }
+        check(
+            rec.log_static(
+                format!("profile/pantograph/{pp}"),
+                &Points2D::update_fields()
+                    .with_radii([Radius::new_ui_points(6.0)])
+                    .with_labels([pan_label(i)]),
+            ),
+            "profile pantograph style",
+            e,
+        );
     }
     check(
         rec.log_static(
@@ -251,49 +266,8 @@ pub(super) fn log_static_scene(
         "contact-loss marker style",
         e,
     );
-
-    // Plot styling.
-    let styles: [(&str, &str, f32); 4] = [
-        ("plots/contact_force/raw", "raw contact force (N)", 1.0),
-        ("plots/contact_force/filtered", "0–20 Hz filtered (N)", 2.5),
-        ("plots/head/displacement_mm", "head displacement (mm)", 1.5),
-        (
-            "plots/uplift/nearest_support_mm",
-            "uplift at nearest support (mm)",
-            1.5,
-        ),
-    ];
-    for (idx, (path, name, width)) in styles.iter().enumerate() {
-        let colors: Vec<Color> = (0..np)
-            .map(|i| {
-                if idx == 0 {
-                    let [r, g, b, _] = SERIES_COLORS[i % MAX_PANTOGRAPHS].to_array();
-                    Color::from_unmultiplied_rgba(r, g, b, 110)
-                } else if idx == 1 {
-                    // filtered: bright and contrasting, drawn under the (translucent) raw line
-                    [
-                        Color::from_rgb(90, 230, 255),
-                        Color::from_rgb(255, 230, 80),
-                        Color::from_rgb(255, 120, 120),
-                        Color::from_rgb(200, 255, 140),
-                    ][i % MAX_PANTOGRAPHS]
-                } else {
-                    SERIES_COLORS[i % MAX_PANTOGRAPHS]
-                }
-            })
-            .collect();
-        check(
-            rec.log_static(
-                *path,
-                &SeriesLines::new()
-                    .with_names(series_names(name, np))
-                    .with_colors(colors)
-                    .with_widths(vec![*width; np]),
-            ),
-            "series style",
-            e,
-        );
-    }
+    log_static_profile(rec, s, e);
+    log_plot_styles(rec, s, e);
 
     let mut md = String::new();
     md.push_str(&format!("# {}\n\n", o.recording_name));
@@ -306,7 +280,7 @@ pub(super) fn log_static_scene(
     ));
     md.push_str(&format!(
         "**Timelines:** `{TIMELINE_SIM_TIME}` (simulated time) and `{TIMELINE_DISTANCE}` \
-         (position of pantograph 0 along the track in millimetres).\n\n---\n\n"
+         (position of pantograph 1 along the track in millimetres).\n\n---\n\n"
     ));
     md.push_str(&o.case_markdown);
     check(
@@ -314,4 +288,152 @@ pub(super) fn log_static_scene(
         "case document",
         e,
     );
+}
+
+/// Names, colours and widths of every plotted series (static), and the legend document.
+fn log_plot_styles(rec: &RecordingStream, s: &Scene, e: &mut u64) {
+    let np = s.pantograph_count();
+    let line = |name: String, color: Color, width: f32| {
+        SeriesLines::new()
+            .with_names([name])
+            .with_colors([color])
+            .with_widths([width])
+    };
+    for i in 0..np {
+        let (pl, pp) = (pan_label(i), pan_path(i));
+        let [r, g, b, _] = SERIES_COLORS[i % MAX_PANTOGRAPHS].to_array();
+        let base = format!("plots/contact_force/{pp}");
+        let styles = [
+            (
+                "raw_n",
+                line(
+                    format!("{pl} raw (N)"),
+                    Color::from_unmultiplied_rgba(r, g, b, 110),
+                    1.0,
+                ),
+            ),
+            (
+                "filtered_n",
+                line(
+                    format!("{pl} filtered (N)"),
+                    FILTERED_COLORS[i % MAX_PANTOGRAPHS],
+                    2.5,
+                ),
+            ),
+            (
+                "fm_n",
+                line(format!("{pl} Fm (window)"), COLOR_REFERENCE, 1.5),
+            ),
+            (
+                "fm_plus_3s_n",
+                line(format!("{pl} Fm+3σ"), COLOR_REFERENCE, 1.0),
+            ),
+            (
+                "fm_minus_3s_n",
+                line(format!("{pl} Fm−3σ"), COLOR_REFERENCE, 1.0),
+            ),
+        ];
+        for (leaf, style) in styles {
+            check(
+                rec.log_static(format!("{base}/{leaf}"), &style),
+                "series style",
+                e,
+            );
+        }
+        check(
+            rec.log_static(
+                format!("{base}/losses"),
+                &SeriesPoints::new()
+                    .with_names([format!("{pl} contact loss (start)")])
+                    .with_colors([COLOR_LOSS])
+                    .with_markers([rerun::components::MarkerShape::Down])
+                    .with_marker_sizes([8.0]),
+            ),
+            "loss marker style",
+            e,
+        );
+        check(
+            rec.log_static(
+                format!("plots/head/{pp}/displacement_mm"),
+                &line(
+                    format!("{pl} head displacement (mm)"),
+                    SERIES_COLORS[i % MAX_PANTOGRAPHS],
+                    1.5,
+                ),
+            ),
+            "series style",
+            e,
+        );
+    }
+    check(
+        rec.log_static(
+            "plots/contact_force/zero_n",
+            &line("0 N".into(), Color::from_rgb(120, 120, 120), 1.0),
+        ),
+        "series style",
+        e,
+    );
+    let g = &s.g;
+    let ns = g.support_x_m.len().max(1);
+    for (j, x) in g.support_x_m.iter().enumerate() {
+        // a hue wheel over the supports, so neighbours differ
+        let h = j as f32 / ns as f32;
+        let c = hue(h);
+        check(
+            rec.log_static(
+                format!("plots/uplift/m{}_mm", j + 1),
+                &line(format!("M{} at {x:.0} m (mm)", j + 1), c, 1.25),
+            ),
+            "uplift style",
+            e,
+        );
+    }
+    check(
+        rec.log_static("legend", &TextDocument::from_markdown(legend(s))),
+        "legend",
+        e,
+    );
+}
+
+/// A saturated colour of hue h ∈ [0, 1).
+fn hue(h: f32) -> Color {
+    let f = |n: f32| {
+        let k = (n + h * 6.0) % 6.0;
+        (255.0 * (1.0 - (k.min(4.0 - k).clamp(0.0, 1.0)) * 0.75)) as u8
+    };
+    Color::from_rgb(f(5.0), f(3.0), f(1.0))
+}
+
+/// What every view and colour means (the `legend` document).
+fn legend(s: &Scene) -> String {
+    let k = fmt_k(s.k);
+    format!(
+        "# Legend\n\n\
+         Pantographs are numbered **P1, P2, …** as in the report and the CSV (`x_m` is P1, \
+         `x2_m` P2). Supports (masts) are **M1, M2, …**, spans **1, 2, …** (span j between \
+         Mj and Mj+1), droppers **D1, D2, …** along the line.\n\n\
+         **Colours:** orange = contact wire, light blue = messenger wire, grey = droppers \
+         (**red = slack**), faint grey = the static (undeformed) shape, green bar = analysis \
+         window, blue/magenta boxes = pantograph heads P1/P2, green dot = contact point in \
+         contact, **red dot = contact lost**, big red points = contact-loss events.\n\n\
+         **Scales:** 3-D views draw vertical displacements ×{k}. Close-ups: x − x_head ×{cx}, \
+         displacement ×{k}, and the head–wire **gap ×{gap}** on top (1 mm gap = {gapcm} cm); \
+         the head is drawn 1 cm thick. Side profile: x ×{px}, z magnified {pz}× relative to \
+         x, displacements ×{pk}. Force against position: x as in the profile, 1 N = {fx} \
+         units. Plots are true values.\n\n\
+         **Force plot:** raw (translucent) and filtered force per pantograph, Fm and Fm ± 3σ \
+         drawn over the analysis window only (where they are computed), 0 N over the run, \
+         red ▼ at 0 N = start of a contact loss.\n\n\
+         **Events:** one row per contact loss: `P1 loss 3.2 ms at 316.40 m, span 6, D52 \
+         +0.30 m, in window` (D = nearest dropper, signed distance). WARN = inside the \
+         analysis window, INFO = outside. Click a row's time to jump there; the extra \
+         columns hold the exact numbers.\n",
+        cx = fmt_k(CLOSEUP_X_SCALE),
+        gap = fmt_k(GAP_SCALE),
+        gapcm = fmt_k(GAP_SCALE * 0.1),
+        px = fmt_k(PROFILE_X_SCALE),
+        pz = fmt_k(PROFILE_Z_SCALE / PROFILE_X_SCALE),
+        pk = fmt_k(PROFILE_DISP_SCALE),
+        fx = fmt_k(super::finished::FORCE_X_SCALE_PER_N),
+    )
 }

@@ -118,6 +118,7 @@ fn send_run(tx: &Sender<Frame>, steps: u64) {
         filtered_force_n: vec![vec![100.0; steps as usize]; 2],
         time_s: (0..steps).map(|s| s as f64 * 1e-3).collect(),
         stopped_early: None,
+        summary: None,
     })))
     .unwrap();
 }

@@ -7,13 +7,26 @@ Needs `pip install "rerun-sdk[catalog]==0.36.3"` (reads the file back through an
 Rerun server). Checks:
   * the expected entity paths and the timelines `sim_time` and `distance` exist, and there is
     no wall-clock `log_time` timeline in the recording;
-  * `/plots/contact_force/raw` (pantograph 0) equals the CSV column `contact_force_raw_n`
+  * `/plots/contact_force/p1/raw_n` (pantograph P1) equals the CSV column `contact_force_raw_n`
     sample by sample, and its `sim_time` equals `time_s` (to the printed precision, ≥ 1 ns);
+  * the close-up's pantograph (`/closeup/p1/pantograph/{head,contact_point}`) and the side
+    profile's (`/profile/pantograph/p1`) have one row per step, at the raw force's times;
   * every deformed wire strip (world contact and messenger wire) has N points (`--nodes`, or
     the size of the undeformed wire when not given), and the undeformed strips too;
-  * the contact-loss TextLog rows of pantograph 0 (`/events/contact_loss`, WARN) equal the
-    JSON summary's `pantographs[0].contact_loss_events`: same count, `sim_time` = `start_s`,
-    and `start_s`, `end_s`, `start_m`, `end_m` (stored as extra columns);
+  * the contact-loss TextLog rows (`/events/contact_loss`) equal the JSON summary's
+    `pantographs[k].contact_loss_events` for every pantograph (column `pantograph` = k + 1,
+    numbered from 1 like the report): same count, `sim_time` = `start_s`, `start_s`, `end_s`,
+    `start_m`, `end_m` and `in_window` (extra columns), level WARN inside the window and
+    INFO outside; the force plot's loss markers (`.../p1/losses`) sit at the same times;
+  * the reference lines Fm, Fm ± 3σ (`.../p1/fm_n`, ...) have the JSON's values and span the
+    analysis window in time: first and last CSV sample with `x_m` inside the window;
+  * one uplift series per support (`/plots/uplift/m1_mm`, ...; supports = the strips of
+    `/world/supports`);
+  * the dropper-force map (`/droppers/force_map_n`) is droppers × snapshots, never < 0, zero
+    where the snapshot draws the dropper slack (red), and within the JSON's dynamic range;
+    with `--every-step` (one snapshot per step) its min/max equal the JSON's
+    `dropper_force_min_n`/`dropper_force_max_n` and the droppers that reach 0 N are the
+    JSON's `slack_droppers_m`;
   * the filtered force covers the same number of samples as the raw force.
 
 Exits non-zero with a message on the first class of mismatch; prints one OK line otherwise.
@@ -36,14 +49,21 @@ REQUIRED_ENTITIES = [
     "/world/catenary/undeformed/contact_wire",
     "/world/catenary/undeformed/messenger_wire",
     "/world/supports",
-    "/world/pantograph/0/head",
-    "/world/pantograph/0/contact_point",
-    "/closeup/catenary/contact_wire",
-    "/closeup/pantograph/0/head",
-    "/plots/contact_force/raw",
-    "/plots/contact_force/filtered",
-    "/plots/head/displacement_mm",
-    "/plots/uplift/nearest_support_mm",
+    "/world/pantograph/p1/head",
+    "/world/pantograph/p1/contact_point",
+    "/closeup/p1/catenary/contact_wire",
+    "/closeup/p1/pantograph/head",
+    "/closeup/p1/pantograph/contact_point",
+    "/profile/catenary/contact_wire",
+    "/profile/pantograph/p1",
+    "/plots/contact_force/p1/raw_n",
+    "/plots/contact_force/p1/filtered_n",
+    "/plots/contact_force/zero_n",
+    "/plots/head/p1/displacement_mm",
+    "/plots/droppers/force_n",
+    "/droppers/force_map_n",
+    "/force_x/p1/filtered_n",
+    "/legend",
     "/case",
     "/report",
 ]
@@ -111,8 +131,8 @@ def check(args) -> str:
         summary.append(f"{len(entities)} entities")
 
         # --- raw contact force vs CSV ------------------------------------------------------
-        raw_col = "/plots/contact_force/raw:Scalars:scalars"
-        t = table(ds, "/plots/contact_force/raw")
+        raw_col = "/plots/contact_force/p1/raw_n:Scalars:scalars"
+        t = table(ds, "/plots/contact_force/p1/raw_n")
         rows = [r for r in t.select(["sim_time", raw_col]).to_pylist() if r[raw_col]]
         forces = [float(r[raw_col][0]) for r in rows]
         times = [time_ns(r["sim_time"]) for r in rows]
@@ -147,8 +167,41 @@ def check(args) -> str:
         else:
             summary.append(f"{len(forces)} raw force samples")
 
-        filt_col = "/plots/contact_force/filtered:Scalars:scalars"
-        tf = table(ds, "/plots/contact_force/filtered")
+        # --- the pantograph is drawn at every step, not only at snapshots ----------------
+        for ent, comp in (
+            ("/closeup/p1/pantograph/head", "Boxes3D:centers"),
+            ("/closeup/p1/pantograph/contact_point", "Points3D:positions"),
+            ("/world/pantograph/p1/contact_point", "Points3D:positions"),
+            ("/profile/pantograph/p1", "Points2D:positions"),
+        ):
+            tp = table(ds, ent)
+            col = f"{ent}:{comp}"
+            ptimes = [time_ns(r["sim_time"]) for r in tp.select(["sim_time", col]).to_pylist() if r[col]]
+            if ptimes != times:
+                raise Mismatch(f"{ent}: {len(ptimes)} rows, expected one per step ({len(times)})")
+        summary.append("pantograph every step")
+
+        # --- further pantographs: P2 is the CSV's `contact_force2_raw_n`, its own close-up --
+        if any("/p0" in e or "/pantograph/0" in e for e in entities):
+            raise Mismatch("an entity is numbered from 0; pantographs are P1, P2, ...")
+        for n in range(2, args.pantographs + 1):
+            ent = f"/plots/contact_force/p{n}/raw_n"
+            col = f"{ent}:Scalars:scalars"
+            vals = [float(r[col][0]) for r in table(ds, ent).select([col]).to_pylist() if r[col]]
+            if args.csv:
+                key = f"contact_force{n}_raw_n"
+                if len(vals) != len(csv_rows) or any(not close(v, row[key]) for v, row in zip(vals, csv_rows)):
+                    raise Mismatch(f"{ent} differs from the CSV column {key}")
+            ent = f"/closeup/p{n}/pantograph/contact_point"
+            col = f"{ent}:Points3D:positions"
+            rows_ = [r for r in table(ds, ent).select([col]).to_pylist() if r[col]]
+            if len(rows_) != len(times):
+                raise Mismatch(f"{ent}: {len(rows_)} rows, expected one per step ({len(times)})")
+        if args.pantographs > 1:
+            summary.append(f"P2..P{args.pantographs} = CSV, own close-ups")
+
+        filt_col = "/plots/contact_force/p1/filtered_n:Scalars:scalars"
+        tf = table(ds, "/plots/contact_force/p1/filtered_n")
         n_filtered = sum(1 for v in tf.column(filt_col).to_pylist() if v)
         if n_filtered != len(forces):
             raise Mismatch(f"filtered force has {n_filtered} samples, raw {len(forces)}")
@@ -183,48 +236,126 @@ def check(args) -> str:
         # --- contact-loss events --------------------------------------------------------------
         te = table(ds, "/events/contact_loss")
         ent = "/events/contact_loss"
-        events = []
+        events = {}
         if te.num_rows:
-            names = te.column_names
-            if f"{ent}:TextLog:text" not in names:
+            if f"{ent}:TextLog:text" not in te.column_names:
                 raise Mismatch(f"{ent} has no TextLog rows")
             for r in te.to_pylist():
                 if not r.get(f"{ent}:TextLog:text"):
                     continue
-                if first(r.get(f"{ent}:pantograph")) not in (0, None):
-                    continue
+                pan = first(r.get(f"{ent}:pantograph"))
                 level = first(r.get(f"{ent}:TextLog:level"))
-                if level != "WARN":
-                    raise Mismatch(f"contact-loss TextLog level {level!r}, expected WARN")
-                events.append(
+                inw = first(r.get(f"{ent}:in_window"))
+                if inw is None:
+                    raise Mismatch("contact-loss row without in_window")
+                if level != ("WARN" if inw else "INFO"):
+                    raise Mismatch(f"contact-loss level {level!r} with in_window={inw}")
+                events.setdefault(pan, []).append(
                     {
                         "sim_time_s": time_ns(r["sim_time"]) * 1e-9,
+                        "in_window": inw,
                         **{k: first(r.get(f"{ent}:{k}")) for k in ("start_s", "end_s", "start_m", "end_m")},
                     }
                 )
+        if 0 in events:
+            raise Mismatch("a contact-loss row says pantograph 0: pantographs are numbered from 1")
+        n_events = sum(len(v) for v in events.values())
+        doc = None
         if args.json:
             doc = json.loads(Path(args.json).read_text(), parse_float=str)
-            try:
-                expected = doc["pantographs"][0]["contact_loss_events"]
-            except (KeyError, IndexError, TypeError) as e:
-                raise Mismatch(f"{args.json}: no pantographs[0].contact_loss_events ({e})")
-            if len(expected) != len(events):
-                raise Mismatch(
-                    f"contact-loss events: {len(events)} in the recording, {len(expected)} in {args.json}"
-                )
-            events.sort(key=lambda e: e["sim_time_s"])
-            expected = sorted(expected, key=lambda e: float(e["start_s"]))
-            for i, (got, exp) in enumerate(zip(events, expected)):
-                if not close(got["sim_time_s"], str(exp["start_s"]), floor=1e-9):
-                    raise Mismatch(f"event {i}: sim_time {got['sim_time_s']!r} s, JSON start_s {exp['start_s']}")
-                for k in ("start_s", "end_s", "start_m", "end_m"):
-                    if got[k] is None:
-                        raise Mismatch(f"event {i}: no {k} column in the recording")
-                    if not close(float(got[k]), str(exp[k])):
-                        raise Mismatch(f"event {i}: {k} = {got[k]!r} in the recording, {exp[k]} in JSON")
-            summary.append(f"{len(events)} contact-loss events = JSON")
+            pans = doc["pantographs"]
+            if set(events) - set(range(1, len(pans) + 1)):
+                raise Mismatch(f"contact-loss rows for pantographs {sorted(events)}, the run has {len(pans)}")
+            for k, pan in enumerate(pans):
+                expected = sorted(pan["contact_loss_events"], key=lambda e: float(e["start_s"]))
+                got = sorted(events.get(k + 1, []), key=lambda e: e["sim_time_s"])
+                if len(expected) != len(got):
+                    raise Mismatch(f"P{k + 1}: {len(got)} contact-loss rows, {len(expected)} events in {args.json}")
+                for i, (g, exp) in enumerate(zip(got, expected)):
+                    if not close(g["sim_time_s"], str(exp["start_s"]), floor=1e-9):
+                        raise Mismatch(f"P{k + 1} event {i}: sim_time {g['sim_time_s']!r} s, JSON start_s {exp['start_s']}")
+                    for key in ("start_s", "end_s", "start_m", "end_m"):
+                        if g[key] is None:
+                            raise Mismatch(f"P{k + 1} event {i}: no {key} column in the recording")
+                        if not close(float(g[key]), str(exp[key])):
+                            raise Mismatch(f"P{k + 1} event {i}: {key} = {g[key]!r}, JSON {exp[key]}")
+                    if bool(g["in_window"]) != bool(exp["in_window"]):
+                        raise Mismatch(f"P{k + 1} event {i}: in_window {g['in_window']}, JSON {exp['in_window']}")
+                lm = table(ds, f"/plots/contact_force/p{k + 1}/losses")
+                col = f"/plots/contact_force/p{k + 1}/losses:Scalars:scalars"
+                marks = [] if lm.num_rows == 0 else [
+                    time_ns(r["sim_time"]) * 1e-9 for r in lm.select(["sim_time", col]).to_pylist() if r[col]
+                ]
+                if len(marks) != len(expected) or any(
+                    not close(m, str(e["start_s"]), floor=1e-9) for m, e in zip(sorted(marks), expected)
+                ):
+                    raise Mismatch(f"P{k + 1}: force-plot loss markers at {marks}, events start at {[e['start_s'] for e in expected]}")
+            summary.append(f"{n_events} contact-loss events = JSON (in_window, level, markers)")
         else:
-            summary.append(f"{len(events)} contact-loss events")
+            summary.append(f"{n_events} contact-loss events")
+
+        # --- reference lines over the analysis window --------------------------------------
+        if doc is not None and args.csv:
+            a, b = (float(v) for v in doc["analysis_window_m"])
+            inside = [row for row in csv_rows if a <= float(row["x_m"]) <= b]
+            c = doc["pantographs"][0]["contact_force"]
+            for leaf, key in (("fm_n", "mean_n"), ("fm_plus_3s_n", "stat_max_n"), ("fm_minus_3s_n", "stat_min_n")):
+                ent = f"/plots/contact_force/p1/{leaf}"
+                col = f"{ent}:Scalars:scalars"
+                rows_ = [r for r in table(ds, ent).select(["sim_time", col]).to_pylist() if r[col]]
+                vals = [float(r[col][0]) for r in rows_]
+                ts = [time_ns(r["sim_time"]) * 1e-9 for r in rows_]
+                if len(vals) != 2 or any(not close(v, c[key]) for v in vals):
+                    raise Mismatch(f"{ent}: {vals}, JSON {key} = {c[key]}")
+                if not (close(ts[0], inside[0]["time_s"], floor=1e-9) and close(ts[1], inside[-1]["time_s"], floor=1e-9)):
+                    raise Mismatch(f"{ent}: spans {ts} s, the window's samples {inside[0]['time_s']}–{inside[-1]['time_s']} s")
+            summary.append("Fm, Fm±3σ = JSON over the window")
+
+        # --- one uplift series per support ----------------------------------------------------
+        sup = ds.filter_contents(["/world/supports"]).reader(index=None).to_arrow_table()
+        n_sup = len(first(sup.column("/world/supports:LineStrips3D:strips").to_pylist()))
+        uplift = sorted(e for e in entities if e.startswith("/plots/uplift/"))
+        want = sorted(f"/plots/uplift/m{j}_mm" for j in range(1, n_sup + 1))
+        if uplift != want:
+            raise Mismatch(f"uplift series {uplift}, expected one per support ({n_sup})")
+        summary.append(f"{n_sup} uplift series")
+
+        # --- dropper-force map ----------------------------------------------------------------
+        und = ds.filter_contents(["/world/catenary/undeformed/droppers"]).reader(index=None).to_arrow_table()
+        dstrips = first(und.column("/world/catenary/undeformed/droppers:LineStrips3D:strips").to_pylist())
+        n_drop = len(dstrips)
+        tm = ds.filter_contents(["/droppers/force_map_n"]).reader(index=None).to_arrow_table()
+        cell = first(first(tm.column("/droppers/force_map_n:Tensor:data").to_pylist()))
+        shape = list(cell["shape"])
+        values = list(cell["buffer"])
+        if shape != [n_drop, n_snap] or len(values) != n_drop * n_snap:
+            raise Mismatch(f"dropper map shape {shape} ({len(values)} values), expected [{n_drop}, {n_snap}]")
+        if min(values) < 0:
+            raise Mismatch(f"dropper map has a negative force {min(values)}")
+        cols = [
+            v for v in table(ds, "/world/catenary/droppers").column("/world/catenary/droppers:LineStrips3D:colors").to_pylist() if v
+        ]
+        red = 0xFF2828FF
+        for s_i, colors in enumerate(cols):
+            for j, c_ in enumerate(colors):
+                if c_ == red and values[j * n_snap + s_i] != 0.0:
+                    raise Mismatch(f"dropper D{j + 1} drawn slack at snapshot {s_i} but {values[j * n_snap + s_i]} N")
+        if doc is not None:
+            cat = doc["catenary"]
+            lo, hi = float(cat["dropper_force_min_n"]), float(cat["dropper_force_max_n"])
+            if min(values) < lo - 1e-9 or max(values) > hi + 1e-9:
+                raise Mismatch(f"dropper map range {min(values)}..{max(values)} outside the JSON's {lo}..{hi}")
+            if args.every_step:
+                if not (close(min(values), cat["dropper_force_min_n"]) and close(max(values), cat["dropper_force_max_n"])):
+                    raise Mismatch(f"dropper map range {min(values)}..{max(values)}, JSON {lo}..{hi}")
+                slack_x = sorted(
+                    round(dstrips[j][0][0], 6) for j in range(n_drop)
+                    if any(values[j * n_snap + k] == 0.0 for k in range(n_snap))
+                )
+                want_x = sorted(round(float(x), 6) for x in cat["slack_droppers_m"])
+                if slack_x != want_x:
+                    raise Mismatch(f"droppers at 0 N in the map at {slack_x}, JSON slack_droppers_m {want_x}")
+        summary.append(f"dropper map {n_drop}×{n_snap}")
     return ", ".join(summary)
 
 
@@ -234,6 +365,8 @@ def main() -> int:
     p.add_argument("--csv", help="per-step CSV of the run (pantograph 0)")
     p.add_argument("--json", help="JSON summary of the run")
     p.add_argument("--nodes", type=int, help="number of wire nodes")
+    p.add_argument("--every-step", action="store_true", help="the run has one wire snapshot per step")
+    p.add_argument("--pantographs", type=int, default=1, help="number of pantographs in the run")
     args = p.parse_args()
     try:
         summary = check(args)

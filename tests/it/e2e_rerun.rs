@@ -158,6 +158,108 @@ fn recording_matches_csv_and_json_and_verifies() {
     ]);
 }
 
+/// One wire snapshot per step on a short run: the dropper-force map then holds every step,
+/// so its extremes and its slack droppers equal the simulation's own (`--json` catenary
+/// summary, computed from the solver's dropper forces, not from the recording).
+#[test]
+fn dropper_map_equals_the_simulation_every_step() {
+    let rrd = tmp("every_step.rrd");
+    let json = tmp("every_step.json");
+    let csv = tmp("every_step.csv");
+    let _ = std::fs::remove_file(&rrd);
+    let out = Command::new(bin())
+        .args([
+            "run",
+            "en50318",
+            "--speed",
+            "300",
+            "--set",
+            "run.end_m=30",
+            "--set",
+            "run.analysis_window_m=[5.0, 30.0]",
+            "--wire-rate",
+            "2000", // 1 / integration.dt_s of en50318
+            "-q",
+        ])
+        .arg("--save")
+        .arg(&rrd)
+        .arg("--json")
+        .arg(&json)
+        .arg("--csv")
+        .arg(&csv)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    check_rrd(&[
+        rrd.as_os_str(),
+        "--json".as_ref(),
+        json.as_os_str(),
+        "--csv".as_ref(),
+        csv.as_os_str(),
+        "--every-step".as_ref(),
+    ]);
+}
+
+/// Two pantographs: numbered P1, P2 in the recording as in the report and the CSV
+/// (`x2_m`, `contact_force2_raw_n`), each with its series, close-up and events.
+#[test]
+fn two_pantographs_are_numbered_from_one_everywhere() {
+    let case = tmp("two.toml");
+    let mut text = std::fs::read_to_string(root().join("assets/cases/en50318.toml")).unwrap();
+    text.push_str(
+        "\n[[pantograph]]\nname = \"trailing\"\nstatic_force_n = 120.0\noffset_m = 40.0\n\
+         [[pantograph.stages]]\nname = \"head\"\nmass_kg = 7.2\nstiffness_n_per_m = 4200.0\n\
+         damping_ns_per_m = 10.0\n[[pantograph.stages]]\nname = \"frame\"\nmass_kg = 15.0\n\
+         stiffness_n_per_m = 50.0\ndamping_ns_per_m = 90.0\n",
+    );
+    std::fs::write(&case, text).unwrap();
+    let (rrd, csv, json) = (tmp("two.rrd"), tmp("two.csv"), tmp("two.json"));
+    let _ = std::fs::remove_file(&rrd);
+    let out = Command::new(bin())
+        .arg("run")
+        .arg(&case)
+        .args([
+            "--speed",
+            "320",
+            "--set",
+            "run.end_m=200",
+            "--set",
+            "run.analysis_window_m=[60.0, 160.0]",
+            "-q",
+        ])
+        .arg("--save")
+        .arg(&rrd)
+        .arg("--csv")
+        .arg(&csv)
+        .arg("--json")
+        .arg(&json)
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(stdout.contains("pantograph 2: trailing"), "{stdout}");
+    let header = std::fs::read_to_string(&csv).unwrap();
+    let header = header.lines().next().unwrap();
+    assert!(header.contains(",x2_m,contact_force2_raw_n,"), "{header}");
+    check_rrd(&[
+        rrd.as_os_str(),
+        "--csv".as_ref(),
+        csv.as_os_str(),
+        "--json".as_ref(),
+        json.as_os_str(),
+        "--pantographs".as_ref(),
+        "2".as_ref(),
+    ]);
+}
+
 /// Ctrl-C during a `--save` run stops the simulation, keeps what was recorded, and leaves a
 /// file the Python reader opens.
 #[test]
