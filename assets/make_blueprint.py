@@ -46,7 +46,7 @@ def closeup(n: int) -> rrb.Spatial3DView:
 
 def blueprint(pantographs: int, center_m: float = CENTER_M) -> rrb.Blueprint:
     world = rrb.Spatial3DView(
-        name=f"Line 3-D (displacement ×{K}; fixed camera on {center_m:.0} m)",
+        name=f"Line 3-D (displacement ×{K}; fixed camera on {center_m:.0f} m)",
         origin="/world",
         eye_controls=rrb.EyeControls3D(
             kind=rrb.Eye3DKind.Orbital,

@@ -208,8 +208,13 @@ impl Logger {
         );
         let mw = scene.wire(&g.messenger_z_m, Some(&s.messenger_m), all.clone(), WORLD);
         let pk = PROFILE_DISP_SCALE;
+        // The profile is ~1 000 px wide: at most PROFILE_MAX_POINTS points per wire.
+        let n = g.node_x_m.len();
+        let stride = n.div_ceil(PROFILE_MAX_POINTS).max(1);
         let prof = |z: &[f64], w: &[f64]| -> Vec<[f32; 2]> {
-            (0..g.node_x_m.len())
+            (0..n)
+                .step_by(stride)
+                .chain((!(n - 1).is_multiple_of(stride)).then_some(n - 1))
                 .map(|i| profile_xy(g.node_x_m[i], z[i] + pk * w.get(i).copied().unwrap_or(0.0)))
                 .collect()
         };

@@ -21,66 +21,84 @@
 //! # Timelines
 //!
 //! * `sim_time`: duration timeline, simulated time (ns resolution), set from each frame.
-//! * `distance`: sequence timeline, position along the track of pantograph 0's contact point
+//! * `distance`: sequence timeline, position along the track of pantograph P1's contact point
 //!   in **millimetres** (the viewer shows it as `#123 456` = 123.456 m). A sequence of integer
 //!   millimetres is monotonic and exact; a duration timeline would print metres as seconds.
-//!   Snapshots and events get the distance of pantograph 0 at their time.
+//!   Snapshots and events get the distance of P1 at their time.
 //!
 //! There is no wall-clock `log_time` timeline: the same run gives the same recording content
 //! (chunk and recording ids are still random).
 //!
 //! # Entities
 //!
+//! Pantographs are numbered from 1 as in the report and the CSV: index i is `P{i+1}` and the
+//! path segment `p{i+1}`. Every entity that holds a number has its unit in its name.
+//!
 //! Static:
-//! * `world`: `ViewCoordinates` right-handed, Z up. x along the track, y across, z up (m).
+//! * `world`, `closeup/p{n}`: `ViewCoordinates` right-handed, Z up. x along the track, y
+//!   across, z up (m).
 //! * `world/catenary/undeformed/{contact_wire,messenger_wire,droppers}`: the static shape, faint.
 //! * `world/supports`: masts and cantilevers, labelled M1, M2, ...
 //! * `world/track`, `world/analysis_window`: rails and the analysis window on the ground.
-//! * `case` (markdown `TextDocument`): the resolved case and the display scale; `report`
-//!   (the summary table, logged when the run finishes).
-//! * `SeriesLines` names and colours on every plot entity.
+//! * `profile/{catenary/undeformed,supports,analysis_window,scale}`: the 2-D side profile
+//!   (`profile.rs`; x × [`PROFILE_X_SCALE`], z magnified, displacements ×
+//!   [`PROFILE_DISP_SCALE`]).
+//! * `case` (markdown): the resolved case and the display scale; `legend`: what each view,
+//!   colour and scale means; `report` (the summary table, logged when the run finishes).
+//! * `SeriesLines` / `SeriesPoints` names and colours on every plot entity.
 //!
 //! Per snapshot (`Frame::Snapshot`):
 //! * `world/catenary/{contact_wire,messenger_wire}`: deformed shape, z = static z + K ×
-//!   displacement, where K = [`RecordOptions::exaggerate`].
-//! * `world/catenary/droppers`: one 2-point strip per dropper, slack ones red.
-//! * `closeup/...`: the same within ±[`CLOSEUP_HALF_WIDTH_M`] of pantograph 0, drawn at
-//!   x' = (x − x_head) × [`CLOSEUP_X_SCALE`] (horizontally compressed so the local uplift reads
-//!   well; z as in `world`), with the undeformed shape (`closeup/catenary/undeformed`),
-//!   supports and the pantographs in the window (logged at snapshot time).
+//!   displacement, where K = [`RecordOptions::exaggerate`]; `world/catenary/droppers`: one
+//!   2-point strip per dropper, slack ones red; the same in `profile/catenary/...`.
+//! * `closeup/p{n}/{catenary/...,supports}`: within ±[`CLOSEUP_HALF_WIDTH_M`] of pantograph
+//!   n, drawn at x' = (x − x_head) × [`CLOSEUP_X_SCALE`], z as in `world`.
+//! * `plots/droppers/force_n` (bar chart, D1 first, slack = 0), `plots/uplift/m{j}_mm` (the
+//!   contact-wire uplift at support Mj, one series per support).
 //!
-//! Per step (`Frame::Step`):
-//! * `plots/contact_force/raw` (N), `plots/head/displacement_mm`,
-//!   `plots/uplift/nearest_support_mm`: one scalar per pantograph per step, every step, sent in
-//!   column batches (`send_columns`) of [`SCALAR_BATCH_ROWS`] rows. With several pantographs a
-//!   row holds one value per pantograph (series "P0", "P1", ...).
-//! * `world/pantograph/{i}/{head,stages,frame,contact_point}`: the head box sits under the wire
-//!   (its top at z_cw(x) + K × min(head, wire displacement), so a separation shows as a gap);
-//!   lower stages hang at fixed offsets of [`STAGE_OFFSET_M`] plus K × their displacement.
-//!   Buffered and sent in the same column batches as the scalars, at most every
-//!   [`PANTOGRAPH_VISUAL_PERIOD_S`] of simulated time (0 = every step) and at the last step.
+//! Per step (`Frame::Step`), buffered and sent in column batches of [`SCALAR_BATCH_ROWS`] rows:
+//! * `plots/contact_force/p{n}/raw_n`, `plots/head/p{n}/displacement_mm`;
+//! * `world/pantograph/p{n}/{head,stages,frame,contact_point}`: the head box sits under the
+//!   wire (its top at z_cw(x) + K × min(head, wire displacement)); lower stages hang at fixed
+//!   offsets of [`STAGE_OFFSET_M`] plus K × their displacement; contact point green, red
+//!   while the contact is lost;
+//! * `closeup/p{n}/pantograph/...`: the same, the head 1 cm thick and its top [`GAP_SCALE`] ×
+//!   the head–wire gap below the contact point, so a 1 mm separation is a plain gap;
+//! * `profile/pantograph/p{n}`: a point on the profile's contact wire (red while lost).
 //!
-//! Events:
-//! * `events/contact_loss`: WARN `TextLog` at `sim_time` = start of the loss, with the exact
-//!   numbers as extra columns (`pantograph`, `start_s`, `end_s`, `start_m`, `end_m`).
-//! * `world/events/contact_loss`: red labelled points on the contact wire, all losses so far.
+//! Events (`events.rs`):
+//! * `events/contact_loss`: one `TextLog` per loss at `sim_time` = its start, short text with
+//!   duration, position, span, nearest dropper and window; level WARN inside the analysis
+//!   window, INFO outside; the exact numbers as extra columns (`pantograph` (1-based),
+//!   `start_s`, `end_s`, `duration_ms`, `start_m`, `end_m`, `in_window`, `span`, `dropper`,
+//!   `dropper_offset_m`).
+//! * `plots/contact_force/p{n}/losses`: a ▼ at 0 N at the start of each loss.
+//! * `world/events/contact_loss`, `profile/events/contact_loss`: red labelled points on the
+//!   contact wire, all losses so far.
 //! * `events/run`: ERROR `TextLog` when a run stops early or fails.
-//! * `plots/contact_force/filtered`: the 0–20 Hz filtered force, sent once at the end.
+//!
+//! At the end (`finished.rs`):
+//! * `plots/contact_force/p{n}/filtered_n`: the filtered force;
+//! * `plots/contact_force/p{n}/{fm_n,fm_plus_3s_n,fm_minus_3s_n}` over the analysis window
+//!   (first to last step with the pantograph in it), `plots/contact_force/zero_n` over the run;
+//! * `force_x/...`: force against position (2-D, x in m as in the profile, 1 N =
+//!   [`FORCE_X_SCALE_PER_N`]) with grid, masts, droppers, the window, Fm ± 3σ and the losses;
+//! * `droppers/force_map_n`: tensor droppers × snapshots (N, slack = 0);
+//! * `plots/stress/{contact_wire,messenger}_max_mpa`: bar charts per span (from the report).
 //!
 //! # Layout
 //!
-//! Views: the line (`/world`), the close-up (`/closeup`), the contact force
-//! (`/plots/contact_force`), head displacement and support uplift (tabs), and events, report
-//! and case (tabs). `.rrd` files carry it as the *default* blueprint, so an `.rbl` given next
-//! to the file wins; live streams (spawn, connect, serve) send it as the *active* blueprint,
-//! because over gRPC a default blueprint loses to the viewer's heuristic layout.
+//! `blueprint.rs`: the line, the side profile and one close-up per pantograph on the left; the
+//! force plot, the other plots (tabs) and events / legend / report / case (tabs) on the right;
+//! playback at 0.2× real time. `.rrd` files carry it as the *default* blueprint, so an `.rbl`
+//! given next to the file wins; live streams (spawn, connect, serve) send it as the *active*
+//! blueprint, because over gRPC a default blueprint loses to the viewer's heuristic layout.
 //!
 //! # Cost (measured, release, 2-core machine)
 //!
-//! The synthetic run (`examples/record_synthetic.rs`: 12 000 steps, 2 401 nodes, 20 Hz
-//! snapshots) costs about 5 µs of CPU per step in all, recorder and Rerun threads together,
-//! and writes ≈ 6 MB. With a stand-in simulation of 100 µs per step, the run takes ≈ 1.1× as
-//! long with `--save` as without.
+//! See the README's "Cost of recording" table (en50318, whole process, measured alternately
+//! with and without a recording). The recorder thread runs beside the simulation; the
+//! per-step pantograph poses (world, close-up, profile) are column batches, a few µs a step.
 //!
 //! # Exit paths
 //!

@@ -26,6 +26,9 @@ pub const PROFILE_Z_SCALE: f64 = 4.0;
 /// Displacement scale of the side profile (its own, smaller than K: over 40× magnified
 /// heights, K = 20 would lift the contact wire over the messenger).
 pub const PROFILE_DISP_SCALE: f64 = 10.0;
+/// Largest number of points per wire in the side profile (it is about 1 000 px wide; more
+/// would only grow the file).
+pub const PROFILE_MAX_POINTS: usize = 800;
 /// Lowest height drawn in the side profile (m above rail).
 pub const PROFILE_Z0_M: f64 = 4.0;
 
