@@ -52,7 +52,7 @@ def blueprint(pantographs: int, center_m: float = CENTER_M) -> rrb.Blueprint:
             kind=rrb.Eye3DKind.Orbital,
             # fixed, beside and above the track: about three 60 m spans around center_m,
             # which the pantograph crosses (a tracking camera drifts away in 0.36)
-            position=[center_m - 60.0, -95.0, 24.0],
+            position=[center_m - 30.0, -80.0, 14.0],
             look_target=[center_m, 0.0, 5.5],
             eye_up=[0.0, 0.0, 1.0],
         ),
