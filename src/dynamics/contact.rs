@@ -23,6 +23,33 @@
 use crate::catenary::Catenary;
 use crate::dynamics::newmark::{Load4, Stepper};
 
+/// What the constraint solve reads of a step's prediction: the catenary's free displacement
+/// x₀ at a DOF, the influence column z_p of each contact point, and the factor (to compute a
+/// dropper's column). A single run's [`Stepper`] is one; a lane of a lock-step batch
+/// (`batch`) another, whose x₀ is one column of a block shared with other lanes.
+pub trait Predictor {
+    /// x₀ at DOF `dof`.
+    fn x_at(&self, dof: usize) -> f64;
+    /// Entry `dof` of the influence column z_i = K_eff⁻¹N_i of contact point i.
+    fn contact_at(&self, i: usize, dof: usize) -> f64;
+    /// K_eff⁻¹·s into `out` (one column, the same arithmetic in every implementation).
+    fn solve_load(&mut self, load: &Load4, out: &mut [f64]);
+}
+
+impl Predictor for Stepper {
+    #[inline]
+    fn x_at(&self, dof: usize) -> f64 {
+        self.x()[dof]
+    }
+    #[inline]
+    fn contact_at(&self, i: usize, dof: usize) -> f64 {
+        self.column(i)[dof]
+    }
+    fn solve_load(&mut self, load: &Load4, out: &mut [f64]) {
+        Stepper::solve_load(self, load, out)
+    }
+}
+
 /// Largest number of active-set iterations in one step before the step is a failure.
 pub const MAX_ITERATIONS: usize = 50;
 /// Dropper columns kept before the cache first grows (each is one vector of the catenary).
@@ -82,7 +109,6 @@ pub struct ActiveSet {
     g: Vec<f64>,
     stride: usize,
     rhs: Vec<f64>,
-    cols: ColumnCache,
     dropper_loads: Vec<Load4>,
     /// Slack correction λ of every dropper at the last step (0 when taut).
     dropper_lambda: Vec<f64>,
@@ -93,7 +119,7 @@ pub struct ActiveSet {
 }
 
 impl ActiveSet {
-    pub fn new(cat: &Catenary, n: usize, pantographs: usize) -> Self {
+    pub fn new(cat: &Catenary, pantographs: usize) -> Self {
         let nd = cat.droppers.len();
         let capacity = nd + pantographs;
         let stride = capacity.clamp(1, 64);
@@ -102,7 +128,6 @@ impl ActiveSet {
             g: vec![0.0; stride * stride],
             stride,
             rhs: vec![0.0; capacity],
-            cols: ColumnCache::new(n, nd, nd.min(INITIAL_SLOTS)),
             dropper_loads: cat
                 .droppers
                 .iter()
@@ -130,13 +155,15 @@ impl ActiveSet {
 
     /// Solves for the constraint forces of this step. On return, `contacts[p].force_n` holds
     /// the contact force and the dropper corrections are stored; `apply` adds them to the
-    /// catenary. `step` marks cached columns used.
-    pub fn solve(
+    /// catenary. `step` marks cached columns used; `cache` holds the dropper columns (it can
+    /// be shared by the lanes of a batch: a column depends on the factor only).
+    pub fn solve<P: Predictor>(
         &mut self,
         step: u64,
         cat: &Catenary,
         contact_stiffness_n_per_m: f64,
-        stepper: &mut Stepper,
+        stepper: &mut P,
+        cache: &mut ColumnCache,
         contacts: &mut [ContactPoint],
     ) -> Result<(), NotSettled> {
         let kc = contact_stiffness_n_per_m;
@@ -158,10 +185,10 @@ impl ActiveSet {
             // columns for the dropper constraints (computed the first time, kept in the cache)
             for a in self.active.iter_mut() {
                 if let Kind::Dropper(j) = a.kind {
-                    a.slot = self.cols.ensure(j, step, stepper, &self.dropper_loads[j]);
+                    a.slot = cache.ensure(j, step, stepper, &self.dropper_loads[j]);
                 }
             }
-            self.assemble_and_solve(cat, kc, stepper, contacts);
+            self.assemble_and_solve(cat, kc, stepper, cache, contacts);
             // check: drop non-positive multipliers; add violated inactive constraints
             let before = self.active.len();
             self.active.retain(|a| a.lambda > 0.0);
@@ -173,8 +200,7 @@ impl ActiveSet {
                 // gap at the trial state
                 let mut gap = p.gap_m;
                 for a in &self.active {
-                    let z = column(a, stepper, &self.cols);
-                    gap -= a.lambda * p.load.dot(z);
+                    gap -= a.lambda * column_dot(a, stepper, cache, &p.load);
                 }
                 if gap > 0.0 {
                     self.active.push(Constraint::new(Kind::Contact(i)));
@@ -185,8 +211,8 @@ impl ActiveSet {
                 if self.active.iter().any(|a| a.kind == Kind::Dropper(j)) {
                     continue;
                 }
-                let wc = self.value_at(d.cw_dof, stepper);
-                let wm = self.value_at(d.mw_dof, stepper);
+                let wc = self.value_at(d.cw_dof, stepper, cache);
+                let wm = self.value_at(d.mw_dof, stepper, cache);
                 if d.force_at_n(wm, wc) < 0.0 {
                     self.active.push(Constraint::new(Kind::Dropper(j)));
                     changed = true;
@@ -220,7 +246,14 @@ impl ActiveSet {
     }
 
     /// u₁ = x₀ + Σ λ_b z_b and the Newmark update of the catenary.
-    pub fn apply(&mut self, stepper: &mut Stepper) {
+    pub fn apply(&mut self, stepper: &mut Stepper, cache: &ColumnCache) {
+        self.prepare_terms();
+        stepper.update_with_store(&self.contact_terms, &self.dropper_terms, cache.store());
+    }
+
+    /// The terms of u₁ = x₀ + Σ λ_b z_b after `solve`, (λ, contact index) and (λ, cache
+    /// slot) in the order they are added, as [`ActiveSet::terms`] gives them.
+    pub fn prepare_terms(&mut self) {
         self.contact_terms.clear();
         self.dropper_terms.clear();
         for a in &self.active {
@@ -229,24 +262,29 @@ impl ActiveSet {
                 Kind::Dropper(_) => self.dropper_terms.push((a.lambda, a.slot)),
             }
         }
-        stepper.update_with_store(&self.contact_terms, &self.dropper_terms, self.cols.store());
+    }
+
+    /// The terms made by the last [`ActiveSet::prepare_terms`].
+    pub fn terms(&self) -> (&[(f64, usize)], &[(f64, usize)]) {
+        (&self.contact_terms, &self.dropper_terms)
     }
 
     /// The value of DOF `dof` at the trial state x₀ + Σ λ_b z_b.
-    fn value_at(&self, dof: usize, stepper: &Stepper) -> f64 {
-        let mut v = stepper.x()[dof];
+    fn value_at<P: Predictor>(&self, dof: usize, stepper: &P, cache: &ColumnCache) -> f64 {
+        let mut v = stepper.x_at(dof);
         for a in &self.active {
-            v += a.lambda * column(a, stepper, &self.cols)[dof];
+            v += a.lambda * column_at(a, stepper, cache, dof);
         }
         v
     }
 
     /// Assembles the m×m system of the active set and stores its solution in the multipliers.
-    fn assemble_and_solve(
+    fn assemble_and_solve<P: Predictor>(
         &mut self,
         cat: &Catenary,
         kc: f64,
-        stepper: &Stepper,
+        stepper: &P,
+        cache: &ColumnCache,
         contacts: &[ContactPoint],
     ) {
         let m = self.active.len();
@@ -262,8 +300,7 @@ impl ActiveSet {
                 Kind::Dropper(j) => (self.dropper_loads[j], false),
             };
             for c in 0..m {
-                let z = column(&self.active[c], stepper, &self.cols);
-                let sz = s_r.dot(z);
+                let sz = column_dot(&self.active[c], stepper, cache, &s_r);
                 self.g[r * s + c] = if is_contact_r { sz } else { -sz };
             }
             match self.active[r].kind {
@@ -275,7 +312,8 @@ impl ActiveSet {
                 Kind::Dropper(j) => {
                     let d = &cat.droppers[j];
                     self.g[r * s + r] += 1.0 / d.stiffness_n_per_m;
-                    self.rhs[r] = s_r.dot(stepper.x()) - d.static_force_n / d.stiffness_n_per_m;
+                    self.rhs[r] =
+                        s_r.dot_at(|i| stepper.x_at(i)) - d.static_force_n / d.stiffness_n_per_m;
                 }
             }
         }
@@ -286,10 +324,22 @@ impl ActiveSet {
     }
 }
 
-fn column<'a>(a: &Constraint, stepper: &'a Stepper, cache: &'a ColumnCache) -> &'a [f64] {
+/// Entry `dof` of constraint a's influence column.
+#[inline]
+fn column_at<P: Predictor>(a: &Constraint, stepper: &P, cache: &ColumnCache, dof: usize) -> f64 {
     match a.kind {
-        Kind::Contact(i) => stepper.column(i),
-        Kind::Dropper(_) => cache.get(a.slot),
+        Kind::Contact(i) => stepper.contact_at(i, dof),
+        Kind::Dropper(_) => cache.get(a.slot)[dof],
+    }
+}
+
+/// sᵀz of a sparse vector s and constraint a's influence column z (the arithmetic of
+/// `Load4::dot`).
+#[inline]
+fn column_dot<P: Predictor>(a: &Constraint, stepper: &P, cache: &ColumnCache, s: &Load4) -> f64 {
+    match a.kind {
+        Kind::Contact(i) => s.dot_at(|d| stepper.contact_at(i, d)),
+        Kind::Dropper(_) => s.dot(cache.get(a.slot)),
     }
 }
 
@@ -298,7 +348,7 @@ fn column<'a>(a: &Constraint, stepper: &'a Stepper, cache: &'a ColumnCache) -> &
 /// used one not needed at this step is reused (its dropper is far behind the pantograph by
 /// then), and when all are needed at this step a slot is added. Recomputing gives the same
 /// column bit for bit, so runs stay deterministic whatever the number of slots.
-pub(crate) struct ColumnCache {
+pub struct ColumnCache {
     n: usize,
     data: Vec<f64>,
     slot_of: Vec<Option<usize>>,
@@ -317,12 +367,18 @@ impl ColumnCache {
         }
     }
 
+    /// A cache for the droppers of `cat`, vectors of n DOFs, with the initial slots.
+    pub(crate) fn for_catenary(cat: &Catenary, n: usize) -> Self {
+        let nd = cat.droppers.len();
+        Self::new(n, nd, nd.min(INITIAL_SLOTS))
+    }
+
     /// The slot holding dropper j's column, computing it if needed; marks it used at `step`.
-    pub(crate) fn ensure(
+    pub(crate) fn ensure<P: Predictor>(
         &mut self,
         j: usize,
         step: u64,
-        stepper: &mut Stepper,
+        stepper: &mut P,
         load: &Load4,
     ) -> usize {
         if let Some(s) = self.slot_of[j] {
@@ -357,7 +413,7 @@ impl ColumnCache {
     }
 
     /// All slots, slot s at `s·n..(s+1)·n`.
-    fn store(&self) -> &[f64] {
+    pub(crate) fn store(&self) -> &[f64] {
         &self.data
     }
 

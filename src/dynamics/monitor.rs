@@ -78,11 +78,33 @@ impl WireStress {
     /// The larger stress at the two ends of a beam element of length h with end values
     /// (w₀, θ₀, w₁, θ₁): T/A + σ_b/κ·|κ|, κ from the Hermite curvature.
     pub fn element_pa(&self, ue: &[f64; 4], h: f64) -> f64 {
-        let b0 = fem::hermite_curvature(0.0, h);
-        let b1 = fem::hermite_curvature(1.0, h);
+        self.element_pa_with(ue, &Curvature::of(h))
+    }
+
+    /// As `element_pa`, with the curvature vectors of the element length given (computed
+    /// once per run instead of once per element: the same values, the same result).
+    #[inline]
+    pub fn element_pa_with(&self, ue: &[f64; 4], c: &Curvature) -> f64 {
+        let (b0, b1) = (&c.start, &c.end);
         let k0: f64 = (0..4).map(|k| b0[k] * ue[k]).sum();
         let k1: f64 = (0..4).map(|k| b1[k] * ue[k]).sum();
         self.axial_pa + self.bending_pa_per_curvature * k0.abs().max(k1.abs())
+    }
+}
+
+/// Hermite curvature vectors at both ends of an element of length h: κ = b·(w₀, θ₀, w₁, θ₁).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Curvature {
+    pub start: [f64; 4],
+    pub end: [f64; 4],
+}
+
+impl Curvature {
+    pub fn of(h: f64) -> Self {
+        Curvature {
+            start: fem::hermite_curvature(0.0, h),
+            end: fem::hermite_curvature(1.0, h),
+        }
     }
 }
 
@@ -115,6 +137,7 @@ pub struct Monitor {
     spans: usize,
     /// Elements either side of a head whose stress is checked every step.
     stress_reach: usize,
+    curvature: Curvature,
 }
 
 impl Monitor {
@@ -158,6 +181,7 @@ impl Monitor {
             per_span,
             spans,
             stress_reach: per_span,
+            curvature: Curvature::of(cat.element_length_m),
         }
     }
 
@@ -190,7 +214,7 @@ impl Monitor {
             let hi = ((e + reach).max(0) as usize).min(wt.static_pa.len());
             for el in lo..hi {
                 let ue = element_values(cat, &cat.static_u, Some(u), el, wt.w, wt.t);
-                let s = wt.section.element_pa(&ue, cat.element_length_m);
+                let s = wt.section.element_pa_with(&ue, &self.curvature);
                 wt.max_pa[el] = wt.max_pa[el].max(s);
                 wt.min_pa[el] = wt.min_pa[el].min(s);
             }

@@ -146,25 +146,53 @@ impl Load4 {
     pub fn dot(&self, x: &[f64]) -> f64 {
         (0..4).map(|k| self.vals[k] * x[self.dofs[k]]).sum()
     }
+
+    /// The same product with the vector given by its entries (same arithmetic as `dot`).
+    #[inline]
+    pub fn dot_at(&self, x: impl Fn(usize) -> f64) -> f64 {
+        (0..4).map(|k| self.vals[k] * x(self.dofs[k])).sum()
+    }
 }
 
 /// Band solver up to this half-bandwidth, faer's sparse Cholesky (AMD) beyond.
 const BAND_LIMIT: usize = 16;
 
 /// The fixed factor of K_eff.
-enum Solver {
+pub(crate) enum Solver {
     Twisted(TwistedLdlt),
     Band(BandLdlt),
     Sparse(Box<Factor>),
 }
 
 impl Solver {
-    fn solve_in_place(&mut self, b: &mut [f64], k: usize) {
+    pub(crate) fn solve_in_place(&mut self, b: &mut [f64], k: usize) {
         match self {
             Solver::Twisted(f) => f.solve_in_place(b, k),
             Solver::Band(f) => f.solve_in_place(b, k),
             Solver::Sparse(f) => f.solve_in_place(b, k),
         }
+    }
+
+    /// Solves `w` columns stored row-major (`x[i·w + c]`) with the arithmetic of a
+    /// 1-column-at-a-time solve of the same factor; `scratch` (n entries) for the factors
+    /// without a row-major kernel.
+    pub(crate) fn solve_rows(&mut self, x: &mut [f64], w: usize, scratch: &mut [f64]) {
+        if let Solver::Twisted(f) = self
+            && f.solve_rows(x, w)
+        {
+            return;
+        }
+        let n = scratch.len();
+        for c in 0..w {
+            for (i, v) in scratch.iter_mut().enumerate() {
+                *v = x[i * w + c];
+            }
+            self.solve_in_place(scratch, 1);
+            for (i, v) in scratch.iter().enumerate() {
+                x[i * w + c] = *v;
+            }
+        }
+        debug_assert!(x.len() == n * w);
     }
 
     fn factor_nnz(&self) -> usize {
@@ -179,13 +207,13 @@ impl Solver {
 /// The time stepper of one linear sparse system, with its fixed factor and all buffers.
 pub struct Stepper {
     pub coeffs: Coefficients,
-    beta_r: f64,
-    c_k: f64,
-    factor: Solver,
-    mass: Dia,
+    pub(crate) beta_r: f64,
+    pub(crate) c_k: f64,
+    pub(crate) factor: Solver,
+    pub(crate) mass: Dia,
     /// S and S·E of the damping.
-    scale: Vec<f64>,
-    scale_undamped: Vec<f64>,
+    pub(crate) scale: Vec<f64>,
+    pub(crate) scale_undamped: Vec<f64>,
     n: usize,
     max_columns: usize,
     pub u: Vec<f64>,

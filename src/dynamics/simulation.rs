@@ -22,7 +22,9 @@
 
 use crate::case::Case;
 use crate::catenary::{CW_W, Catenary, MW_W};
-use crate::dynamics::contact::{ActiveSet, ContactPoint, MAX_ITERATIONS};
+use crate::dynamics::contact::{
+    ActiveSet, ColumnCache, ContactPoint, MAX_ITERATIONS, NotSettled, Predictor,
+};
 pub use crate::dynamics::monitor::Extremes;
 use crate::dynamics::monitor::{Monitor, RUNAWAY_M, dropper_force_n, runaway};
 use crate::dynamics::newmark::{Coefficients, Load4, Stepper, flush_denormals};
@@ -47,6 +49,19 @@ impl Model {
     /// a value outside its physical range. Fails on such a value, on a static configuration
     /// that cannot exist, or on a pantograph whose chain cannot be integrated with the time step.
     pub fn build(case: &Case) -> Result<Model> {
+        let pantographs = Model::pantographs_of(case)?;
+        let catenary = Catenary::build(case)?;
+        Model::check_chains(case, &pantographs)?;
+        Ok(Model {
+            case: case.clone(),
+            catenary,
+            pantographs,
+        })
+    }
+
+    /// The checks of [`Model::build`] that come before the catenary: the case is valid and
+    /// has 1 to `MAX_PANTOGRAPHS` pantographs of 1 to `MAX_STAGES` stages; their models.
+    pub fn pantographs_of(case: &Case) -> Result<Vec<Pantograph>> {
         case.validate()?;
         let n_pan = case.pantographs.len();
         if n_pan == 0 || n_pan > MAX_PANTOGRAPHS {
@@ -69,22 +84,21 @@ impl Model {
                 ),
             ));
         }
-        let catenary = Catenary::build(case)?;
-        let pantographs: Vec<Pantograph> = case
+        Ok(case
             .pantographs
             .iter()
             .map(|p| Pantograph::new(case, p))
-            .collect();
-        // the chains' effective matrices must be invertible: fail here, not in the run
+            .collect())
+    }
+
+    /// The last check of [`Model::build`]: the chains' effective matrices must be invertible
+    /// (fail here, not in the run).
+    pub fn check_chains(case: &Case, pantographs: &[Pantograph]) -> Result<()> {
         let coeffs = Coefficients::from_case(&case.integration);
-        for p in &pantographs {
+        for p in pantographs {
             ChainState::at_rest(p, &coeffs, 0.0)?;
         }
-        Ok(Model {
-            case: case.clone(),
-            catenary,
-            pantographs,
-        })
+        Ok(())
     }
 
     /// Catenary DOFs plus pantograph DOFs.
@@ -209,66 +223,87 @@ pub enum StepStatus {
 
 /// The working memory of one run, built once from a model; `step()` advances one time step.
 pub struct Simulation<'m> {
-    model: &'m Model,
-    coeffs: Coefficients,
+    lane: Lane<'m>,
+    stepper: Stepper,
+    cache: ColumnCache,
+}
+
+/// Everything of a run but the catenary's state vectors and factor: the pantographs, the
+/// constraint solve, the monitor and the histories. A single run has one, a lock-step batch
+/// (`batch`) one per variant, all on one shared factor.
+pub(crate) struct Lane<'m> {
+    pub(crate) model: &'m Model,
+    /// The pantographs of this lane (the model's, or a pantograph-only variant's).
+    pantographs: &'m [Pantograph],
+    pub(crate) coeffs: Coefficients,
     speed_mps: f64,
     line_length_m: f64,
     contact_stiffness_n_per_m: f64,
-    stepper: Stepper,
     pans: Vec<PantographRun>,
     contacts: Vec<ContactPoint>,
-    loads: Vec<Load4>,
-    constraints: ActiveSet,
+    pub(crate) loads: Vec<Load4>,
+    pub(crate) constraints: ActiveSet,
     monitor: Monitor,
     hist: Vec<PantographHistory>,
     time_s: Vec<f64>,
     frame: StepFrame,
     snapshot: Snapshot,
     events: Vec<ContactLossEvent>,
-    step: u64,
+    pub(crate) step: u64,
     steps: u64,
 }
 
-impl<'m> Simulation<'m> {
-    /// Factorises the catenary's effective matrix, puts every pantograph at rest on the static
-    /// wire with its static force, and allocates every buffer of the run.
-    pub fn new(model: &'m Model) -> Result<Simulation<'m>> {
+/// The catenary's effective matrix of a model, factorised, with room for `columns` load
+/// columns per step.
+pub(crate) fn stepper_for(model: &Model, columns: usize) -> Result<Stepper> {
+    let cat = &model.catenary;
+    let case = &model.case;
+    Stepper::with_solver(
+        &cat.mass,
+        &cat.damping,
+        cat.damping_beta_s,
+        &cat.stiffness,
+        Coefficients::from_case(&case.integration),
+        columns,
+        case.integration.linear_solver,
+    )
+    .map_err(|_| {
+        Error::Run(
+            "the catenary's effective matrix K_eff = a0*M + c_D*D + c_K*K is not positive definite: check the wire tensions, masses, damping and integration.dt_s".into(),
+        )
+    })
+}
+
+/// Refuses pantograph sets a run cannot carry (a model not made by `Model::build`).
+fn check_pantographs(pantographs: &[Pantograph]) -> Result<()> {
+    if pantographs.is_empty()
+        || pantographs.len() > MAX_PANTOGRAPHS
+        || pantographs
+            .iter()
+            .any(|p| p.stages() == 0 || p.stages() > MAX_STAGES)
+    {
+        return Err(Error::Run(format!(
+            "a run carries 1 to {MAX_PANTOGRAPHS} pantographs of 1 to {MAX_STAGES} stages (build the model with Model::build)"
+        )));
+    }
+    Ok(())
+}
+
+impl<'m> Lane<'m> {
+    /// Every pantograph at rest on the static wire with its static force; all buffers.
+    pub(crate) fn new(model: &'m Model, pantographs: &'m [Pantograph]) -> Result<Lane<'m>> {
+        check_pantographs(pantographs)?;
         let case = &model.case;
         let cat = &model.catenary;
         let coeffs = Coefficients::from_case(&case.integration);
-        let n_pan = model.pantographs.len();
-        if n_pan > MAX_PANTOGRAPHS
-            || model
-                .pantographs
-                .iter()
-                .any(|p| p.stages() == 0 || p.stages() > MAX_STAGES)
-        {
-            return Err(Error::Run(format!(
-                "a run carries 1 to {MAX_PANTOGRAPHS} pantographs of 1 to {MAX_STAGES} stages (build the model with Model::build)"
-            )));
-        }
+        let n_pan = pantographs.len();
         let kc = case.contact.stiffness_n_per_m;
-        let stepper = Stepper::with_solver(
-            &cat.mass,
-            &cat.damping,
-            cat.damping_beta_s,
-            &cat.stiffness,
-            coeffs,
-            n_pan,
-            case.integration.linear_solver,
-        )
-        .map_err(|_| {
-            Error::Run(
-                "the catenary's effective matrix K_eff = a0*M + c_D*D + c_K*K is not positive definite: check the wire tensions, masses, damping and integration.dt_s".into(),
-            )
-        })?;
-        let n = stepper.n();
         let [start, _end] = case.run_range_m();
         let line_length_m = case.line_length_m();
         let lead0 = start + case.max_offset_m();
         let mut pans = Vec::with_capacity(n_pan);
         let mut contacts = Vec::with_capacity(n_pan);
-        for (index, p) in model.pantographs.iter().enumerate() {
+        for (index, p) in pantographs.iter().enumerate() {
             let x0 = lead0 - p.offset_m;
             let lift = cat.static_contact_wire_at(x0) + p.static_contact_force_n / kc;
             let chain = ChainState::at_rest(p, &coeffs, lift)?;
@@ -301,17 +336,17 @@ impl<'m> Simulation<'m> {
             .collect();
         let nn = cat.n_nodes();
         let nd = cat.droppers.len();
-        let mut sim = Simulation {
+        Ok(Lane {
             model,
+            pantographs,
             coeffs,
             speed_mps: case.speed_mps(),
             line_length_m,
             contact_stiffness_n_per_m: kc,
-            stepper,
             pans,
             contacts,
             loads: Vec::with_capacity(n_pan),
-            constraints: ActiveSet::new(cat, n, n_pan),
+            constraints: ActiveSet::new(cat, n_pan),
             monitor: Monitor::new(case, cat),
             hist,
             time_s: Vec::with_capacity(cap),
@@ -332,69 +367,19 @@ impl<'m> Simulation<'m> {
             events: Vec::new(),
             step: 0,
             steps,
-        };
-        // step 0: the initial state
-        sim.record(0.0);
-        Ok(sim)
+        })
     }
 
-    /// Steps planned for the run.
-    pub fn steps(&self) -> u64 {
+    pub(crate) fn steps(&self) -> u64 {
         self.steps
     }
 
-    /// The last step done (0 = the initial state).
-    pub fn current_step(&self) -> u64 {
-        self.step
-    }
-
-    /// Whether every planned step is done.
-    pub fn is_finished(&self) -> bool {
-        self.step >= self.steps
-    }
-
-    /// Simulated time of step `step` (s).
-    pub fn time_of(&self, step: u64) -> f64 {
+    pub(crate) fn time_of(&self, step: u64) -> f64 {
         step as f64 * self.coeffs.dt
     }
 
-    /// The frame of the last step.
-    pub fn frame(&self) -> &StepFrame {
-        &self.frame
-    }
-
-    /// Every contact-loss event closed so far.
-    pub fn events(&self) -> &[ContactLossEvent] {
-        &self.events
-    }
-
-    /// Advances one time step through the stages of the module doc.
-    pub fn step(&mut self) -> StepStatus {
-        self.step += 1;
-        let t = self.time_of(self.step);
-        self.predict(t);
-        self.predict_pantographs();
-        let solved = self.solve_constraints();
-        self.correct();
-        self.monitor(t);
-        if let Some((i, x)) = self.diverged() {
-            return StepStatus::Failed(format!(
-                "the run diverged at t = {t:.4} s, x = {x:.2} m (pantograph {}: {}): the head or the wire left the range of ±{RUNAWAY_M} m or became NaN; try a smaller integration.dt_s or more damping",
-                i + 1,
-                self.model.pantographs[self.pans[i].index].name
-            ));
-        }
-        if let Err(e) = solved {
-            return StepStatus::Failed(format!(
-                "the contact and slack-dropper solve did not settle in {MAX_ITERATIONS} active-set iterations at t = {t:.4} s, x = {:.2} m ({} constraints active); the result would not be a valid tension-only state: try a smaller integration.dt_s",
-                self.pans[0].x_m, e.active
-            ));
-        }
-        StepStatus::Ok
-    }
-
-    /// Stage 1: contact vectors at the new positions and the catenary predictor x₀, z_p.
-    fn predict(&mut self, t: f64) {
+    /// Stage 1, the lane's part: contact points and their Hermite vectors at time t (`loads`).
+    pub(crate) fn positions(&mut self, t: f64) {
         let cat = &self.model.catenary;
         self.loads.clear();
         for (p, c) in self.pans.iter_mut().zip(self.contacts.iter_mut()) {
@@ -404,47 +389,49 @@ impl<'m> Simulation<'m> {
             c.load = Load4 { dofs, vals };
             self.loads.push(c.load);
         }
-        self.stepper.predict(&self.loads);
     }
 
-    /// Stage 2: each pantograph's predictor y₀ and the head–wire overlap it leaves.
-    fn predict_pantographs(&mut self) {
+    /// Stage 2: each pantograph's predictor y₀ and the head–wire overlap it leaves, for the
+    /// catenary predictor x₀ given by its entries.
+    pub(crate) fn predict_pantographs(&mut self, x0: impl Fn(usize) -> f64) {
         let cat = &self.model.catenary;
         for (p, c) in self.pans.iter_mut().zip(self.contacts.iter_mut()) {
-            let pan = &self.model.pantographs[p.index];
+            let pan = &self.pantographs[p.index];
             let head0 = p.chain.predict(pan, &self.coeffs);
             c.gap_m = head0
                 - cat.static_contact_wire_at(p.x_m.clamp(0.0, self.line_length_m))
-                - c.load.dot(self.stepper.x());
+                - c.load.dot_at(&x0);
         }
     }
 
     /// Stage 3: the constraint forces (contacts and slack droppers) by the active set.
-    fn solve_constraints(
+    pub(crate) fn solve_constraints<P: Predictor>(
         &mut self,
-    ) -> std::result::Result<(), crate::dynamics::contact::NotSettled> {
+        predictor: &mut P,
+        cache: &mut ColumnCache,
+    ) -> std::result::Result<(), NotSettled> {
         self.constraints.solve(
             self.step,
             &self.model.catenary,
             self.contact_stiffness_n_per_m,
-            &mut self.stepper,
+            predictor,
+            cache,
             &mut self.contacts,
         )
     }
 
-    /// Stage 4: the constraint forces applied to the catenary and the pantographs.
-    fn correct(&mut self) {
-        self.constraints.apply(&mut self.stepper);
+    /// Stage 4, the pantographs' part: the contact forces applied to the chains.
+    pub(crate) fn correct_chains(&mut self) {
         for (p, c) in self.pans.iter_mut().zip(&self.contacts) {
             p.chain.correct(c.force_n, &self.coeffs);
         }
     }
 
-    /// Stage 5: histories and frame, extremes, stresses near the heads, contact-loss events.
-    fn monitor(&mut self, t: f64) {
-        self.record(t);
+    /// Stage 5: histories and frame, extremes, stresses near the heads, contact-loss events,
+    /// for the new catenary state `u`.
+    pub(crate) fn monitor(&mut self, t: f64, u: &[f64]) {
+        self.record(t, u);
         let cat = &self.model.catenary;
-        let u = &self.stepper.u;
         self.monitor
             .catenary(cat, u, self.constraints.dropper_lambda());
         for p in &self.pans {
@@ -455,6 +442,24 @@ impl<'m> Simulation<'m> {
                 self.events.push(ev);
             }
         }
+    }
+
+    /// How the step at time t ended, after the monitor stage.
+    pub(crate) fn status(&self, t: f64, solved: std::result::Result<(), NotSettled>) -> StepStatus {
+        if let Some((i, x)) = self.diverged() {
+            return StepStatus::Failed(format!(
+                "the run diverged at t = {t:.4} s, x = {x:.2} m (pantograph {}: {}): the head or the wire left the range of ±{RUNAWAY_M} m or became NaN; try a smaller integration.dt_s or more damping",
+                i + 1,
+                self.pantographs[self.pans[i].index].name
+            ));
+        }
+        if let Err(e) = solved {
+            return StepStatus::Failed(format!(
+                "the contact and slack-dropper solve did not settle in {MAX_ITERATIONS} active-set iterations at t = {t:.4} s, x = {:.2} m ({} constraints active); the result would not be a valid tension-only state: try a smaller integration.dt_s",
+                self.pans[0].x_m, e.active
+            ));
+        }
+        StepStatus::Ok
     }
 
     /// The pantograph that ran away, if any, and where.
@@ -470,9 +475,8 @@ impl<'m> Simulation<'m> {
     }
 
     /// Appends the state of this step to the histories and fills the frame.
-    fn record(&mut self, t: f64) {
+    pub(crate) fn record(&mut self, t: f64, u: &[f64]) {
         let cat = &self.model.catenary;
-        let u = &self.stepper.u;
         self.time_s.push(t);
         self.frame.step = self.step;
         self.frame.time_s = t;
@@ -506,10 +510,9 @@ impl<'m> Simulation<'m> {
         }
     }
 
-    /// The deformed shape of the line and the dropper forces at the last step.
-    pub fn snapshot(&mut self) -> &Snapshot {
+    /// The deformed shape of the line and the dropper forces for the state `u`.
+    fn snapshot(&mut self, u: &[f64]) -> &Snapshot {
         let cat = &self.model.catenary;
-        let u = &self.stepper.u;
         let lambda = self.constraints.dropper_lambda();
         let t = self.time_of(self.step);
         let snap = &mut self.snapshot;
@@ -527,7 +530,7 @@ impl<'m> Simulation<'m> {
     }
 
     /// Closes the contact-loss intervals still open; returns how many events that added.
-    pub fn close_events(&mut self) -> usize {
+    pub(crate) fn close_events(&mut self) -> usize {
         let before = self.events.len();
         for p in self.pans.iter_mut() {
             if let Some(ev) = p.loss.finish() {
@@ -538,11 +541,12 @@ impl<'m> Simulation<'m> {
     }
 
     /// The histories and extremes of the run so far.
-    pub fn into_result(
+    pub(crate) fn into_result(
         self,
         stopped_early: Option<String>,
         diverged: bool,
         wall_time_s: f64,
+        factor_nnz: usize,
     ) -> RunResult {
         RunResult {
             time_s: self.time_s,
@@ -554,8 +558,99 @@ impl<'m> Simulation<'m> {
             steps_planned: self.steps,
             steps_done: self.step,
             wall_time_s,
-            factor_nnz: self.stepper.factor_nnz(),
+            factor_nnz,
         }
+    }
+}
+
+impl<'m> Simulation<'m> {
+    /// Factorises the catenary's effective matrix, puts every pantograph at rest on the static
+    /// wire with its static force, and allocates every buffer of the run.
+    pub fn new(model: &'m Model) -> Result<Simulation<'m>> {
+        check_pantographs(&model.pantographs)?;
+        let stepper = stepper_for(model, model.pantographs.len())?;
+        let cache = ColumnCache::for_catenary(&model.catenary, stepper.n());
+        let mut lane = Lane::new(model, &model.pantographs)?;
+        // step 0: the initial state
+        lane.record(0.0, &stepper.u);
+        Ok(Simulation {
+            lane,
+            stepper,
+            cache,
+        })
+    }
+
+    /// Steps planned for the run.
+    pub fn steps(&self) -> u64 {
+        self.lane.steps
+    }
+
+    /// The last step done (0 = the initial state).
+    pub fn current_step(&self) -> u64 {
+        self.lane.step
+    }
+
+    /// Whether every planned step is done.
+    pub fn is_finished(&self) -> bool {
+        self.lane.step >= self.lane.steps
+    }
+
+    /// Simulated time of step `step` (s).
+    pub fn time_of(&self, step: u64) -> f64 {
+        self.lane.time_of(step)
+    }
+
+    /// The frame of the last step.
+    pub fn frame(&self) -> &StepFrame {
+        &self.lane.frame
+    }
+
+    /// Every contact-loss event closed so far.
+    pub fn events(&self) -> &[ContactLossEvent] {
+        &self.lane.events
+    }
+
+    /// Advances one time step through the stages of the module doc.
+    pub fn step(&mut self) -> StepStatus {
+        let lane = &mut self.lane;
+        lane.step += 1;
+        let t = lane.time_of(lane.step);
+        // 1. predict
+        lane.positions(t);
+        self.stepper.predict(&lane.loads);
+        // 2. pantograph predict
+        let x0 = self.stepper.x();
+        lane.predict_pantographs(|d| x0[d]);
+        // 3. constraint solve
+        let solved = lane.solve_constraints(&mut self.stepper, &mut self.cache);
+        // 4. correct
+        lane.constraints.apply(&mut self.stepper, &self.cache);
+        lane.correct_chains();
+        // 5. monitor
+        lane.monitor(t, &self.stepper.u);
+        lane.status(t, solved)
+    }
+
+    /// The deformed shape of the line and the dropper forces at the last step.
+    pub fn snapshot(&mut self) -> &Snapshot {
+        self.lane.snapshot(&self.stepper.u)
+    }
+
+    /// Closes the contact-loss intervals still open; returns how many events that added.
+    pub fn close_events(&mut self) -> usize {
+        self.lane.close_events()
+    }
+
+    /// The histories and extremes of the run so far.
+    pub fn into_result(
+        self,
+        stopped_early: Option<String>,
+        diverged: bool,
+        wall_time_s: f64,
+    ) -> RunResult {
+        let nnz = self.stepper.factor_nnz();
+        self.lane
+            .into_result(stopped_early, diverged, wall_time_s, nnz)
     }
 }
 
@@ -565,18 +660,23 @@ impl<'m> Simulation<'m> {
 pub fn run(model: &Model, observer: &mut dyn Observer) -> RunResult {
     match try_run(model, observer) {
         Ok(r) => r,
-        Err(e) => RunResult {
-            time_s: Vec::new(),
-            pantographs: vec![PantographHistory::default(); model.pantographs.len()],
-            extremes: Extremes::default(),
-            events: Vec::new(),
-            stopped_early: Some(e.to_string()),
-            diverged: true,
-            steps_planned: model.steps(),
-            steps_done: 0,
-            wall_time_s: 0.0,
-            factor_nnz: 0,
-        },
+        Err(e) => failed_start(model, &e),
+    }
+}
+
+/// The result [`run`] gives for a run that cannot start.
+pub fn failed_start(model: &Model, e: &Error) -> RunResult {
+    RunResult {
+        time_s: Vec::new(),
+        pantographs: vec![PantographHistory::default(); model.pantographs.len()],
+        extremes: Extremes::default(),
+        events: Vec::new(),
+        stopped_early: Some(e.to_string()),
+        diverged: true,
+        steps_planned: model.steps(),
+        steps_done: 0,
+        wall_time_s: 0.0,
+        factor_nnz: 0,
     }
 }
 

@@ -115,4 +115,107 @@ impl Dia {
             y[j as usize] += a * x[i as usize];
         }
     }
+
+    /// Largest stored diagonal offset.
+    pub fn max_offset(&self) -> usize {
+        self.offsets.last().copied().unwrap_or(0)
+    }
+
+    /// Rows touched by the remainder list (both ends of each entry).
+    pub fn rest_rows(&self) -> impl Iterator<Item = usize> + '_ {
+        self.rest
+            .iter()
+            .flat_map(|&(i, j, _)| [i as usize, j as usize])
+    }
+
+    /// y = A·x for `k` vectors stored row-major: entry i of vector l at `x[i·xs + l]` and
+    /// `y[i·ys + l]` (strides ≥ k; the other entries of a y row are left alone). Each entry
+    /// gets the arithmetic of [`Dia::mul`] in the same order, so every vector's product equals,
+    /// bit for bit, its product alone; one pass over the diagonals serves all vectors.
+    pub fn mul_rows(&self, x: &[f64], xs: usize, y: &mut [f64], ys: usize, k: usize) {
+        self.mul_rows_diagonals(x, xs, y, ys, k, 0..self.n);
+        self.mul_rows_rest(x, xs, y, ys, k);
+    }
+
+    /// The stored diagonals' part of `mul_rows` for the rows in `rows` (they are set, not
+    /// added to); it reads x at rows up to `max_offset` either side of them.
+    #[inline(always)]
+    pub fn mul_rows_diagonals(
+        &self,
+        x: &[f64],
+        xs: usize,
+        y: &mut [f64],
+        ys: usize,
+        k: usize,
+        rows: std::ops::Range<usize>,
+    ) {
+        let n = self.n;
+        assert!(k <= xs && k <= ys && x.len() >= n * xs && y.len() >= n * ys && rows.end <= n);
+        for i in rows {
+            let yr = &mut y[i * ys..i * ys + k];
+            yr.iter_mut().for_each(|v| *v = 0.0);
+            for (d, &off) in self.offsets.iter().enumerate() {
+                let a = &self.diag[d];
+                if i < n - off {
+                    let ai = a[i];
+                    let j = i + off;
+                    for (y, x) in yr.iter_mut().zip(&x[j * xs..j * xs + k]) {
+                        *y += ai * x;
+                    }
+                }
+                if off > 0 && i >= off {
+                    let j = i - off;
+                    let aj = a[j];
+                    for (y, x) in yr.iter_mut().zip(&x[j * xs..j * xs + k]) {
+                        *y += aj * x;
+                    }
+                }
+            }
+        }
+    }
+
+    /// As `mul_rows_diagonals` for x of K lanes per row (`x[i]` = row i) into the first K
+    /// entries of rows of y of stride `ys`: fixed-length rows, so each row operation is a
+    /// vector operation. The same arithmetic, in the same order.
+    #[inline(always)]
+    pub fn mul_rows_diagonals_k<const K: usize>(
+        &self,
+        x: &[[f64; K]],
+        y: &mut [f64],
+        ys: usize,
+        rows: std::ops::Range<usize>,
+    ) {
+        let n = self.n;
+        assert!(K <= ys && x.len() == n && y.len() >= n * ys && rows.end <= n);
+        for i in rows {
+            let mut acc = [0.0; K];
+            for (d, &off) in self.offsets.iter().enumerate() {
+                let a = &self.diag[d];
+                if i < n - off {
+                    let (ai, xr) = (a[i], &x[i + off]);
+                    for l in 0..K {
+                        acc[l] += ai * xr[l];
+                    }
+                }
+                if off > 0 && i >= off {
+                    let (aj, xr) = (a[i - off], &x[i - off]);
+                    for l in 0..K {
+                        acc[l] += aj * xr[l];
+                    }
+                }
+            }
+            y[i * ys..i * ys + K].copy_from_slice(&acc);
+        }
+    }
+
+    /// The remainder list's part of `mul_rows` (added, after the diagonals of every row).
+    pub fn mul_rows_rest(&self, x: &[f64], xs: usize, y: &mut [f64], ys: usize, k: usize) {
+        for &(i, j, a) in &self.rest {
+            let (i, j) = (i as usize, j as usize);
+            for l in 0..k {
+                y[i * ys + l] += a * x[j * xs + l];
+                y[j * ys + l] += a * x[i * xs + l];
+            }
+        }
+    }
 }

@@ -204,4 +204,76 @@ mod tests {
             assert!((y[i] - yt[i]).abs() < 1e-13);
         }
     }
+
+    /// The row-major multi-column solve gives every column exactly the bits of the same
+    /// column solved alone (the lanes of a lock-step batch rely on it), for 1–16 columns.
+    #[test]
+    fn twisted_row_major_solve_is_bitwise_the_single_column_solve() {
+        for n in [57, 403] {
+            let a = combine_upper(&[(1.0, &catenary_like(n))]);
+            let tw = TwistedLdlt::new(&a).unwrap();
+            for w in [1, 2, 5, 9, 16] {
+                let cols: Vec<Vec<f64>> = (0..w)
+                    .map(|c| {
+                        (0..n)
+                            .map(|i| (((i + 31 * c) * 7919) % 113) as f64 - 50.0)
+                            .collect()
+                    })
+                    .collect();
+                let mut rows = vec![0.0; n * w];
+                for (c, col) in cols.iter().enumerate() {
+                    for i in 0..n {
+                        rows[i * w + c] = col[i];
+                    }
+                }
+                assert!(tw.solve_rows(&mut rows, w));
+                for (c, col) in cols.iter().enumerate() {
+                    let mut alone = col.clone();
+                    tw.solve_in_place(&mut alone, 1);
+                    for i in 0..n {
+                        assert_eq!(
+                            rows[i * w + c].to_bits(),
+                            alone[i].to_bits(),
+                            "n {n} w {w} c {c} i {i}"
+                        );
+                    }
+                }
+            }
+            assert!(
+                !tw.solve_rows(&mut vec![0.0; n * 17], 17),
+                "beyond the widest block"
+            );
+        }
+    }
+
+    /// The row-major mass product equals the single product bit for bit, remainder list too.
+    #[test]
+    fn dia_row_major_product_is_bitwise_the_single_product() {
+        let n = 40;
+        let mut a = Triplets::new(n);
+        for i in 0..n {
+            a.add_sym(i, i, 2.0 + i as f64);
+            if i + 3 < n {
+                a.add_sym(i, i + 3, 0.5 + 0.1 * i as f64);
+            }
+        }
+        a.add_sym(1, 30, 0.25);
+        let d = Dia::new(&a);
+        let (k, xs, ys) = (3, 3, 5);
+        let x: Vec<f64> = (0..n * xs).map(|i| (i as f64 * 0.7).sin()).collect();
+        let mut y = vec![7.0; n * ys];
+        d.mul_rows(&x, xs, &mut y, ys, k);
+        for l in 0..k {
+            let xl: Vec<f64> = (0..n).map(|i| x[i * xs + l]).collect();
+            let mut yl = vec![0.0; n];
+            d.mul(&xl, &mut yl);
+            for i in 0..n {
+                assert_eq!(y[i * ys + l].to_bits(), yl[i].to_bits(), "lane {l} row {i}");
+            }
+        }
+        assert!(
+            (0..n).all(|i| y[i * ys + 3] == 7.0 && y[i * ys + 4] == 7.0),
+            "other columns untouched"
+        );
+    }
 }

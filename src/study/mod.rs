@@ -58,6 +58,9 @@ pub mod variant;
 pub use variant::{Variant, value_at};
 
 use crate::case::{self, Case};
+use crate::catenary::Catenary;
+use crate::dynamics::batch;
+use crate::pantograph::Pantograph;
 use crate::report::{self, Summary};
 use crate::simulation::{self, Model, Observer};
 use crate::{Error, Result};
@@ -79,6 +82,10 @@ pub struct Study {
     pub speeds_kmh: Vec<f64>,
     /// Worker threads: 0 = one per core, 1 = everything on one thread.
     pub jobs: usize,
+    /// Most runs stepped together in one lock-step batch when they differ only in
+    /// pantograph fields ([`batch::lockstep_compatible`]); 1 runs each on its own (the A/B
+    /// switch). Default [`default_batch`].
+    pub batch: usize,
 }
 
 /// One run of a study, loaded and validated, not yet built.
@@ -119,6 +126,7 @@ impl Study {
             variants: Vec::new(),
             speeds_kmh: Vec::new(),
             jobs: 0,
+            batch: default_batch(),
         }
     }
 
@@ -173,16 +181,78 @@ impl Study {
     /// index as it finishes (from the worker threads).
     pub fn run(&self, stop: &AtomicBool, done: &(dyn Fn(usize) + Sync)) -> Result<Vec<Outcome>> {
         let runs = self.prepare()?;
-        run_planned(&runs, self.jobs, stop, done)
+        run_planned_batched(&runs, self.jobs, self.batch, stop, done)
     }
+}
+
+/// Lanes per lock-step batch when nothing says otherwise: 8, or the environment variable
+/// `PANTOCAT_BATCH` (1 = no batching), capped at [`batch::MAX_LANES`].
+pub fn default_batch() -> usize {
+    std::env::var("PANTOCAT_BATCH")
+        .ok()
+        .and_then(|v| v.trim().parse::<usize>().ok())
+        .unwrap_or(DEFAULT_BATCH)
+        .clamp(1, batch::MAX_LANES)
+}
+
+/// Lanes per batch by default (measured: `examples/batch_bench.rs`).
+const DEFAULT_BATCH: usize = 8;
+
+/// Groups of run indices to step together: runs that are [`batch::lockstep_compatible`]
+/// with each other, in order of first appearance; a class of m runs is cut into
+/// max(⌈m/batch⌉, min(workers, m)) batches of near-equal size, so no worker idles while
+/// another has a long batch. `batch` ≤ 1: one run per group.
+pub fn plan_batches(runs: &[Planned], workers: usize, batch: usize) -> Vec<Vec<usize>> {
+    let batch = batch.clamp(1, batch::MAX_LANES);
+    if batch == 1 {
+        return (0..runs.len()).map(|i| vec![i]).collect();
+    }
+    let mut classes: Vec<Vec<usize>> = Vec::new();
+    for (i, r) in runs.iter().enumerate() {
+        match classes
+            .iter_mut()
+            .find(|c| batch::lockstep_compatible(&runs[c[0]].case, &r.case))
+        {
+            Some(c) => c.push(i),
+            None => classes.push(vec![i]),
+        }
+    }
+    let mut groups = Vec::new();
+    for c in classes {
+        let m = c.len();
+        let parts = m.div_ceil(batch).max(workers.clamp(1, m));
+        let (base, extra) = (m / parts, m % parts);
+        let mut at = 0;
+        for p in 0..parts {
+            let len = base + usize::from(p < extra);
+            groups.push(c[at..at + len].to_vec());
+            at += len;
+        }
+    }
+    groups
 }
 
 /// Runs planned runs on `jobs` worker threads (0 = one per core), in parallel; the outcomes
 /// are in the order of `runs`. A stop (the flag set) ends the runs in progress at their next
 /// step and skips those not started: their outcome is [`Error::Interrupted`].
+///
+/// Runs that differ only in pantograph fields are stepped together in lock-step batches of
+/// up to [`default_batch`] runs ([`plan_batches`], `dynamics::batch`): the same outcomes to
+/// round-off, several times the throughput.
 pub fn run_planned(
     runs: &[Planned],
     jobs: usize,
+    stop: &AtomicBool,
+    done: &(dyn Fn(usize) + Sync),
+) -> Result<Vec<Outcome>> {
+    run_planned_batched(runs, jobs, default_batch(), stop, done)
+}
+
+/// As [`run_planned`], with at most `batch` runs per lock-step batch (1: each on its own).
+pub fn run_planned_batched(
+    runs: &[Planned],
+    jobs: usize,
+    batch: usize,
     stop: &AtomicBool,
     done: &(dyn Fn(usize) + Sync),
 ) -> Result<Vec<Outcome>> {
@@ -191,29 +261,133 @@ pub fn run_planned(
         .thread_name(|i| format!("study-{i}"))
         .build()
         .map_err(|e| Error::Run(format!("cannot start the worker threads: {e}")))?;
-    Ok(pool.install(|| {
+    let groups = plan_batches(runs, pool.current_num_threads(), batch);
+    let summaries: Vec<Vec<(usize, Result<Summary>)>> = pool.install(|| {
         use rayon::prelude::*;
-        runs.par_iter()
-            .enumerate()
-            .map(|(i, r)| {
-                let summary = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-                    run_one(&r.case, stop)
+        groups
+            .par_iter()
+            .map(|g| {
+                let cases: Vec<&Case> = g.iter().map(|&i| &runs[i].case).collect();
+                let summaries = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                    if cases.len() == 1 {
+                        vec![run_one(cases[0], stop)]
+                    } else {
+                        run_batch(&cases, stop)
+                    }
                 }))
                 .unwrap_or_else(|p| {
-                    Err(Error::Run(format!(
+                    let e = Error::Run(format!(
                         "internal error (a bug, please report it): {}",
                         panic_message(p.as_ref())
-                    )))
+                    ));
+                    vec![Err(e); cases.len()]
                 });
-                done(i);
-                Outcome {
-                    variant: r.variant,
-                    speed_kmh: r.speed_kmh,
-                    summary,
+                for &i in g {
+                    done(i);
                 }
+                g.iter().copied().zip(summaries).collect()
             })
             .collect()
-    }))
+    });
+    let mut by_run: Vec<Option<Result<Summary>>> = (0..runs.len()).map(|_| None).collect();
+    for (i, s) in summaries.into_iter().flatten() {
+        by_run[i] = Some(s);
+    }
+    Ok(runs
+        .iter()
+        .zip(by_run)
+        .map(|(r, s)| Outcome {
+            variant: r.variant,
+            speed_kmh: r.speed_kmh,
+            summary: s
+                .unwrap_or_else(|| Err(Error::Run("internal error: a run was not planned".into()))),
+        })
+        .collect())
+}
+
+/// Runs of cases that are [`batch::lockstep_compatible`] in one lock-step batch; each
+/// outcome is what [`run_one`] gives for its case (to round-off), the errors included: a
+/// case whose own pantographs are refused gets its error, and the others still run.
+pub fn run_batch(cases: &[&Case], stop: &AtomicBool) -> Vec<Result<Summary>> {
+    if stop.load(Ordering::Relaxed) {
+        return cases
+            .iter()
+            .map(|_| Err(Error::Interrupted("not started".into())))
+            .collect();
+    }
+    let mut out: Vec<Option<Result<Summary>>> = cases.iter().map(|_| None).collect();
+    // the checks of Model::build in its order: the case and its pantographs, the catenary,
+    // the chains
+    let mut lanes: Vec<(usize, Vec<Pantograph>)> = Vec::with_capacity(cases.len());
+    for (i, c) in cases.iter().enumerate() {
+        match Model::pantographs_of(c) {
+            Ok(p) => lanes.push((i, p)),
+            Err(e) => out[i] = Some(Err(e)),
+        }
+    }
+    if let Some(&(first, _)) = lanes.first() {
+        match Catenary::build(cases[first]) {
+            Err(e) => {
+                for (i, _) in &lanes {
+                    out[*i] = Some(Err(e.clone()));
+                }
+                lanes.clear();
+            }
+            Ok(catenary) => {
+                lanes.retain(|(i, p)| match Model::check_chains(cases[*i], p) {
+                    Ok(()) => true,
+                    Err(e) => {
+                        out[*i] = Some(Err(e));
+                        false
+                    }
+                });
+                if let Some(&(first, _)) = lanes.first() {
+                    run_lanes(cases, catenary, &lanes, first, stop, &mut out);
+                }
+            }
+        }
+    }
+    out.into_iter()
+        .map(|s| s.unwrap_or_else(|| Err(Error::Run("internal error: a lane was not run".into()))))
+        .collect()
+}
+
+/// The lock-step run of the lanes that passed the checks, and their summaries.
+fn run_lanes(
+    cases: &[&Case],
+    catenary: Catenary,
+    lanes: &[(usize, Vec<Pantograph>)],
+    first: usize,
+    stop: &AtomicBool,
+    out: &mut [Option<Result<Summary>>],
+) {
+    let mut model = Model {
+        case: cases[first].clone(),
+        catenary,
+        pantographs: lanes[0].1.clone(),
+    };
+    let pans: Vec<Vec<Pantograph>> = lanes.iter().map(|(_, p)| p.clone()).collect();
+    let results = match batch::run_lockstep(&model, &pans, &|| stop.load(Ordering::Relaxed)) {
+        Ok(r) => r,
+        Err(e) => lanes
+            .iter()
+            .map(|_| simulation::failed_start(&model, &e))
+            .collect(),
+    };
+    let k = lanes.len() as f64;
+    for ((i, p), mut result) in lanes.iter().zip(results) {
+        if result.stopped_early.is_some() && !result.diverged {
+            out[*i] = Some(Err(Error::Interrupted(
+                result.stopped_early.unwrap_or_default(),
+            )));
+            continue;
+        }
+        // each lane's share of the batch's wall time
+        result.wall_time_s /= k;
+        model.case = cases[*i].clone();
+        model.pantographs = p.clone();
+        out[*i] = Some(Ok(report::analyse(&model, &result).summary));
+    }
 }
 
 /// An observer that only obeys the stop flag.

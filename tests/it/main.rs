@@ -4,6 +4,7 @@
 #[allow(dead_code)]
 mod common;
 
+mod batch;
 mod case_input;
 mod cli;
 mod cli_files;

@@ -1,0 +1,558 @@
+//! Lock-step batches: K variants that differ only in their pantographs, run side by side on
+//! one catenary, one static state and one factor of K_eff.
+//!
+//! Pantograph parameters (stage masses, stiffnesses, dampings, the static force, the
+//! aerodynamic terms) change neither K_eff, nor the contact points' positions, nor the
+//! catenary's initial state; only the catenary's state vectors and the pantograph chains
+//! differ. A batch keeps each lane's u, v, a as one column of a row-major block (`x[i·K + l]`:
+//! DOF i of lane l), so that per step
+//! - the predictor pass and the mass product M·p̄ run once over the block (one pass over the
+//!   diagonals for all lanes, each row a vector operation over the lanes);
+//! - ONE multi-column solve on the shared factor gives every lane's free response x₀ and the
+//!   contact columns z_p = K_eff⁻¹N_p, which are the same for every lane (same positions), so
+//!   they are solved once;
+//! - each lane solves its own constraints (contacts, slack droppers: `contact`), on the shared
+//!   z_p and the shared cache of dropper columns K_eff⁻¹(e_c − e_m) (they depend on the factor
+//!   only);
+//! - one pass adds each lane's constraint terms and makes the Newmark update of all lanes.
+//!
+//! Every entry of every lane gets the arithmetic of a single run in the same order (the
+//! row-major kernels `TwistedLdlt::solve_rows` and `Dia::mul_rows` are written that way), so
+//! a lane's results equal those of its own [`simulation::run`](super::simulation::run), to the
+//! bit on the twisted band factor. A lane that fails (diverges, its constraint solve does
+//! not settle) stops there as its own run would, and the others go on.
+
+use crate::case::Case;
+use crate::dynamics::contact::{ColumnCache, Predictor};
+use crate::dynamics::newmark::{Load4, Solver, Stepper, flush_denormals};
+use crate::dynamics::simulation::{Lane, Model, RunResult, StepStatus, stepper_for};
+use crate::frames::MAX_PANTOGRAPHS;
+use crate::linalg::TwistedLdlt;
+use crate::pantograph::Pantograph;
+use crate::{Error, Result};
+
+/// Most lanes in one batch (the solve block holds lanes + contact columns ≤ 16 columns).
+pub const MAX_LANES: usize = TwistedLdlt::MAX_ROW_WIDTH - MAX_PANTOGRAPHS;
+
+/// Whether two cases differ at most in pantograph-only fields (stage masses, stiffnesses,
+/// dampings and names, static force, aerodynamic terms, pantograph names): then they can
+/// run in one batch. Everything else (line, wires, droppers, mesh, integration, speed, run
+/// range, contact stiffness, the number of pantographs and their offsets) must be equal.
+pub fn lockstep_compatible(a: &Case, b: &Case) -> bool {
+    if a.pantographs.len() != b.pantographs.len()
+        || a.pantographs
+            .iter()
+            .zip(&b.pantographs)
+            .any(|(p, q)| p.offset_m.to_bits() != q.offset_m.to_bits())
+    {
+        return false;
+    }
+    let mut b2 = b.clone();
+    b2.pantographs.clone_from(&a.pantographs);
+    b2 == *a
+}
+
+/// The state of K lanes, row-major, and the block of the multi-column solve.
+struct LaneBlock {
+    n: usize,
+    /// Lanes.
+    k: usize,
+    /// Columns of the solve block: the lanes' x₀, then one per contact point.
+    w: usize,
+    u: Vec<f64>,
+    v: Vec<f64>,
+    a: Vec<f64>,
+    pbar: Vec<f64>,
+    /// n × w, row-major: after the solve, K_eff⁻¹(M p̄ + …) of each lane (x₀ − s, s = r/c_K
+    /// recomputed from u, v, a where needed, see `Shift`) and the contact columns.
+    x: Vec<f64>,
+    /// Each lane's new displacement, contiguous (lane l at l·n), for its monitor.
+    u_lane: Vec<f64>,
+    /// Rows whose mass product has remainder entries (finished after them).
+    rest_row: Vec<bool>,
+    scratch: Vec<f64>,
+}
+
+impl LaneBlock {
+    fn new(st: &Stepper, k: usize, contacts: usize) -> Self {
+        let n = st.n();
+        let w = k + contacts;
+        let mut rest_row = vec![false; n];
+        for i in st.mass.rest_rows() {
+            rest_row[i] = true;
+        }
+        LaneBlock {
+            n,
+            k,
+            w,
+            u: vec![0.0; n * k],
+            v: vec![0.0; n * k],
+            a: vec![0.0; n * k],
+            pbar: vec![0.0; n * k],
+            x: vec![0.0; n * w],
+            u_lane: vec![0.0; n * k],
+            rest_row,
+            scratch: vec![0.0; n],
+        }
+    }
+}
+
+/// The predictor shift s = r/c_K of one entry, recomputed from the state (the arithmetic of
+/// `Stepper::predict`, so it equals the stored one of a single run bit for bit).
+#[derive(Clone, Copy)]
+struct Shift {
+    c: crate::dynamics::newmark::Coefficients,
+    beta_r: f64,
+    inv_ck: f64,
+}
+
+impl Shift {
+    fn of(st: &Stepper) -> Self {
+        Shift {
+            c: st.coeffs,
+            beta_r: st.beta_r,
+            inv_ck: 1.0 / st.c_k,
+        }
+    }
+
+    #[inline(always)]
+    fn at(&self, u: f64, v: f64, a: f64) -> f64 {
+        let (_, _, r) = self.c.predictor(self.beta_r, u, v, a);
+        r * self.inv_ck
+    }
+}
+
+/// The prediction one lane sees: its x₀ (column l of the block plus its shift) and the
+/// shared contact columns.
+struct LaneView<'a> {
+    b: &'a LaneBlock,
+    lane: usize,
+    shift: Shift,
+    factor: &'a mut Solver,
+}
+
+impl Predictor for LaneView<'_> {
+    #[inline]
+    fn x_at(&self, dof: usize) -> f64 {
+        let b = self.b;
+        let e = dof * b.k + self.lane;
+        b.x[dof * b.w + self.lane] + self.shift.at(b.u[e], b.v[e], b.a[e])
+    }
+    #[inline]
+    fn contact_at(&self, i: usize, dof: usize) -> f64 {
+        self.b.x[dof * self.b.w + self.b.k + i]
+    }
+    fn solve_load(&mut self, load: &Load4, out: &mut [f64]) {
+        // the arithmetic of Stepper::solve_load
+        out.iter_mut().for_each(|v| *v = 0.0);
+        for m in 0..4 {
+            out[load.dofs[m]] += load.vals[m];
+        }
+        self.factor.solve_in_place(out, 1);
+    }
+}
+
+/// Stage 1 for all lanes: predictor pass, mass product, contact columns, one solve.
+fn predict(st: &mut Stepper, b: &mut LaneBlock, loads: &[Load4]) {
+    #[cfg(target_arch = "x86_64")]
+    if std::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU supports AVX2 (checked above).
+        return unsafe { predict_avx2(st, b, loads) };
+    }
+    predict_portable(st, b, loads)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn predict_avx2(st: &mut Stepper, b: &mut LaneBlock, loads: &[Load4]) {
+    predict_portable(st, b, loads)
+}
+
+/// Calls `$f::<K>($args)` for the batch's lane count K (a constant, so that the loops over
+/// the lanes of a row are fixed-length vector operations).
+macro_rules! by_lanes {
+    ($k:expr, $f:ident($($arg:expr),*)) => {
+        match $k {
+            1 => $f::<1>($($arg),*),
+            2 => $f::<2>($($arg),*),
+            3 => $f::<3>($($arg),*),
+            4 => $f::<4>($($arg),*),
+            5 => $f::<5>($($arg),*),
+            6 => $f::<6>($($arg),*),
+            7 => $f::<7>($($arg),*),
+            8 => $f::<8>($($arg),*),
+            9 => $f::<9>($($arg),*),
+            10 => $f::<10>($($arg),*),
+            11 => $f::<11>($($arg),*),
+            12 => $f::<12>($($arg),*),
+            k => panic!("{k} lanes: a batch has 1 to {MAX_LANES}"),
+        }
+    };
+}
+
+#[inline(always)]
+fn predict_portable(st: &mut Stepper, b: &mut LaneBlock, loads: &[Load4]) {
+    by_lanes!(b.k, predict_k(st, b, loads))
+}
+
+#[inline(always)]
+fn update_portable(st: &Stepper, b: &mut LaneBlock, terms: &[Terms], store: &[f64]) {
+    by_lanes!(b.k, update_k(st, b, terms, store))
+}
+
+/// The first K entries of a row of the solve block, as an array.
+#[inline(always)]
+fn lanes_of<const K: usize>(row: &mut [f64]) -> &mut [f64; K] {
+    (&mut row[..K]).try_into().expect("a row holds the lanes")
+}
+
+/// The arithmetic of `Stepper::predict`, entry by entry, over the lanes of each row, in one
+/// pass over row blocks: p̄ of a block, then the mass product of the rows whose neighbours
+/// are done (a lag of the largest diagonal offset) and their −S·E·q̄ term (q̄ recomputed);
+/// rows with remainder entries are finished after them. The shift s is not stored: it is
+/// added where x₀ is read (`LaneView`) and in `update`.
+#[inline(always)]
+fn predict_k<const K: usize>(st: &mut Stepper, b: &mut LaneBlock, loads: &[Load4]) {
+    const BLOCK: usize = 256;
+    let (n, k, w) = (b.n, K, b.w);
+    assert!(b.k == K);
+    assert!(loads.len() == w - k);
+    let (a0, c_d, _) = st.coeffs.effective_weights(st.beta_r);
+    let inv_ck = 1.0 / st.c_k;
+    let c = st.coeffs;
+    let beta_r = st.beta_r;
+    let lag = st.mass.max_offset();
+    // the −S·E·q̄ term of the rows in `rows` (q̄ recomputed; rows with S·E = 0 skip the
+    // exact no-op x − 0·q̄), and the contact columns zeroed
+    let finish = |x: &mut [f64],
+                  u: &[f64],
+                  v: &[f64],
+                  a: &[f64],
+                  rows: std::ops::Range<usize>,
+                  rest: bool| {
+        for i in rows {
+            if b.rest_row[i] != rest {
+                continue;
+            }
+            let row = &mut x[i * w..(i + 1) * w];
+            row[k..].iter_mut().for_each(|v| *v = 0.0);
+            let se = st.scale_undamped[i];
+            if se == 0.0 {
+                continue;
+            }
+            let x = lanes_of::<K>(row);
+            for l in 0..K {
+                let e = i * K + l;
+                let (_, q, r) = c.predictor(beta_r, u[e], v[e], a[e]);
+                let si = r * inv_ck;
+                let qbar = q - c_d * si;
+                x[l] -= se * qbar;
+            }
+        }
+    };
+    let mut done = 0;
+    let mut lo = 0;
+    while lo < n {
+        let hi = (lo + BLOCK).min(n);
+        for ((((u, v), a), pb), &sc) in b.u[lo * k..hi * k]
+            .as_chunks::<K>()
+            .0
+            .iter()
+            .zip(b.v[lo * k..hi * k].as_chunks::<K>().0)
+            .zip(b.a[lo * k..hi * k].as_chunks::<K>().0)
+            .zip(b.pbar[lo * k..hi * k].as_chunks_mut::<K>().0)
+            .zip(&st.scale[lo..hi])
+        {
+            for l in 0..K {
+                let (p, q, r) = c.predictor(beta_r, u[l], v[l], a[l]);
+                let si = r * inv_ck;
+                let qbar = q - c_d * si;
+                pb[l] = (p - a0 * si) + sc * qbar;
+            }
+        }
+        let upto = if hi == n { n } else { hi.saturating_sub(lag) };
+        if upto > done {
+            st.mass
+                .mul_rows_diagonals_k::<K>(b.pbar.as_chunks::<K>().0, &mut b.x, w, done..upto);
+            finish(&mut b.x, &b.u, &b.v, &b.a, done..upto, false);
+            done = upto;
+        }
+        lo = hi;
+    }
+    st.mass.mul_rows_rest(&b.pbar, k, &mut b.x, w, k);
+    finish(&mut b.x, &b.u, &b.v, &b.a, 0..n, true);
+    for (j, l) in loads.iter().enumerate() {
+        for m in 0..4 {
+            b.x[l.dofs[m] * w + k + j] += l.vals[m];
+        }
+    }
+    st.factor.solve_rows(&mut b.x, w, &mut b.scratch);
+}
+
+/// Terms of one lane: (λ, contact column) and (λ, dropper cache slot).
+type Terms<'a> = (&'a [(f64, usize)], &'a [(f64, usize)]);
+
+/// Stage 4 for all lanes: each lane's constraint terms added to its x₀, then the Newmark
+/// update of every lane (the arithmetic of `Stepper::update_with_store`), in row blocks.
+fn update(st: &Stepper, b: &mut LaneBlock, terms: &[Terms], store: &[f64]) {
+    #[cfg(target_arch = "x86_64")]
+    if std::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU supports AVX2 (checked above).
+        return unsafe { update_avx2(st, b, terms, store) };
+    }
+    update_portable(st, b, terms, store)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn update_avx2(st: &Stepper, b: &mut LaneBlock, terms: &[Terms], store: &[f64]) {
+    update_portable(st, b, terms, store)
+}
+
+#[inline(always)]
+fn update_k<const K: usize>(st: &Stepper, b: &mut LaneBlock, terms: &[Terms], store: &[f64]) {
+    const BLOCK: usize = 256;
+    let (n, k, w) = (b.n, K, b.w);
+    assert!(b.k == K);
+    assert!(terms.len() == k);
+    let c = st.coeffs;
+    let shift = Shift::of(st);
+    let mut lambdas = [[0.0; MAX_LANES]; MAX_PANTOGRAPHS];
+    let sorted = terms
+        .iter()
+        .all(|(contact, _)| contact.windows(2).all(|p| p[0].1 < p[1].1));
+    for (l, (contact, _)) in terms.iter().enumerate() {
+        for &(lambda, i) in contact.iter() {
+            lambdas[i][l] = lambda;
+        }
+    }
+    let mut lo = 0;
+    while lo < n {
+        let hi = (lo + BLOCK).min(n);
+        let x = &mut b.x[lo * w..hi * w];
+        // x₀ = solved + s
+        for (((row, u), v), a) in x
+            .chunks_exact_mut(w)
+            .zip(b.u[lo * k..hi * k].as_chunks::<K>().0)
+            .zip(b.v[lo * k..hi * k].as_chunks::<K>().0)
+            .zip(b.a[lo * k..hi * k].as_chunks::<K>().0)
+        {
+            let x = lanes_of::<K>(row);
+            for l in 0..K {
+                x[l] += shift.at(u[l], v[l], a[l]);
+            }
+        }
+        // + Σ λ z, in the order of each lane's active set: the contact columns for all lanes
+        // at once when every lane lists its contacts in index order (λ = 0 for a lane
+        // without that contact: x + 0·z = x), else lane by lane
+        if sorted {
+            for (i, lam) in lambdas[..w - k].iter().enumerate() {
+                let lam: &[f64; K] = lam[..K].try_into().expect("lanes");
+                for row in x.chunks_exact_mut(w) {
+                    let z = row[k + i];
+                    let x = lanes_of::<K>(row);
+                    for l in 0..K {
+                        x[l] += lam[l] * z;
+                    }
+                }
+            }
+        }
+        for (l, (contact, dropper)) in terms.iter().enumerate() {
+            if !sorted {
+                for &(lambda, i) in contact.iter() {
+                    for row in x.chunks_exact_mut(w) {
+                        row[l] += lambda * row[k + i];
+                    }
+                }
+            }
+            for &(lambda, s) in dropper.iter() {
+                let z = &store[s * n + lo..s * n + hi];
+                for (row, z) in x.chunks_exact_mut(w).zip(z) {
+                    row[l] += lambda * z;
+                }
+            }
+        }
+        // the Newmark update of every lane
+        for (((row, u), v), a) in x
+            .chunks_exact_mut(w)
+            .zip(b.u[lo * k..hi * k].as_chunks_mut::<K>().0)
+            .zip(b.v[lo * k..hi * k].as_chunks_mut::<K>().0)
+            .zip(b.a[lo * k..hi * k].as_chunks_mut::<K>().0)
+        {
+            let row = lanes_of::<K>(row);
+            for l in 0..K {
+                let (v1, a1) = c.correct(row[l], u[l], v[l], a[l]);
+                u[l] = row[l];
+                v[l] = v1;
+                a[l] = a1;
+            }
+        }
+        for l in 0..k {
+            for (i, row) in (lo..hi).zip(x.chunks_exact(w)) {
+                b.u_lane[l * n + i] = row[l];
+            }
+        }
+        lo = hi;
+    }
+}
+
+/// K pantograph-only variants of one model, stepped together.
+pub struct Batch<'m> {
+    lanes: Vec<Lane<'m>>,
+    /// Why each lane stopped (None: still running).
+    failed: Vec<Option<String>>,
+    stepper: Stepper,
+    cache: ColumnCache,
+    block: LaneBlock,
+    step: u64,
+    steps: u64,
+}
+
+impl<'m> Batch<'m> {
+    /// A batch on the model's catenary and factor, one lane per pantograph set (each made
+    /// for a case [`lockstep_compatible`] with the model's, e.g. by
+    /// [`Model::pantographs_of`]). 1 to [`MAX_LANES`] lanes.
+    pub fn new(model: &'m Model, lanes: &'m [Vec<Pantograph>]) -> Result<Batch<'m>> {
+        let k = lanes.len();
+        if k == 0 || k > MAX_LANES {
+            return Err(Error::Run(format!(
+                "a lock-step batch has 1 to {MAX_LANES} lanes, not {k}"
+            )));
+        }
+        let contacts = model.pantographs.len();
+        if lanes.iter().any(|p| {
+            p.len() != contacts
+                || p.iter()
+                    .zip(&model.pantographs)
+                    .any(|(a, b)| a.offset_m != b.offset_m)
+        }) {
+            return Err(Error::Run(
+                "the lanes of a lock-step batch have the model's pantograph count and offsets"
+                    .into(),
+            ));
+        }
+        let stepper = stepper_for(model, contacts)?;
+        let n = stepper.n();
+        let cache = ColumnCache::for_catenary(&model.catenary, n);
+        let block = LaneBlock::new(&stepper, k, contacts);
+        let mut ls = Vec::with_capacity(k);
+        for p in lanes {
+            let mut lane = Lane::new(model, p)?;
+            // step 0: the initial state (u = 0)
+            lane.record(0.0, &block.u_lane[..n]);
+            ls.push(lane);
+        }
+        Ok(Batch {
+            steps: ls[0].steps(),
+            lanes: ls,
+            failed: vec![None; k],
+            stepper,
+            cache,
+            block,
+            step: 0,
+        })
+    }
+
+    pub fn lanes(&self) -> usize {
+        self.lanes.len()
+    }
+
+    pub fn is_finished(&self) -> bool {
+        self.step >= self.steps || self.failed.iter().all(Option::is_some)
+    }
+
+    /// Advances every running lane by one step; a lane that fails stops (see `failed`).
+    pub fn step(&mut self) {
+        self.step += 1;
+        let t = self.lanes[0].time_of(self.step);
+        for lane in self.lanes.iter_mut() {
+            lane.positions(t);
+        }
+        predict(&mut self.stepper, &mut self.block, &self.lanes[0].loads);
+        let b = &self.block;
+        let mut solved = [Ok(()); MAX_LANES];
+        for (l, lane) in self.lanes.iter_mut().enumerate() {
+            if self.failed[l].is_some() {
+                continue;
+            }
+            lane.step = self.step;
+            let mut view = LaneView {
+                b,
+                lane: l,
+                shift: Shift::of(&self.stepper),
+                factor: &mut self.stepper.factor,
+            };
+            lane.predict_pantographs(|d| view.x_at(d));
+            solved[l] = lane.solve_constraints(&mut view, &mut self.cache);
+            lane.constraints.prepare_terms();
+        }
+        let mut terms: [Terms; MAX_LANES] = [(&[], &[]); MAX_LANES];
+        for (l, lane) in self.lanes.iter().enumerate() {
+            if self.failed[l].is_none() {
+                terms[l] = lane.constraints.terms();
+            }
+        }
+        let k = self.lanes.len();
+        update(
+            &self.stepper,
+            &mut self.block,
+            &terms[..k],
+            self.cache.store(),
+        );
+        let n = self.block.n;
+        for (l, lane) in self.lanes.iter_mut().enumerate() {
+            if self.failed[l].is_some() {
+                continue;
+            }
+            lane.correct_chains();
+            lane.monitor(t, &self.block.u_lane[l * n..(l + 1) * n]);
+            if let StepStatus::Failed(why) = lane.status(t, solved[l]) {
+                self.failed[l] = Some(why);
+            }
+        }
+    }
+
+    /// Each lane's result, in lane order; `stopped` (an interruption) applies to the lanes
+    /// still running.
+    pub fn into_results(self, stopped: Option<String>, wall_time_s: f64) -> Vec<RunResult> {
+        let nnz = self.stepper.factor_nnz();
+        self.lanes
+            .into_iter()
+            .zip(self.failed)
+            .map(|(mut lane, failed)| {
+                lane.close_events();
+                let diverged = failed.is_some();
+                let why = failed.or_else(|| stopped.clone());
+                lane.into_result(why, diverged, wall_time_s, nnz)
+            })
+            .collect()
+    }
+}
+
+/// Runs the lanes (pantograph sets of variants [`lockstep_compatible`] with the model's case)
+/// in lock-step to the end; `stop` is polled every step (true: interrupted). Each result is
+/// the one [`simulation::run`](super::simulation::run) gives for that lane's model; its wall
+/// time is the batch's.
+pub fn run_lockstep(
+    model: &Model,
+    lanes: &[Vec<Pantograph>],
+    stop: &dyn Fn() -> bool,
+) -> Result<Vec<RunResult>> {
+    let _ftz = flush_denormals();
+    let started = std::time::Instant::now();
+    let mut batch = Batch::new(model, lanes)?;
+    let mut stopped = None;
+    while !batch.is_finished() {
+        if stop() {
+            let done = batch.step;
+            stopped = Some(format!(
+                "interrupted at t = {:.4} s (step {done} of {})",
+                batch.lanes[0].time_of(done),
+                batch.steps
+            ));
+            break;
+        }
+        batch.step();
+    }
+    Ok(batch.into_results(stopped, started.elapsed().as_secs_f64()))
+}
