@@ -48,6 +48,10 @@ pub enum Command {
     /// central differences of the statistics at each speed, ranked by |Δσ|.
     #[command(after_help = OUTPUT_FILES_HELP)]
     Influence(InfluenceArgs),
+    /// Optimise bounded design parameters (particle swarm): minimise a statistic, worst or
+    /// mean over the speeds, subject to constraints; a seeded, reproducible search.
+    #[command(visible_alias = "optimize", after_help = OUTPUT_FILES_HELP)]
+    Optimise(OptimiseArgs),
 }
 
 /// Which case, and the overrides applied to it.
@@ -186,6 +190,60 @@ pub struct InfluenceArgs {
     /// Write one row per parameter and speed as CSV.
     #[arg(long)]
     pub csv: Option<PathBuf>,
+    /// No progress bar.
+    #[arg(long, short)]
+    pub quiet: bool,
+}
+
+#[derive(Args)]
+pub struct OptimiseArgs {
+    #[command(flatten)]
+    pub case: CaseArgs,
+    /// A parameter and its bounds, PATH=LO:HI, e.g.
+    /// pantograph[0].stages[0].stiffness_n_per_m=5000:15000 (repeatable, 1 to 10).
+    #[arg(
+        long = "vary",
+        value_name = "PATH=LO:HI",
+        required = true,
+        allow_hyphen_values = true
+    )]
+    pub vary: Vec<String>,
+    /// Speeds in km/h: a list (250,300) or a range start:end:step; default: the case's.
+    #[arg(long)]
+    pub speeds: Option<String>,
+    /// The statistic to minimise: mean_n, std_n, stat_max_n, stat_min_n, max_n, min_n,
+    /// loss_percent, uplift_max_mm (or the name without its unit: std, mean, …).
+    #[arg(long, default_value = "std_n")]
+    pub objective: String,
+    /// How the objective combines the speeds: worst (the largest) or mean.
+    #[arg(long, default_value = "worst", value_parser = ["worst", "mean"])]
+    pub over: String,
+    /// A constraint met at every speed, STATISTIC OP VALUE with OP >=, >, <=, <, e.g.
+    /// 'stat_min_n>0' (repeatable). Contact loss in the window is always infeasible.
+    #[arg(
+        long = "constraint",
+        value_name = "STAT OP VALUE",
+        allow_hyphen_values = true
+    )]
+    pub constraints: Vec<String>,
+    /// Most evaluations (points, each one run per speed); whole generations are run.
+    #[arg(long, default_value_t = 200)]
+    pub budget: usize,
+    /// Seed of the swarm's random numbers: the same seed gives the same result.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Runs at the same time (worker threads); default: one per core.
+    #[arg(long, short)]
+    pub jobs: Option<usize>,
+    /// Write the best case as a complete case file (the original with the new values).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Write the result (baseline, best, history) as JSON.
+    #[arg(long)]
+    pub json: Option<PathBuf>,
+    /// Write a Rerun recording of the history and the baseline and best forces.
+    #[arg(long)]
+    pub save: Option<PathBuf>,
     /// No progress bar.
     #[arg(long, short)]
     pub quiet: bool,

@@ -7,6 +7,9 @@
 mod args;
 mod case_args;
 mod influence;
+mod optimise;
+#[cfg(feature = "record")]
+mod optimise_save;
 mod output;
 mod progress;
 #[cfg(feature = "record")]
@@ -72,5 +75,6 @@ fn dispatch(cli: args::Cli) -> Result<()> {
         Command::Validate(a) => validate::validate(a),
         Command::Sweep(a) => sweep::sweep(a),
         Command::Influence(a) => influence::influence(a),
+        Command::Optimise(a) => optimise::optimise(a),
     }
 }

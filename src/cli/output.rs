@@ -200,6 +200,11 @@ pub fn plan(
 /// synced, then renamed over the target. On failure the temporary file is removed and the
 /// error carries the system's reason (exit 1: the path was checked, the system failed).
 pub fn write(target: &Target, text: &str) -> Result<()> {
+    write_bytes(target, text.as_bytes())
+}
+
+/// As [`write`], for bytes (a recording made in memory).
+pub fn write_bytes(target: &Target, bytes: &[u8]) -> Result<()> {
     let fail = |what: &str, e: &dyn std::fmt::Display| Error::File {
         path: target.given.clone(),
         message: format!("cannot write {}: {what}: {e}", target.flag),
@@ -234,7 +239,7 @@ pub fn write(target: &Target, text: &str) -> Result<()> {
     let mut tmp = builder
         .tempfile_in(dir)
         .map_err(|e| fail("cannot create a temporary file", &e))?;
-    tmp.write_all(text.as_bytes())
+    tmp.write_all(bytes)
         .and_then(|_| tmp.as_file().sync_all())
         .map_err(|e| fail("write failed", &e))?;
     tmp.persist(&target.path)

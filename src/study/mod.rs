@@ -11,7 +11,9 @@
 //!
 //! - [`variant`]: [`Variant`] and the values of case fields by path;
 //! - [`influence`]: central differences of the statistics over relative parameter steps,
-//!   ranked (`pantocat influence`).
+//!   ranked (`pantocat influence`);
+//! - [`optimise`]: a particle swarm over bounded parameters, each generation one study
+//!   (`pantocat optimise`).
 //!
 //! `pantocat sweep` and `pantocat influence` are built on it.
 //!
@@ -53,6 +55,7 @@
 //! ```
 
 pub mod influence;
+pub mod optimise;
 pub mod variant;
 
 pub use variant::{Variant, value_at};

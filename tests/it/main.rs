@@ -14,6 +14,7 @@ mod dynamics;
 #[cfg(feature = "record")]
 mod e2e_rerun;
 mod never_panics;
+mod optimise;
 #[cfg(feature = "record")]
 mod record_sinks;
 mod shape_finding;

@@ -1,0 +1,355 @@
+//! `pantocat optimise` (alias `optimize`): a particle swarm over bounded design parameters
+//! (the library's `study::optimise`). Prints the best parameters and a table of the baseline
+//! against the best at each speed; optional case file of the best (`--out`), JSON and a Rerun
+//! recording of the history (`--save`). No feasible point is exit 1.
+
+use super::args::OptimiseArgs;
+use super::case_args::input_file;
+use super::output;
+use super::signals;
+use super::sweep::{jobs_of, parse_list};
+use pantocat::study::Study;
+use pantocat::study::optimise::{
+    Bound, Constraint, Optimisation, Over, Problem, Progress, Statistic, Stats,
+};
+use pantocat::{Error, Result};
+use std::path::Path;
+use std::sync::Mutex;
+
+/// The outputs, checked before the run.
+struct Outputs {
+    out: Option<output::Target>,
+    json: Option<output::Target>,
+    save: Option<output::Target>,
+}
+
+pub fn optimise(args: OptimiseArgs) -> Result<()> {
+    let problem = problem_of(&args)?;
+    let outputs = plan_outputs(&args)?;
+    signals::check("the runs")?;
+    let started = std::time::Instant::now();
+    let runs = (problem.evaluations() + 2) * problem.speeds_kmh.len();
+    eprintln!(
+        "optimising {} parameters: {} particles × {} generations = {} evaluations (budget {}), {} runs on {} threads, seed {}",
+        problem.bounds.len(),
+        problem.particles(),
+        problem.budget / problem.particles(),
+        problem.evaluations(),
+        problem.budget,
+        runs,
+        problem.study.jobs,
+        problem.seed
+    );
+    let bar = progress_bar(runs as u64, args.quiet);
+    let total = problem.evaluations();
+    let last = Mutex::new(String::new());
+    let progress = |p: Progress| match p {
+        Progress::Run => bar.inc(1),
+        Progress::Evaluated { evaluation, best } => {
+            let msg = match best {
+                Some(b) => format!(
+                    "{evaluation}/{total} evaluations, best {} {b:.3}",
+                    problem.objective.name()
+                ),
+                None => format!("{evaluation}/{total} evaluations, none feasible yet"),
+            };
+            if let Ok(mut l) = last.lock() {
+                *l = msg.clone();
+            }
+            bar.set_message(msg);
+        }
+    };
+    let result = problem.run(&signals::stop_flag(), &progress);
+    bar.finish_and_clear();
+    let result = result?;
+    let wall_s = started.elapsed().as_secs_f64();
+    print!("{}", table(&problem, &result, wall_s));
+    let mut written: Result<()> = Ok(());
+    if let Some(t) = &outputs.json {
+        let text = serde_json::to_string_pretty(&result)
+            .map_err(|e| Error::Run(format!("the result cannot be written as JSON: {e}")));
+        written = written.and(text.and_then(|j| output::write(t, &j)));
+    }
+    if let (Some(t), Some(best)) = (&outputs.out, &result.best) {
+        let text = problem.case_text(&best.parameters, &header(&problem, &result));
+        written = written.and(text.and_then(|s| output::write(t, &s)));
+    }
+    if let Some(t) = &outputs.save {
+        written = written.and(save(t, &problem, &result));
+    }
+    written?;
+    if result.best.is_none() {
+        return Err(Error::Run(format!(
+            "no feasible variant: none of the {} evaluated points meets every constraint without contact loss or divergence{}",
+            result.evaluations,
+            if outputs.out.is_some() {
+                " (no --out file written)"
+            } else {
+                ""
+            }
+        )));
+    }
+    Ok(())
+}
+
+#[cfg(feature = "record")]
+fn save(t: &output::Target, problem: &Problem, result: &Optimisation) -> Result<()> {
+    super::optimise_save::save(t, problem, result)
+}
+
+#[cfg(not(feature = "record"))]
+fn save(_: &output::Target, _: &Problem, _: &Optimisation) -> Result<()> {
+    Err(Error::input(
+        "--save",
+        "needs the Rerun recording: build with the `record` feature (the default)",
+    ))
+}
+
+/// The problem from the arguments, checked (exit 2 on bad input, before any run).
+fn problem_of(args: &OptimiseArgs) -> Result<Problem> {
+    let jobs = jobs_of(args.jobs)?;
+    let objective = Statistic::parse(&args.objective, "--objective")?;
+    let over = match args.over.as_str() {
+        "mean" => Over::Mean,
+        _ => Over::Worst,
+    };
+    let constraints = args
+        .constraints
+        .iter()
+        .map(|c| Constraint::parse(c))
+        .collect::<Result<Vec<_>>>()?;
+    let speeds = match &args.speeds {
+        Some(s) if s.trim().is_empty() => {
+            return Err(Error::input(
+                "--speeds",
+                "is empty: give at least one speed, e.g. 250,300",
+            ));
+        }
+        Some(s) => Some(parse_list(s, "--speeds")?),
+        None => None,
+    };
+    if args.save.is_some() && cfg!(not(feature = "record")) {
+        return Err(Error::input(
+            "--save",
+            "needs the Rerun recording: build with the `record` feature (the default)",
+        ));
+    }
+    let mut study = Study::load(&args.case.case)?;
+    study.sets = args.case.set.clone();
+    study.jobs = jobs;
+    let base = study.base_case(None)?;
+    let bounds = args
+        .vary
+        .iter()
+        .map(|v| Bound::parse(v, &base))
+        .collect::<Result<Vec<_>>>()?;
+    let problem = Problem {
+        speeds_kmh: speeds.unwrap_or_else(|| vec![base.run.speed_kmh]),
+        study,
+        bounds,
+        objective,
+        over,
+        constraints,
+        budget: args.budget,
+        seed: args.seed,
+    };
+    problem.check()?;
+    Ok(problem)
+}
+
+fn plan_outputs(args: &OptimiseArgs) -> Result<Outputs> {
+    let mut list: Vec<(&str, &Path)> = Vec::new();
+    if let Some(p) = &args.out {
+        list.push(("--out", p));
+    }
+    if let Some(p) = &args.json {
+        list.push(("--json", p));
+    }
+    if let Some(p) = &args.save {
+        list.push(("--save", p));
+    }
+    let inputs: Vec<_> = input_file(&args.case.case).into_iter().collect();
+    let mut targets = output::plan(&inputs, &list, |_| Vec::new())?;
+    let mut take = |flag: &str| {
+        targets
+            .iter()
+            .position(|t| t.flag == flag)
+            .map(|i| targets.remove(i))
+    };
+    Ok(Outputs {
+        out: take("--out"),
+        json: take("--json"),
+        save: take("--save"),
+    })
+}
+
+/// A bar over all runs (drawn only on a terminal, and not with --quiet), with the
+/// evaluations and the best so far as its message.
+fn progress_bar(len: u64, quiet: bool) -> indicatif::ProgressBar {
+    if quiet {
+        return indicatif::ProgressBar::hidden();
+    }
+    let bar = indicatif::ProgressBar::new(len);
+    let style = indicatif::ProgressStyle::with_template(
+        "optimise [{bar:30}] {pos}/{len} runs, {msg}, {elapsed} (eta {eta})",
+    )
+    .map(|s| s.progress_chars("=> "))
+    .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar());
+    bar.set_style(style);
+    bar.enable_steady_tick(std::time::Duration::from_millis(200));
+    bar
+}
+
+/// What the problem asks, in words.
+fn goal(p: &Problem) -> String {
+    let speeds: Vec<String> = p.speeds_kmh.iter().map(|v| super::num(*v)).collect();
+    let mut s = format!(
+        "minimise the {} {} ({}) over {} km/h",
+        p.over.name(),
+        p.objective.name(),
+        p.objective.describe(),
+        speeds.join(", ")
+    );
+    if !p.constraints.is_empty() {
+        let c: Vec<String> = p.constraints.iter().map(Constraint::text).collect();
+        s.push_str(&format!(" subject to {}", c.join(", ")));
+    }
+    s.push_str(" and no contact loss in the window");
+    s
+}
+
+/// The header comment of the `--out` file.
+fn header(p: &Problem, r: &Optimisation) -> String {
+    format!(
+        "Optimised by `pantocat optimise {}` (particle swarm, seed {}, {} evaluations):\n{}.\nThe values marked \"from pantocat optimise\" come from this optimisation; objective {:.6} (baseline {}).\n",
+        p.study.name,
+        r.seed,
+        r.evaluations,
+        goal(p),
+        r.best
+            .as_ref()
+            .and_then(|b| b.objective)
+            .unwrap_or(f64::NAN),
+        r.baseline
+            .objective
+            .map(|o| format!("{o:.6}"))
+            .unwrap_or_else(|| "none".into())
+    )
+}
+
+/// The result as text: the goal, the parameters (bounds, baseline, best), the objective, and
+/// baseline against best at each speed.
+pub fn table(p: &Problem, r: &Optimisation, wall_s: f64) -> String {
+    use std::fmt::Write as _;
+    let mut out = String::new();
+    let _ = writeln!(out, "optimise {}: {}", r.case, goal(p));
+    let _ = writeln!(
+        out,
+        "particle swarm: {} particles, {} evaluations (budget {}), seed {}, {:.1} s wall",
+        r.particles, r.evaluations, r.budget, r.seed, wall_s
+    );
+    let feasible = r.history.iter().filter(|e| e.feasible).count();
+    let _ = writeln!(out, "feasible points: {feasible} of {}", r.evaluations);
+    let w = r
+        .bounds
+        .iter()
+        .map(|b| b.path.chars().count())
+        .max()
+        .unwrap_or(9)
+        .max(9);
+    let _ = writeln!(
+        out,
+        "\n{:<w$} {:>12} {:>12} {:>12} {:>14}  unit",
+        "parameter", "lo", "hi", "baseline", "best"
+    );
+    for (i, b) in r.bounds.iter().enumerate() {
+        let best = r
+            .best
+            .as_ref()
+            .map(|p| format!("{:.6}", p.parameters.0[i].1))
+            .unwrap_or_else(|| "-".into());
+        let _ = writeln!(
+            out,
+            "{:<w$} {:>12} {:>12} {:>12} {:>14}  {}",
+            b.path,
+            super::num(b.lo),
+            super::num(b.hi),
+            super::num(b.base),
+            best,
+            b.unit
+        );
+    }
+    let obj = |o: Option<f64>| o.map(|v| format!("{v:.3}")).unwrap_or_else(|| "-".into());
+    let _ = write!(
+        out,
+        "\nobjective ({} {}): baseline {}{}",
+        r.over.name(),
+        r.objective,
+        obj(r.baseline.objective),
+        match &r.baseline.infeasible {
+            Some(why) => format!(" (infeasible: {why})"),
+            None => String::new(),
+        }
+    );
+    match &r.best {
+        Some(b) => {
+            let change = match (r.baseline.objective, b.objective) {
+                (Some(a), Some(c)) if a != 0.0 => format!(" ({:+.1} %)", 100.0 * (c - a) / a.abs()),
+                _ => String::new(),
+            };
+            let _ = writeln!(out, " → best {}{change}", obj(b.objective));
+        }
+        None => {
+            let _ = writeln!(out, " → no feasible variant");
+        }
+    }
+    let _ = writeln!(
+        out,
+        "\n{:>6}  {:<8} {:>8} {:>7} {:>8} {:>8} {:>8} {:>8} {:>7} {:>10}",
+        "km/h",
+        "point",
+        "Fm N",
+        "σ N",
+        "Fm+3σ N",
+        "Fm−3σ N",
+        "max N",
+        "min N",
+        "loss %",
+        "uplift mm"
+    );
+    let row = |out: &mut String, v: f64, label: &str, s: Option<&Stats>| {
+        let speed = if label == "baseline" {
+            format!("{v:.1}")
+        } else {
+            String::new()
+        };
+        match s {
+            Some(s) => {
+                let f = &s.contact_force;
+                let _ = writeln!(
+                    out,
+                    "{speed:>6}  {label:<8} {:>8.2} {:>7.2} {:>8.2} {:>8.2} {:>8.2} {:>8.2} {:>7.3} {:>10.2}",
+                    f.mean_n,
+                    f.std_n,
+                    f.stat_max_n,
+                    f.stat_min_n,
+                    f.max_n,
+                    f.min_n,
+                    f.loss_percent,
+                    s.uplift_max_mm
+                );
+            }
+            None => {
+                let _ = writeln!(out, "{speed:>6}  {label:<8} (no summary)");
+            }
+        }
+    };
+    for &v in &r.speeds_kmh {
+        let at = |list: &[Stats]| list.iter().find(|s| s.speed_kmh == v).copied();
+        row(&mut out, v, "baseline", at(&r.baseline.per_speed).as_ref());
+        if let Some(b) = &r.best {
+            row(&mut out, v, "best", at(&b.per_speed).as_ref());
+        }
+    }
+    out
+}

@@ -1,0 +1,341 @@
+//! `pantocat optimise` (issue 7, part 3): the swarm's best is no worse than every point of an
+//! independently computed 3-level grid over the same bounds and lies inside them; the case
+//! file it writes reproduces its statistics under `pantocat run`; the same seed gives the
+//! same history; a constraint no point meets is "no feasible variant" (exit 1); bad
+//! arguments are exit 2 before any run.
+//!
+//! Cheap: en50318 on 0.5 m elements, runs of 180 m with an explicit analysis window.
+
+use crate::common;
+use pantocat::case::Case;
+use pantocat::study::{Study, Variant, value_at};
+use serde_json::Value;
+use std::process::Output;
+use std::sync::atomic::AtomicBool;
+
+const SHORT: [&str; 6] = [
+    "--set",
+    "line.element_length_m=0.5",
+    "--set",
+    "run.end_m=180",
+    "--set",
+    "run.analysis_window_m=[120,180]",
+];
+
+const F0: &str = "pantograph[0].static_force_n";
+const C1: &str = "pantograph[0].stages[0].damping_ns_per_m";
+/// The bounds of the grid test.
+const F0_BOUNDS: (f64, f64) = (90.0, 150.0);
+const C1_BOUNDS: (f64, f64) = (0.0, 60.0);
+
+fn code(out: &Output) -> Option<i32> {
+    out.status.code()
+}
+
+fn stderr(out: &Output) -> String {
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+fn json_of(path: &std::path::Path) -> Value {
+    serde_json::from_str(&std::fs::read_to_string(path).expect("the JSON file")).expect("JSON")
+}
+
+/// `pantocat optimise en50318 -q SHORT… extra…`.
+fn optimise(extra: &[&str]) -> Output {
+    let mut args = vec!["optimise", "en50318", "-q"];
+    args.extend_from_slice(&SHORT);
+    args.extend_from_slice(extra);
+    common::pantocat(&args)
+}
+
+/// σ of the filtered force at 250 km/h for each point of the 3 × 3 grid over the bounds
+/// (0, ½, 1 of each range), computed with the library's study directly; None where the
+/// point is infeasible (contact loss in the window, or the run stopped early).
+fn grid_std() -> Vec<((f64, f64), Option<f64>)> {
+    let (mut case, _) = Case::load("en50318").unwrap();
+    case.line.element_length_m = 0.5;
+    case.run.end_m = Some(180.0);
+    case.run.analysis_window_m = Some([120.0, 180.0]);
+    let mut study = Study::from_case(&case).unwrap();
+    let level = |(lo, hi): (f64, f64), i: usize| lo + (hi - lo) * i as f64 / 2.0;
+    let mut points = Vec::new();
+    for i in 0..3 {
+        for j in 0..3 {
+            points.push((level(F0_BOUNDS, i), level(C1_BOUNDS, j)));
+        }
+    }
+    study.variants = points
+        .iter()
+        .map(|(f, c)| {
+            Variant::new(
+                &format!("{f} {c}"),
+                [format!("{F0}={f:?}"), format!("{C1}={c:?}")],
+            )
+        })
+        .collect();
+    study.speeds_kmh = vec![250.0];
+    study.jobs = 2;
+    let outcomes = study.run(&AtomicBool::new(false), &|_| {}).unwrap();
+    points
+        .into_iter()
+        .zip(outcomes)
+        .map(|(p, o)| {
+            let s = o.summary.expect("a grid run");
+            let f = &s.pantographs[0].contact_force;
+            let ok = s.stopped_early.is_none() && f.loss_percent == 0.0;
+            (p, ok.then_some(f.std_n))
+        })
+        .collect()
+}
+
+/// (a) The best of a 32-evaluation swarm (2 parameters, σ at 250 km/h) is no worse than any
+/// feasible point of the 3-level grid, lies inside the bounds, and its case file (`--out`:
+/// the original text with comments, the new values marked) run by `pantocat run --json`
+/// gives its statistics exactly. The JSON has the fields the issue lists.
+#[test]
+fn optimum_beats_the_grid_and_its_case_file_reproduces_it() {
+    let json = common::tmp_path("opt-grid.json");
+    let best_toml = common::tmp_path("opt-best.toml");
+    let f0 = format!("{F0}={}:{}", F0_BOUNDS.0, F0_BOUNDS.1);
+    let c1 = format!("{C1}={}:{}", C1_BOUNDS.0, C1_BOUNDS.1);
+    let out = optimise(&[
+        "--vary",
+        &f0,
+        "--vary",
+        &c1,
+        "--speeds",
+        "250",
+        "--budget",
+        "32",
+        "--seed",
+        "3",
+        "--json",
+        json.to_str().unwrap(),
+        "--out",
+        best_toml.to_str().unwrap(),
+    ]);
+    assert_eq!(code(&out), Some(0), "{}", stderr(&out));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    println!("{stdout}");
+    assert!(
+        stdout.contains("baseline") && stdout.contains("best"),
+        "{stdout}"
+    );
+    let j = json_of(&json);
+    assert_eq!(j["case"], "en50318");
+    assert_eq!(j["objective"], "std_n");
+    assert_eq!(j["over"], "worst");
+    assert_eq!(j["speeds_kmh"], serde_json::json!([250.0]));
+    let evaluations = j["evaluations"].as_u64().unwrap() as usize;
+    assert!((2..=32).contains(&evaluations), "{evaluations}");
+    let history = j["history"].as_array().unwrap();
+    assert_eq!(history.len(), evaluations);
+    for (i, e) in history.iter().enumerate() {
+        assert_eq!(e["evaluation"].as_u64(), Some(i as u64 + 1));
+        assert!(e["feasible"].is_boolean());
+        assert!(
+            e["parameters"][F0].is_f64() && e["parameters"][C1].is_f64(),
+            "{e}"
+        );
+    }
+    let fields = [
+        "mean_n",
+        "std_n",
+        "stat_max_n",
+        "stat_min_n",
+        "max_n",
+        "min_n",
+        "loss_percent",
+        "samples",
+        "uplift_max_mm",
+    ];
+    for f in fields {
+        assert!(!j["baseline"]["per_speed"][0][f].is_null(), "baseline {f}");
+    }
+    assert!(j["baseline"]["objective"].is_f64());
+    let best = &j["best"];
+    assert_eq!(best["feasible"], true);
+    let best_std = best["objective"].as_f64().unwrap();
+    let bf = best["parameters"][F0].as_f64().unwrap();
+    let bc = best["parameters"][C1].as_f64().unwrap();
+    assert!((F0_BOUNDS.0..=F0_BOUNDS.1).contains(&bf), "F0 {bf}");
+    assert!((C1_BOUNDS.0..=C1_BOUNDS.1).contains(&bc), "c1 {bc}");
+    assert_eq!(best["per_speed"][0]["std_n"].as_f64(), Some(best_std));
+
+    // no worse than any feasible grid point, computed independently
+    let grid = grid_std();
+    let feasible: Vec<f64> = grid.iter().filter_map(|g| g.1).collect();
+    assert!(!feasible.is_empty(), "{grid:?}");
+    for (p, s) in &grid {
+        println!("grid F0 = {} N, c1 = {} N s/m: σ = {s:?}", p.0, p.1);
+        if let Some(s) = s {
+            assert!(
+                best_std <= *s,
+                "best σ {best_std} at ({bf}, {bc}) is worse than the grid's {s} at {p:?}"
+            );
+        }
+    }
+    println!("best σ = {best_std} N at F0 = {bf}, c1 = {bc}");
+
+    // the case file: original comments kept, new values marked, exact values
+    let text = std::fs::read_to_string(&best_toml).unwrap();
+    assert!(text.contains("from pantocat optimise"), "{text}");
+    assert!(
+        text.contains("[S2] head-frame"),
+        "original comments kept:\n{text}"
+    );
+    assert!(
+        text.starts_with("# Optimised by `pantocat optimise"),
+        "{text}"
+    );
+    let case = Case::from_toml(&text).unwrap();
+    assert_eq!(value_at(&case, F0).unwrap(), bf);
+    assert_eq!(value_at(&case, C1).unwrap(), bc);
+    assert_eq!(case.line.element_length_m, 0.5, "the --set values are kept");
+
+    // `pantocat run best.toml --speed 250 --json` gives the best's statistics exactly
+    let run_json = common::tmp_path("opt-best-run.json");
+    let out = common::pantocat(&[
+        "run",
+        best_toml.to_str().unwrap(),
+        "-q",
+        "--no-save",
+        "--speed",
+        "250",
+        "--json",
+        run_json.to_str().unwrap(),
+    ]);
+    assert_eq!(code(&out), Some(0), "{}", stderr(&out));
+    let r = json_of(&run_json);
+    let p = &r["pantographs"][0];
+    for f in fields {
+        let got = if f == "uplift_max_mm" {
+            &p[f]
+        } else {
+            &p["contact_force"][f]
+        };
+        assert_eq!(got, &best["per_speed"][0][f], "{f}");
+    }
+}
+
+/// The history of a small optimisation (parameters and objectives of every evaluation).
+fn history(seed: &str) -> Vec<Value> {
+    let json = common::tmp_path(&format!("opt-seed-{seed}.json"));
+    let f0 = format!("{F0}=100:140");
+    let out = optimise(&[
+        "--vary",
+        &f0,
+        "--speeds",
+        "250",
+        "--objective",
+        "max",
+        "--budget",
+        "8",
+        "--seed",
+        seed,
+        "--json",
+        json.to_str().unwrap(),
+    ]);
+    assert_eq!(code(&out), Some(0), "{}", stderr(&out));
+    json_of(&json)["history"].as_array().unwrap().clone()
+}
+
+/// (b) The same seed gives the same history, value for value; another seed another one.
+#[test]
+fn the_same_seed_gives_the_same_history() {
+    let a = history("11");
+    let b = history("11");
+    let c = history("12");
+    assert_eq!(a.len(), 8);
+    assert_eq!(a, b);
+    let params =
+        |h: &[Value]| -> Vec<Value> { h.iter().map(|e| e["parameters"].clone()).collect() };
+    assert_ne!(params(&a), params(&c));
+}
+
+/// (c) A constraint that no point can meet: every point infeasible, "no feasible variant",
+/// exit 1, and no --out file.
+#[test]
+fn an_unsatisfiable_constraint_is_no_feasible_variant() {
+    let best = common::tmp_path("opt-none.toml");
+    let json = common::tmp_path("opt-none.json");
+    let f0 = format!("{F0}=100:140");
+    let out = optimise(&[
+        "--vary",
+        &f0,
+        "--speeds",
+        "250",
+        "--budget",
+        "4",
+        "--constraint",
+        "mean_n>=10000",
+        "--out",
+        best.to_str().unwrap(),
+        "--json",
+        json.to_str().unwrap(),
+    ]);
+    let err = stderr(&out);
+    assert_eq!(code(&out), Some(1), "{err}");
+    assert!(err.contains("no feasible variant"), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+    assert!(!best.exists(), "no case file without a feasible point");
+    let j = json_of(&json);
+    assert!(j["best"].is_null());
+    assert!(
+        j["history"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .all(|e| e["feasible"] == false)
+    );
+}
+
+/// (d) Bad arguments: exit 2, naming the flag, before any run.
+#[test]
+fn bad_arguments_are_refused_naming_the_flag() {
+    let f0 = format!("{F0}=100:140");
+    let cases: &[(&[&str], &str)] = &[
+        (
+            &["--vary", "pantograph[0].static_force_n=140:100"],
+            "--vary",
+        ),
+        (
+            &["--vary", "pantograph[0].static_force_n=100:100"],
+            "--vary",
+        ),
+        (&["--vary", "pantograph[0].static_force_n"], "--vary"),
+        (&["--vary", "pantograph[0].static_force_n=100"], "--vary"),
+        (&["--vary", "pantograph[0].static_force_n=a:140"], "--vary"),
+        (&["--vary", "pantograph[0].nope=1:2"], "--vary"),
+        (&["--vary", "nope.x=1:2"], "--vary"),
+        (&["--vary", "line.spans=2:4"], "--vary"),
+        (
+            &["--vary", "pantograph[0].static_force_n=-50:140"],
+            "--vary",
+        ),
+        (&["--vary", &f0, "--vary", &f0], "--vary"),
+        (
+            &["--vary", &f0, "--constraint", "stat_min_n=20"],
+            "--constraint",
+        ),
+        (&["--vary", &f0, "--constraint", "sigma>=1"], "--constraint"),
+        (
+            &["--vary", &f0, "--constraint", "std_n<=abc"],
+            "--constraint",
+        ),
+        (&["--vary", &f0, "--objective", "sigma"], "--objective"),
+        (&["--vary", &f0, "--budget", "2"], "--budget"),
+        (&["--vary", &f0, "--speeds", "250,x"], "--speeds"),
+        (&["--vary", &f0, "--over", "best"], "--over"),
+    ];
+    for (args, flag) in cases {
+        let out = optimise(args);
+        let err = stderr(&out);
+        assert_eq!(code(&out), Some(2), "{args:?}: {err}");
+        assert!(err.contains(flag), "{args:?} should name {flag}: {err}");
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+    }
+    // the objective's message lists what is allowed
+    let out = optimise(&["--vary", &f0, "--objective", "sigma"]);
+    assert!(stderr(&out).contains("std_n"), "{}", stderr(&out));
+}
