@@ -525,7 +525,10 @@ impl Problem {
                             match b {
                                 Some(b) => Error::input(
                                     format!("--vary {}={}:{}", b.path, b.lo, b.hi),
-                                    format!("{side}: {message}"),
+                                    format!(
+                                        "{side}: {}",
+                                        message.split(" [from `--set").next().unwrap_or("")
+                                    ),
                                 ),
                                 None => Error::Input { field, message },
                             }
