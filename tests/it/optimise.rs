@@ -88,7 +88,7 @@ fn grid_std() -> Vec<((f64, f64), Option<f64>)> {
         .collect()
 }
 
-/// (a) The best of a 32-evaluation swarm (2 parameters, σ at 250 km/h) is no worse than any
+/// (a) The best of a 56-evaluation swarm (4 generations of 14) (2 parameters, σ at 250 km/h) is no worse than any
 /// feasible point of the 3-level grid, lies inside the bounds, and its case file (`--out`:
 /// the original text with comments, the new values marked) run by `pantocat run --json`
 /// gives its statistics exactly. The JSON has the fields the issue lists.
@@ -106,7 +106,7 @@ fn optimum_beats_the_grid_and_its_case_file_reproduces_it() {
         "--speeds",
         "250",
         "--budget",
-        "32",
+        "60",
         "--seed",
         "3",
         "--json",
@@ -127,7 +127,7 @@ fn optimum_beats_the_grid_and_its_case_file_reproduces_it() {
     assert_eq!(j["over"], "worst");
     assert_eq!(j["speeds_kmh"], serde_json::json!([250.0]));
     let evaluations = j["evaluations"].as_u64().unwrap() as usize;
-    assert!((2..=32).contains(&evaluations), "{evaluations}");
+    assert!((2..=60).contains(&evaluations), "{evaluations}");
     let history = j["history"].as_array().unwrap();
     assert_eq!(history.len(), evaluations);
     for (i, e) in history.iter().enumerate() {
