@@ -10,6 +10,9 @@ mod collect;
 mod compare;
 mod influence;
 mod job;
+mod optimise;
+#[cfg(feature = "record")]
+mod optimise_save;
 mod output;
 mod plan;
 mod progress;
@@ -83,5 +86,6 @@ fn dispatch(cli: args::Cli) -> Result<()> {
         Command::Job(a) => job::job(a),
         Command::Collect(a) => collect::collect(a),
         Command::Compare(a) => compare::compare(a),
+        Command::Optimise(a) => optimise::optimise(a),
     }
 }

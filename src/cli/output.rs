@@ -203,7 +203,7 @@ pub fn write(target: &Target, text: &str) -> Result<()> {
     write_bytes(target, text.as_bytes())
 }
 
-/// [`write`] for bytes (a PNG figure, a recording).
+/// [`write`] for bytes (a PNG figure, a recording made in memory).
 pub fn write_bytes(target: &Target, bytes: &[u8]) -> Result<()> {
     let fail = |what: &str, e: &dyn std::fmt::Display| Error::File {
         path: target.given.clone(),

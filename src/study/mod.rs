@@ -13,7 +13,9 @@
 //! - [`jobs`]: the study as a list of independent jobs for a batch system (`pantocat plan`,
 //!   `job`, `collect`);
 //! - [`influence`]: central differences of the statistics over relative parameter steps,
-//!   ranked (`pantocat influence`).
+//!   ranked (`pantocat influence`);
+//! - [`optimise`]: a particle swarm over bounded parameters, each generation one study
+//!   (`pantocat optimise`).
 //!
 //! `pantocat sweep` and `pantocat influence` are built on it.
 //!
@@ -56,6 +58,7 @@
 
 pub mod influence;
 pub mod jobs;
+pub mod optimise;
 pub mod variant;
 
 pub use variant::{Variant, value_at};

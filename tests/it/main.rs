@@ -15,11 +15,11 @@ mod corpus;
 mod dynamics;
 #[cfg(feature = "record")]
 mod e2e_rerun;
-mod jobs;
-
 mod irregularity;
+mod jobs;
 mod never_panics;
 mod plots;
+mod optimise;
 #[cfg(feature = "record")]
 mod record_sinks;
 mod shape_finding;
