@@ -48,6 +48,10 @@ pub enum Command {
     /// central differences of the statistics at each speed, ranked by |Δσ|.
     #[command(after_help = OUTPUT_FILES_HELP)]
     Influence(InfluenceArgs),
+    /// Serve a saved recording (.rrd) with the web viewer: prints one URL that opens it in a
+    /// browser; Ctrl-C stops (needs the `web` feature).
+    #[command(after_help = SERVE_HELP)]
+    Serve(ServeArgs),
 }
 
 /// Which case, and the overrides applied to it.
@@ -76,7 +80,8 @@ pub struct RecordArgs {
     /// Stream to a running viewer, e.g. rerun+http://127.0.0.1:9876/proxy.
     #[arg(long)]
     pub connect: Option<String>,
-    /// Serve the web viewer on http://127.0.0.1:9090 (build with --features web).
+    /// Serve the web viewer on http://127.0.0.1:9090 (data on gRPC port 9876) and keep
+    /// serving after the run until Ctrl-C (feature `web`, in the defaults).
     #[arg(long)]
     pub serve: bool,
     /// Wire-geometry snapshots per simulated second.
@@ -189,4 +194,33 @@ pub struct InfluenceArgs {
     /// No progress bar.
     #[arg(long, short)]
     pub quiet: bool,
+}
+
+/// What `serve --bind` exposes (shown by `serve --help`).
+pub const SERVE_HELP: &str = "\
+Two ports listen on --bind: --port serves the web viewer's files (HTTP), --grpc-port the \
+recording's data (Rerun gRPC), both without authentication or encryption. The default \
+127.0.0.1 reaches only this machine; --bind 0.0.0.0 (or a LAN address) lets anyone who can \
+reach those ports watch the whole recording (its case file included), and also send data \
+to the gRPC server that the other browsers would then show. No other file is served.
+
+Exit codes: 0 stopped by Ctrl-C or SIGTERM, 1 a port is in use or a server failed, 2 a bad \
+file (missing, not an .rrd, truncated) or argument.";
+
+#[derive(Args)]
+pub struct ServeArgs {
+    /// The recording (.rrd) to serve.
+    pub file: PathBuf,
+    /// A layout (.rbl) to apply instead of the one embedded in the recording.
+    #[arg(long)]
+    pub blueprint: Option<PathBuf>,
+    /// HTTP port of the web viewer.
+    #[arg(long, default_value_t = 9090, value_parser = clap::value_parser!(u16).range(1..))]
+    pub port: u16,
+    /// Port of the gRPC server that sends the data to the browser.
+    #[arg(long, default_value_t = 9876, value_parser = clap::value_parser!(u16).range(1..))]
+    pub grpc_port: u16,
+    /// Address to listen on; anything but loopback exposes the recording to the network.
+    #[arg(long, default_value = "127.0.0.1")]
+    pub bind: std::net::IpAddr,
 }

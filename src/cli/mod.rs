@@ -12,6 +12,7 @@ mod progress;
 #[cfg(feature = "record")]
 mod recording;
 mod run;
+mod serve;
 mod show;
 mod signals;
 mod sweep;
@@ -72,5 +73,6 @@ fn dispatch(cli: args::Cli) -> Result<()> {
         Command::Validate(a) => validate::validate(a),
         Command::Sweep(a) => sweep::sweep(a),
         Command::Influence(a) => influence::influence(a),
+        Command::Serve(a) => serve::serve(a),
     }
 }

@@ -3,11 +3,17 @@
 
 use super::args::RecordArgs;
 use super::signals;
+use pantocat::Result;
 use pantocat::case;
 use pantocat::record::{RecordOptions, Recorder, Sink};
 use pantocat::simulation::Model;
-use pantocat::{Error, Result};
 use std::path::Path;
+
+/// Ports of `run --serve`: the web viewer (HTTP) and the gRPC data server.
+#[cfg(feature = "web")]
+const WEB_PORT: u16 = 9090;
+#[cfg(feature = "web")]
+const GRPC_PORT: u16 = 9876;
 
 /// Opens the sink the flags ask for; `save` is the checked `.rrd` path (the target of a
 /// symbolic link), None for `--no-save` or a live sink.
@@ -25,15 +31,15 @@ pub fn open(
         #[cfg(feature = "web")]
         {
             Sink::Serve {
-                web_port: 9090,
-                grpc_port: 9876,
+                web_port: WEB_PORT,
+                grpc_port: GRPC_PORT,
             }
         }
         #[cfg(not(feature = "web"))]
         {
-            return Err(Error::input(
+            return Err(pantocat::Error::input(
                 "--serve",
-                "needs the web viewer: build with `cargo build --release --features web`",
+                "needs the web viewer: this binary was built without the `web` feature (it is in the default features: `cargo build --release`)",
             ));
         }
     } else {
@@ -63,8 +69,10 @@ pub fn open(
 /// after a complete run, keeps the servers up until Ctrl-C first.
 pub fn end(rec: Recorder, failure: Option<&str>, serve: bool) -> Result<()> {
     if serve && failure.is_none() {
+        #[cfg(feature = "web")]
         eprintln!(
-            "serving the web viewer at http://127.0.0.1:9090 (gRPC rerun+http://127.0.0.1:9876/proxy); Ctrl-C to stop"
+            "pantocat: the run is done; still serving it: open {} in a browser; Ctrl-C to stop",
+            pantocat::record::viewer_url("127.0.0.1", WEB_PORT, GRPC_PORT)
         );
         while !signals::stopped() {
             std::thread::sleep(std::time::Duration::from_millis(100));

@@ -102,6 +102,8 @@ mod blueprint;
 mod file_sink;
 mod logger;
 mod scene;
+#[cfg(feature = "web")]
+mod serve;
 mod static_scene;
 mod viewer;
 
@@ -121,6 +123,8 @@ use scene::Scene;
 use static_scene::log_static_scene;
 
 pub use scene::{CLOSEUP_HALF_WIDTH_M, CLOSEUP_X_SCALE, STAGE_OFFSET_M};
+#[cfg(feature = "web")]
+pub use serve::{RrdFile, ServeOptions, Served, check_port, serve_file, viewer_url};
 pub use viewer::LIVE_STALL_TIMEOUT;
 
 /// Rerun application id; `assets/pantocat.rbl` must use the same one.

@@ -395,6 +395,10 @@ pub(super) fn serve(
     web_port: u16,
     grpc_port: u16,
 ) -> Result<(RecordingStream, Box<dyn std::any::Any + Send>)> {
+    // Before the run: the gRPC server would fail to bind in its own thread, unreported.
+    let loopback = std::net::IpAddr::from([127, 0, 0, 1]);
+    super::serve::check_port(loopback, web_port, "--serve (web viewer)")?;
+    super::serve::check_port(loopback, grpc_port, "--serve (gRPC)")?;
     let rec = builder
         .serve_grpc_opts(
             "127.0.0.1",
@@ -405,27 +409,12 @@ pub(super) fn serve(
             },
         )
         .map_err(|e| err(&format!("cannot serve gRPC on port {grpc_port}"), e))?;
-    let server = rerun::serve_web_viewer(rerun::web_viewer::WebViewerConfig {
-        bind_ip: "127.0.0.1".to_owned(),
-        // `WebViewerServerPort` is not re-exported by `rerun`; it parses from a string.
-        web_port: web_port
-            .to_string()
-            .parse()
-            .map_err(|e| err("invalid web port", e))?,
-        connect_to: vec![format!("rerun+http://127.0.0.1:{grpc_port}/proxy")],
-        open_browser: false,
-        ..Default::default()
-    })
-    .map_err(|e| {
-        err(
-            &format!("cannot serve the web viewer on port {web_port}"),
-            e,
-        )
-    })?;
+    let server = super::serve::start_web_viewer(loopback, web_port, grpc_port)?;
     eprintln!(
-        "pantocat: web viewer at http://127.0.0.1:{web_port}/?url=rerun%2Bhttp%3A%2F%2F127.0.0.1%3A{grpc_port}%2Fproxy"
+        "pantocat: web viewer at {}",
+        super::serve::viewer_url("127.0.0.1", web_port, grpc_port)
     );
-    Ok((rec, Box::new(server)))
+    Ok((rec, server))
 }
 
 const VIEWER_PORT: u16 = 9876;

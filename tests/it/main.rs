@@ -16,6 +16,8 @@ mod e2e_rerun;
 mod never_panics;
 #[cfg(feature = "record")]
 mod record_sinks;
+#[cfg(feature = "web")]
+mod serve;
 mod shape_finding;
 mod statics;
 mod study;
