@@ -13,7 +13,7 @@ timeout passes:
     MAX_DOMINANT of the image (the loading screen is one flat background), and at least
     MIN_DATA_PIXELS pixels of the recording's warm orange (the contact wire and the contact-
     force series are drawn in orange; below its top bar the viewer's own interface has none:
-    measured 0-70 such pixels before the data arrive, about 500-650 after).
+    measured 0-12 such pixels before the data arrive, 200-650 after, growing as it plays).
 Writes OUT_DIR/viewer-K.png (the last screenshot of tab K) and prints one line per poll.
 Exit 0 when every tab passed, 1 otherwise.
 """
@@ -24,7 +24,7 @@ from PIL import Image
 
 MIN_COLOURS = 1000
 MAX_DOMINANT = 0.80
-MIN_DATA_PIXELS = 300
+MIN_DATA_PIXELS = 150
 POLL_S = 5.0
 
 
