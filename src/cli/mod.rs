@@ -19,6 +19,7 @@ mod progress;
 #[cfg(feature = "record")]
 mod recording;
 mod run;
+mod serve;
 mod show;
 mod signals;
 mod sweep;
@@ -87,5 +88,6 @@ fn dispatch(cli: args::Cli) -> Result<()> {
         Command::Collect(a) => collect::collect(a),
         Command::Compare(a) => compare::compare(a),
         Command::Optimise(a) => optimise::optimise(a),
+        Command::Serve(a) => serve::serve(a),
     }
 }

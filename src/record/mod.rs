@@ -123,6 +123,8 @@ mod finished;
 mod logger;
 mod profile;
 mod scene;
+#[cfg(feature = "web")]
+mod serve;
 mod static_scene;
 mod viewer;
 
@@ -146,6 +148,8 @@ pub use scene::{
     CLOSEUP_HALF_WIDTH_M, CLOSEUP_X_SCALE, GAP_SCALE, PROFILE_DISP_SCALE, PROFILE_X_SCALE,
     PROFILE_Z_SCALE, PROFILE_Z0_M, STAGE_OFFSET_M,
 };
+#[cfg(feature = "web")]
+pub use serve::{RrdFile, ServeOptions, Served, check_port, serve_file, viewer_url};
 pub use viewer::LIVE_STALL_TIMEOUT;
 
 /// Rerun application id; `assets/pantocat.rbl` must use the same one.

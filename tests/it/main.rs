@@ -22,6 +22,8 @@ mod plots;
 mod optimise;
 #[cfg(feature = "record")]
 mod record_sinks;
+#[cfg(feature = "web")]
+mod serve;
 mod shape_finding;
 mod statics;
 mod study;
