@@ -170,15 +170,15 @@ pub fn viewer_url(host: &str, web_port: u16, grpc_port: u16) -> String {
 }
 
 /// Checks that `port` can be bound on `bind` now: a port in use is an [`Error::Record`]
-/// (exit 1) naming the flag that chooses another one.
-pub fn check_port(bind: IpAddr, port: u16, flag: &str) -> Result<()> {
+/// (exit 1) ending with `hint` (what to do, e.g. the flag that chooses another port).
+pub fn check_port(bind: IpAddr, port: u16, hint: &str) -> Result<()> {
     match std::net::TcpListener::bind((bind, port)) {
         Ok(_) => Ok(()),
         Err(e) if e.kind() == std::io::ErrorKind::AddrInUse => Err(Error::Record(format!(
-            "port {port} on {bind} is already in use (another `pantocat serve`, `run --serve` or Rerun viewer?); choose another with {flag}"
+            "port {port} on {bind} is already in use (another `pantocat serve`, `run --serve` or Rerun viewer?); {hint}"
         ))),
         Err(e) => Err(Error::Record(format!(
-            "cannot listen on {bind} port {port} ({flag}): {e}"
+            "cannot listen on {bind} port {port}: {e}; {hint}"
         ))),
     }
 }
@@ -245,8 +245,12 @@ pub fn serve_file(
             },
         ));
     }
-    check_port(options.bind, options.web_port, "--port")?;
-    check_port(options.bind, options.grpc_port, "--grpc-port")?;
+    check_port(options.bind, options.web_port, "choose another with --port")?;
+    check_port(
+        options.bind,
+        options.grpc_port,
+        "choose another with --grpc-port",
+    )?;
 
     let loopback = options.bind.is_loopback();
     let grpc = rerun::grpc_server::GrpcServerSink::new(

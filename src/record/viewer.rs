@@ -397,8 +397,11 @@ pub(super) fn serve(
 ) -> Result<(RecordingStream, Box<dyn std::any::Any + Send>)> {
     // Before the run: the gRPC server would fail to bind in its own thread, unreported.
     let loopback = std::net::IpAddr::from([127, 0, 0, 1]);
-    super::serve::check_port(loopback, web_port, "--serve (web viewer)")?;
-    super::serve::check_port(loopback, grpc_port, "--serve (gRPC)")?;
+    let hint = format!(
+        "`run --serve` needs ports {web_port} (web) and {grpc_port} (gRPC): stop the other server, or --save F.rrd and `pantocat serve F.rrd --port P --grpc-port G`"
+    );
+    super::serve::check_port(loopback, web_port, &hint)?;
+    super::serve::check_port(loopback, grpc_port, &hint)?;
     let rec = builder
         .serve_grpc_opts(
             "127.0.0.1",

@@ -191,7 +191,10 @@ fn start(extra: &[&str]) -> (Child, String, u16, u16) {
     });
     let Ok(url) = rx.recv_timeout(Duration::from_secs(60)) else {
         child.kill().ok();
-        panic!("no URL within 60 s: {}", stderr(&child.wait_with_output().unwrap()));
+        panic!(
+            "no URL within 60 s: {}",
+            stderr(&child.wait_with_output().unwrap())
+        );
     };
     (child, url.trim().to_owned(), w, g)
 }
@@ -255,7 +258,10 @@ fn serves_to_several_clients_until_sigterm() {
 fn ctrl_c_stops_it_with_a_layout_given() {
     let rbl = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/pantocat.rbl");
     let (child, url, w, _) = start(&["--blueprint", rbl]);
-    assert!(url.starts_with(&format!("http://127.0.0.1:{w}/?url=")), "{url}");
+    assert!(
+        url.starts_with(&format!("http://127.0.0.1:{w}/?url=")),
+        "{url}"
+    );
     assert!(http_get(w).0.contains(" 200"));
     let o = stop(child, "INT");
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
@@ -264,7 +270,10 @@ fn ctrl_c_stops_it_with_a_layout_given() {
 #[test]
 fn a_non_loopback_bind_warns_what_it_exposes() {
     let (child, url, w, g) = start(&["--bind", "0.0.0.0"]);
-    assert!(!url.contains("127.0.0.1") && url.contains(&format!(":{w}/?url=")), "{url}");
+    assert!(
+        !url.contains("127.0.0.1") && url.contains(&format!(":{w}/?url=")),
+        "{url}"
+    );
     assert!(url.ends_with(&format!("%3A{g}%2Fproxy")), "{url}");
     let o = stop(child, "TERM");
     let e = stderr(&o);
