@@ -47,7 +47,7 @@ pub fn save(target: &output::Target, problem: &Problem, r: &Optimisation) -> Res
     // the cases to draw: baseline and best at each speed
     let mut cases: Vec<(String, Case)> = Vec::new();
     for &v in &problem.speeds_kmh {
-        let label = format!("force/{} km/h", super::num(v));
+        let label = format!("force/{}_kmh", super::num(v));
         cases.push((
             format!("{label}/baseline"),
             problem.study.case_of(None, Some(v))?,

@@ -169,8 +169,10 @@ fn optimum_beats_the_grid_and_its_case_file_reproduces_it() {
     for (p, s) in &grid {
         println!("grid F0 = {} N, c1 = {} N s/m: σ = {s:?}", p.0, p.1);
         if let Some(s) = s {
+            // the same point reached through other text (the case built in code and written
+            // as TOML) may differ in the last digit
             assert!(
-                best_std <= *s,
+                best_std <= *s * (1.0 + 1e-12),
                 "best σ {best_std} at ({bf}, {bc}) is worse than the grid's {s} at {p:?}"
             );
         }
