@@ -83,6 +83,18 @@ fn main() {
         base.integration.dt_s * 1e3
     );
 
+    if args.iter().any(|a| a == "--only-two") {
+        // for a profiler: the two-pantograph run alone
+        let mut two = base.clone();
+        let mut p = two.pantographs[0].clone();
+        p.offset_m = 200.0;
+        two.pantographs.push(p);
+        two.run.analysis_window_m = Some([210.0, 330.0]);
+        let m = Model::build(&two).expect("two pantographs");
+        let (_, wall, cpu) = timed(|| simulation::run(&m, &mut NoObserver));
+        println!("two pantographs: {wall:.2} s wall, {cpu:.2} s CPU");
+        return;
+    }
     if args.iter().any(|a| a == "--only-batch") {
         // for a profiler: B alone
         let t = Instant::now();

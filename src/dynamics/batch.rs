@@ -22,8 +22,11 @@
 //! bit on the twisted band factor. A lane that fails (diverges, its constraint solve does
 //! not settle) stops there as its own run would, and the others go on.
 
+// The lane loops index several arrays of one row by the lane: clearer than zips of four.
+#![allow(clippy::needless_range_loop)]
+
 use crate::case::Case;
-use crate::dynamics::contact::{ColumnCache, Predictor};
+use crate::dynamics::contact::{ColumnCache, Predictor, Terms};
 use crate::dynamics::newmark::{Load4, Solver, Stepper, flush_denormals};
 use crate::dynamics::simulation::{Lane, Model, RunResult, StepStatus, stepper_for};
 use crate::frames::MAX_PANTOGRAPHS;
@@ -288,9 +291,6 @@ fn predict_k<const K: usize>(st: &mut Stepper, b: &mut LaneBlock, loads: &[Load4
     }
     st.factor.solve_rows(&mut b.x, w, &mut b.scratch);
 }
-
-/// Terms of one lane: (λ, contact column) and (λ, dropper cache slot).
-type Terms<'a> = (&'a [(f64, usize)], &'a [(f64, usize)]);
 
 /// Stage 4 for all lanes: each lane's constraint terms added to its x₀, then the Newmark
 /// update of every lane (the arithmetic of `Stepper::update_with_store`), in row blocks.

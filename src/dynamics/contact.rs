@@ -50,6 +50,9 @@ impl Predictor for Stepper {
     }
 }
 
+/// The terms of u₁ = x₀ + Σ λ_b z_b of one solve: (λ, contact index), (λ, dropper cache slot).
+pub type Terms<'a> = (&'a [(f64, usize)], &'a [(f64, usize)]);
+
 /// Largest number of active-set iterations in one step before the step is a failure.
 pub const MAX_ITERATIONS: usize = 50;
 /// Dropper columns kept before the cache first grows (each is one vector of the catenary).
@@ -265,7 +268,7 @@ impl ActiveSet {
     }
 
     /// The terms made by the last [`ActiveSet::prepare_terms`].
-    pub fn terms(&self) -> (&[(f64, usize)], &[(f64, usize)]) {
+    pub fn terms(&self) -> Terms<'_> {
         (&self.contact_terms, &self.dropper_terms)
     }
 

@@ -178,6 +178,7 @@ impl Dia {
     /// entries of rows of y of stride `ys`: fixed-length rows, so each row operation is a
     /// vector operation. The same arithmetic, in the same order.
     #[inline(always)]
+    #[allow(clippy::needless_range_loop)]
     pub fn mul_rows_diagonals_k<const K: usize>(
         &self,
         x: &[[f64; K]],

@@ -341,6 +341,7 @@ impl TwistedLdlt {
 
     /// Row-major kernel: the formulas of `solve_bk`, each row a `[f64; W]`.
     #[inline(always)]
+    #[allow(clippy::needless_range_loop)]
     fn solve_rows_w<const B: usize, const W: usize>(&self, x: &mut [f64]) {
         let (n, p, nb) = (self.n, self.p, self.nb);
         assert!(self.b == B && p > B && nb > B);

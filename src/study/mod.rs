@@ -9,6 +9,11 @@
 //! holds at most one model per worker. A run that fails (its model cannot be built, it
 //! diverges, it panics) is a result, not a crash: its [`Outcome::summary`] is the error.
 //!
+//! Runs that differ only in pantograph fields (same line, mesh, integration, speed; see
+//! [`batch::lockstep_compatible`]) are stepped together in lock-step batches on one factor
+//! ([`plan_batches`], `dynamics::batch`): the same outcomes, bit for bit on the band factor.
+//! [`Study::batch`] (default 8, or `PANTOCAT_BATCH`) caps the lanes; 1 turns it off.
+//!
 //! - [`variant`]: [`Variant`] and the values of case fields by path;
 //! - [`influence`]: central differences of the statistics over relative parameter steps,
 //!   ranked (`pantocat influence`).

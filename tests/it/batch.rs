@@ -140,10 +140,7 @@ fn lanes_equal_separate_runs() {
                 "the heavy lane must slacken droppers"
             ),
             "loss" => assert!(
-                alone.pantographs[0]
-                    .contact_force_n
-                    .iter()
-                    .any(|&f| f == 0.0),
+                alone.pantographs[0].contact_force_n.contains(&0.0),
                 "the light lane must lose contact"
             ),
             _ => {}
