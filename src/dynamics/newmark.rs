@@ -225,8 +225,6 @@ pub struct Stepper {
     s: Vec<f64>,
     /// Column 0: x₀ (then u₁); columns 1..: K_eff⁻¹ sᵢ.
     cols: Vec<f64>,
-    /// The same columns row-major, for the multi-column kernel (empty when unused).
-    rows: Vec<f64>,
 }
 
 impl Stepper {
@@ -276,7 +274,6 @@ impl Stepper {
         } else {
             Solver::Sparse(Box::new(Factor::new(&k_eff, max_columns + 1, false)?))
         };
-        let row_major = max_columns >= 2 && matches!(factor, Solver::Twisted(_));
         Ok(Stepper {
             coeffs,
             beta_r,
@@ -299,11 +296,6 @@ impl Stepper {
             qbar: vec![0.0; n],
             s: vec![0.0; n],
             cols: vec![0.0; n * (max_columns + 1)],
-            rows: if row_major {
-                vec![0.0; n * (max_columns + 1)]
-            } else {
-                Vec::new()
-            },
         })
     }
 
@@ -372,29 +364,7 @@ impl Stepper {
                 rest[j * n + l.dofs[m]] += l.vals[m];
             }
         }
-        if k >= 3 && self.rows.len() >= n * k {
-            // three or more columns (two pantographs and more): the row-major kernel, each
-            // row one vector operation over the columns; the same bits per column
-            let (cols, rows) = (&mut self.cols[..n * k], &mut self.rows[..n * k]);
-            for (i, row) in rows.chunks_exact_mut(k).enumerate() {
-                for (c, v) in row.iter_mut().enumerate() {
-                    *v = cols[c * n + i];
-                }
-            }
-            if let Solver::Twisted(f) = &self.factor
-                && f.solve_rows(rows, k)
-            {
-                for (i, row) in rows.chunks_exact(k).enumerate() {
-                    for (c, v) in row.iter().enumerate() {
-                        cols[c * n + i] = *v;
-                    }
-                }
-            } else {
-                self.factor.solve_in_place(cols, k);
-            }
-        } else {
-            self.factor.solve_in_place(&mut self.cols[..n * k], k);
-        }
+        self.factor.solve_in_place(&mut self.cols[..n * k], k);
         for (x, s) in self.cols[..n].iter_mut().zip(&self.s) {
             *x += s;
         }
