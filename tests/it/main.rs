@@ -18,8 +18,8 @@ mod e2e_rerun;
 mod irregularity;
 mod jobs;
 mod never_panics;
-mod plots;
 mod optimise;
+mod plots;
 #[cfg(feature = "record")]
 mod record_sinks;
 #[cfg(feature = "web")]
