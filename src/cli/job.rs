@@ -153,15 +153,18 @@ pub fn job(args: JobArgs) -> Result<()> {
     })?;
     job.check_id()?;
     if d.result(job)?.is_some() {
-        eprintln!(
+        say(&format!(
             "pantocat: job {} of {n} ({}) is done already: skipped",
             job.index, job.label
-        );
+        ));
         return Ok(());
     }
     let text = d.case_text(job)?;
     signals::check("the run")?;
-    eprintln!("pantocat: job {} of {n}: {}", job.index, job.label);
+    say(&format!(
+        "pantocat: job {} of {n}: {}",
+        job.index, job.label
+    ));
     // the same call as the local study's, on one thread
     let outcome = job
         .planned(&text)
@@ -194,4 +197,11 @@ pub fn job(args: JobArgs) -> Result<()> {
             Err(e)
         }
     }
+}
+
+/// One line on stderr in one write, so that the lines of jobs run side by side (`xargs -P`,
+/// one shared log) do not interleave mid-line (`eprintln!` writes its pieces separately).
+fn say(line: &str) {
+    use std::io::Write;
+    let _ = std::io::stderr().write_all(format!("{line}\n").as_bytes());
 }

@@ -213,7 +213,10 @@ fn influence_through_jobs_equals_the_local_influence() {
         "250",
     ]);
     let dir = plan("jobs-influence", &study);
-    for i in 0..4 {
+    // 2 parameters × 2 sides + the base case (the tornado's centre), at one speed
+    let n = read(&dir.join("jobs.jsonl")).lines().count();
+    assert_eq!(n, 5, "jobs.jsonl");
+    for i in 0..n {
         code("job", &job(&dir, i), 0);
     }
     let collected = collect(&dir);
@@ -332,7 +335,11 @@ fn a_killed_job_leaves_no_result_and_a_rerun_completes_only_the_missing_jobs() {
         .output()
         .unwrap();
     code("the array again", &again, 0);
-    assert!(text(&again.stderr).contains("job 1 of 2 (300 km/h) is done already: skipped"));
+    assert!(
+        text(&again.stderr).contains("job 1 of 2 (300 km/h) is done already: skipped"),
+        "{}",
+        text(&again.stderr)
+    );
     let after = (
         read(&done),
         std::fs::metadata(&done).unwrap().modified().unwrap(),
