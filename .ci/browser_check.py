@@ -162,6 +162,10 @@ def main():
         # every tab still open and still showing the data at the end
         if ok:
             for k, tab in enumerate(opened):
+                # headless Chromium draws only the tab in front: a screenshot of a tab behind
+                # another waits for a frame that never comes, so bring each to the front first
+                tab.call("Page.bringToFront")
+                time.sleep(POLL_S)
                 st = image_stats(tab.screenshot())
                 if st["orange_px"] < MIN_DATA_PIXELS:
                     print(f"browser: tab {k + 1} FAILED at the end: {st}", file=sys.stderr)
