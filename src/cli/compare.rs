@@ -106,12 +106,7 @@ fn plan_outputs(args: &CompareArgs) -> Result<Outputs> {
     let mut inputs: Vec<PathBuf> = input_file(&args.case.case).into_iter().collect();
     inputs.push(args.measured.clone());
     let mut targets = output::plan(&inputs, &list, |_| Vec::new())?;
-    let mut take = |flag: &str| {
-        targets
-            .iter()
-            .position(|t| t.flag == flag)
-            .map(|i| targets.remove(i))
-    };
+    let mut take = |flag: &str| output::take(&mut targets, flag);
     Ok(Outputs {
         json: take("--json"),
         csv: take("--csv"),

@@ -212,12 +212,7 @@ fn plan_outputs(args: &InfluenceArgs) -> Result<Outputs> {
     }
     let inputs: Vec<_> = input_file(&args.case.case).into_iter().collect();
     let mut targets = output::plan(&inputs, &list, |_| Vec::new())?;
-    let mut take = |flag: &str| {
-        targets
-            .iter()
-            .position(|t| t.flag == flag)
-            .map(|i| targets.remove(i))
-    };
+    let mut take = |flag: &str| output::take(&mut targets, flag);
     Ok((take("--json"), take("--csv"), take("--plot").zip(format)))
 }
 

@@ -170,12 +170,7 @@ fn plan_outputs(args: &OptimiseArgs) -> Result<Outputs> {
     }
     let inputs: Vec<_> = input_file(&args.case.case).into_iter().collect();
     let mut targets = output::plan(&inputs, &list, |_| Vec::new())?;
-    let mut take = |flag: &str| {
-        targets
-            .iter()
-            .position(|t| t.flag == flag)
-            .map(|i| targets.remove(i))
-    };
+    let mut take = |flag: &str| output::take(&mut targets, flag);
     Ok(Outputs {
         out: take("--out"),
         json: take("--json"),

@@ -203,6 +203,12 @@ pub fn write(target: &Target, text: &str) -> Result<()> {
     write_bytes(target, text.as_bytes())
 }
 
+/// Takes the planned output of `flag` out of `targets` ([`plan`]'s result), if it was given.
+pub fn take(targets: &mut Vec<Target>, flag: &str) -> Option<Target> {
+    let i = targets.iter().position(|t| t.flag == flag)?;
+    Some(targets.remove(i))
+}
+
 /// [`write`] for bytes (a PNG figure, a recording made in memory).
 pub fn write_bytes(target: &Target, bytes: &[u8]) -> Result<()> {
     let fail = |what: &str, e: &dyn std::fmt::Display| Error::File {

@@ -97,12 +97,7 @@ fn plan_outputs(args: &RunArgs) -> Result<Outputs> {
     };
     let inputs: Vec<PathBuf> = input_file(&args.case.case).into_iter().collect();
     let mut targets = output::plan(&inputs, &list, recorder_partial)?;
-    let mut take = |flag: &str| {
-        targets
-            .iter()
-            .position(|t| t.flag == flag)
-            .map(|i| targets.remove(i))
-    };
+    let mut take = |flag: &str| output::take(&mut targets, flag);
     Ok(Outputs {
         csv: take("--csv"),
         json: take("--json"),

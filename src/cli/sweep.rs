@@ -257,12 +257,7 @@ pub(crate) fn output_targets(
     }
     let inputs: Vec<_> = input_file(case).into_iter().collect();
     let mut targets = output::plan(&inputs, &list, |_| Vec::new())?;
-    let mut take = |flag: &str| {
-        targets
-            .iter()
-            .position(|t| t.flag == flag)
-            .map(|i| targets.remove(i))
-    };
+    let mut take = |flag: &str| output::take(&mut targets, flag);
     Ok((take("--json"), take("--csv"), take("--plot").zip(format)))
 }
 
