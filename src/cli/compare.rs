@@ -10,7 +10,6 @@ use super::signals;
 use pantocat::compare::{self, Columns, ForceUnit, Line, ReadOptions, XUnit};
 use pantocat::simulation::Model;
 use pantocat::{Error, Result};
-use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
 /// The comparison as `--json` writes it.
@@ -92,26 +91,22 @@ struct Outputs {
 }
 
 fn plan_outputs(args: &CompareArgs) -> Result<Outputs> {
-    let mut list: Vec<(&str, &Path)> = Vec::new();
-    for (flag, p) in [
-        ("--json", &args.json),
-        ("--csv", &args.csv),
-        ("--plot", &args.plot),
-        ("--save", &args.save),
-    ] {
-        if let Some(p) = p {
-            list.push((flag, p.as_path()));
-        }
-    }
-    let mut inputs: Vec<PathBuf> = input_file(&args.case.case).into_iter().collect();
-    inputs.push(args.measured.clone());
-    let mut targets = output::plan(&inputs, &list, |_| Vec::new())?;
-    let mut take = |flag: &str| output::take(&mut targets, flag);
+    let input = input_file(&args.case.case);
+    let mut planned = output::plan_given(
+        &[input.as_deref(), Some(args.measured.as_path())],
+        &[
+            ("--json", args.json.as_deref()),
+            ("--csv", args.csv.as_deref()),
+            ("--plot", args.plot.as_deref()),
+            ("--save", args.save.as_deref()),
+        ],
+        |_| Vec::new(),
+    )?;
     Ok(Outputs {
-        json: take("--json"),
-        csv: take("--csv"),
-        plot: take("--plot"),
-        save: take("--save"),
+        json: planned.take("--json"),
+        csv: planned.take("--csv"),
+        plot: planned.take("--plot"),
+        save: planned.take("--save"),
     })
 }
 

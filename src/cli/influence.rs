@@ -4,7 +4,6 @@
 //! with optional JSON and CSV.
 
 use super::args::InfluenceArgs;
-use super::case_args::input_file;
 use super::output;
 use super::signals;
 use super::sweep::{jobs_of, parse_list};
@@ -12,7 +11,6 @@ use pantocat::plot::{self, tornado::Stat, tornado::Tornado};
 use pantocat::study::influence::{self, Influence, Parameter};
 use pantocat::study::{self, Study};
 use pantocat::{Error, Result};
-use std::path::Path;
 
 /// Most parameters in one study (each is two runs per speed).
 const MAX_PARAMS: usize = 100;
@@ -196,24 +194,12 @@ type Outputs = (
 );
 
 fn plan_outputs(args: &InfluenceArgs) -> Result<Outputs> {
-    let mut list: Vec<(&str, &Path)> = Vec::new();
-    let format = match &args.plot {
-        Some(p) => {
-            list.push(("--plot", p));
-            Some(plot::Format::of_path("--plot", p)?)
-        }
-        None => None,
-    };
-    if let Some(p) = &args.json {
-        list.push(("--json", p));
-    }
-    if let Some(p) = &args.csv {
-        list.push(("--csv", p));
-    }
-    let inputs: Vec<_> = input_file(&args.case.case).into_iter().collect();
-    let mut targets = output::plan(&inputs, &list, |_| Vec::new())?;
-    let mut take = |flag: &str| output::take(&mut targets, flag);
-    Ok((take("--json"), take("--csv"), take("--plot").zip(format)))
+    super::sweep::output_targets(
+        &args.case.case,
+        args.json.as_deref(),
+        args.csv.as_deref(),
+        args.plot.as_deref(),
+    )
 }
 
 /// A bar over all runs (drawn only on a terminal, and not with --quiet).

@@ -13,7 +13,6 @@ use pantocat::study::optimise::{
     Bound, Constraint, Optimisation, Over, Problem, Progress, Statistic, Stats,
 };
 use pantocat::{Error, Result};
-use std::path::Path;
 use std::sync::Mutex;
 
 /// The outputs, checked before the run.
@@ -158,23 +157,20 @@ fn problem_of(args: &OptimiseArgs) -> Result<Problem> {
 }
 
 fn plan_outputs(args: &OptimiseArgs) -> Result<Outputs> {
-    let mut list: Vec<(&str, &Path)> = Vec::new();
-    if let Some(p) = &args.out {
-        list.push(("--out", p));
-    }
-    if let Some(p) = &args.json {
-        list.push(("--json", p));
-    }
-    if let Some(p) = &args.save {
-        list.push(("--save", p));
-    }
-    let inputs: Vec<_> = input_file(&args.case.case).into_iter().collect();
-    let mut targets = output::plan(&inputs, &list, |_| Vec::new())?;
-    let mut take = |flag: &str| output::take(&mut targets, flag);
+    let input = input_file(&args.case.case);
+    let mut planned = output::plan_given(
+        &[input.as_deref()],
+        &[
+            ("--out", args.out.as_deref()),
+            ("--json", args.json.as_deref()),
+            ("--save", args.save.as_deref()),
+        ],
+        |_| Vec::new(),
+    )?;
     Ok(Outputs {
-        out: take("--out"),
-        json: take("--json"),
-        save: take("--save"),
+        out: planned.take("--out"),
+        json: planned.take("--json"),
+        save: planned.take("--save"),
     })
 }
 

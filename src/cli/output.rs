@@ -196,17 +196,41 @@ pub fn plan(
     Ok(targets)
 }
 
+/// The checked outputs of one command, each taken out by the flag that named it.
+#[derive(Debug, Default)]
+pub struct Planned(Vec<Target>);
+
+impl Planned {
+    /// The target of `flag`, if that output was given (each is taken once).
+    pub fn take(&mut self, flag: &str) -> Option<Target> {
+        let i = self.0.iter().position(|t| t.flag == flag)?;
+        Some(self.0.remove(i))
+    }
+}
+
+/// [`plan`] over the outputs a command was given: `(flag, path)` pairs, an absent path
+/// skipped; `inputs` are the files the command reads (absent ones skipped too).
+pub fn plan_given(
+    inputs: &[Option<&Path>],
+    outputs: &[(&str, Option<&Path>)],
+    reserved: impl Fn(&Target) -> Vec<PathBuf>,
+) -> Result<Planned> {
+    let inputs: Vec<PathBuf> = inputs.iter().flatten().map(|p| p.to_path_buf()).collect();
+    let outputs: Vec<(&str, &Path)> = outputs
+        .iter()
+        .filter_map(|(flag, p)| p.map(|p| (*flag, p)))
+        .collect();
+    if outputs.is_empty() {
+        return Ok(Planned::default());
+    }
+    plan(&inputs, &outputs, reserved).map(Planned)
+}
+
 /// Writes `text` to the target atomically: a unique temporary file in the same directory,
 /// synced, then renamed over the target. On failure the temporary file is removed and the
 /// error carries the system's reason (exit 1: the path was checked, the system failed).
 pub fn write(target: &Target, text: &str) -> Result<()> {
     write_bytes(target, text.as_bytes())
-}
-
-/// Takes the planned output of `flag` out of `targets` ([`plan`]'s result), if it was given.
-pub fn take(targets: &mut Vec<Target>, flag: &str) -> Option<Target> {
-    let i = targets.iter().position(|t| t.flag == flag)?;
-    Some(targets.remove(i))
 }
 
 /// [`write`] for bytes (a PNG figure, a recording made in memory).

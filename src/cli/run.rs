@@ -10,7 +10,7 @@ use pantocat::plot;
 use pantocat::report;
 use pantocat::simulation::Model;
 use pantocat::{Error, Result};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::sync::Arc;
 
 /// Largest `--exaggerate`: displacements of ~0.1 m drawn ×10⁴ are already a kilometre.
@@ -78,31 +78,27 @@ struct Outputs {
 
 fn plan_outputs(args: &RunArgs) -> Result<Outputs> {
     let save = args.record.save_path();
-    let mut list: Vec<(&str, &Path)> = Vec::new();
-    if let Some(p) = &args.csv {
-        list.push(("--csv", p));
-    }
-    if let Some(p) = &args.json {
-        list.push(("--json", p));
-    }
-    if let Some(p) = &save {
-        list.push(("--save", p));
-    }
-    let format = match &args.plot {
-        Some(p) => {
-            list.push(("--plot", p));
-            Some(plot::Format::of_path("--plot", p)?)
-        }
-        None => None,
-    };
-    let inputs: Vec<PathBuf> = input_file(&args.case.case).into_iter().collect();
-    let mut targets = output::plan(&inputs, &list, recorder_partial)?;
-    let mut take = |flag: &str| output::take(&mut targets, flag);
+    let format = args
+        .plot
+        .as_deref()
+        .map(|p| plot::Format::of_path("--plot", p))
+        .transpose()?;
+    let input = input_file(&args.case.case);
+    let mut planned = output::plan_given(
+        &[input.as_deref()],
+        &[
+            ("--csv", args.csv.as_deref()),
+            ("--json", args.json.as_deref()),
+            ("--save", save.as_deref()),
+            ("--plot", args.plot.as_deref()),
+        ],
+        recorder_partial,
+    )?;
     Ok(Outputs {
-        csv: take("--csv"),
-        json: take("--json"),
-        save: take("--save"),
-        plot: take("--plot").zip(format),
+        csv: planned.take("--csv"),
+        json: planned.take("--json"),
+        save: planned.take("--save"),
+        plot: planned.take("--plot").zip(format),
     })
 }
 

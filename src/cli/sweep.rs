@@ -238,27 +238,20 @@ pub(crate) fn output_targets(
     csv: Option<&Path>,
     plot: Option<&Path>,
 ) -> Result<Targets> {
-    let mut list: Vec<(&str, &Path)> = Vec::new();
-    if let Some(p) = json {
-        list.push(("--json", p));
-    }
-    if let Some(p) = csv {
-        list.push(("--csv", p));
-    }
-    let format = match plot {
-        Some(p) => {
-            list.push(("--plot", p));
-            Some(plot::Format::of_path("--plot", p)?)
-        }
-        None => None,
-    };
-    if list.is_empty() {
-        return Ok((None, None, None));
-    }
-    let inputs: Vec<_> = input_file(case).into_iter().collect();
-    let mut targets = output::plan(&inputs, &list, |_| Vec::new())?;
-    let mut take = |flag: &str| output::take(&mut targets, flag);
-    Ok((take("--json"), take("--csv"), take("--plot").zip(format)))
+    let format = plot
+        .map(|p| plot::Format::of_path("--plot", p))
+        .transpose()?;
+    let input = input_file(case);
+    let mut planned = output::plan_given(
+        &[input.as_deref()],
+        &[("--json", json), ("--csv", csv), ("--plot", plot)],
+        |_| Vec::new(),
+    )?;
+    Ok((
+        planned.take("--json"),
+        planned.take("--csv"),
+        planned.take("--plot").zip(format),
+    ))
 }
 
 /// The `--json` and `--csv` outputs of a study of `case`, checked (each may be absent).
