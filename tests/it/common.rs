@@ -88,3 +88,29 @@ pub fn send_signal(child: &std::process::Child, signal: &str) {
         .expect("run kill");
     assert!(st.success(), "kill -{signal} {} failed", child.id());
 }
+
+/// `--set` overrides that make en50318 a short, coarse run for CLI tests of studies and plots:
+/// 0.5 m elements, 180 m of line, the last 60 m analysed.
+pub const SHORT: [&str; 6] = [
+    "--set",
+    "line.element_length_m=0.5",
+    "--set",
+    "run.end_m=180",
+    "--set",
+    "run.analysis_window_m=[120,180]",
+];
+
+/// Asserts a command succeeded, showing its exit code and stderr if not.
+pub fn ok(what: &str, out: &Output) {
+    assert!(
+        out.status.success(),
+        "{what}: exit {:?}: {}",
+        out.status.code(),
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+/// A JSON file, parsed.
+pub fn json_of(path: &std::path::Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(path).expect("the JSON file")).expect("JSON")
+}

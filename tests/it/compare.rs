@@ -6,39 +6,15 @@
 //! line and the column.
 
 use crate::common;
+use crate::synthetic::{self, SHIFT_M, SPACING_M};
 use pantocat::metrics;
 use std::path::{Path, PathBuf};
 
 const SPEED_KMH: f64 = 300.0;
-/// Known offset of the "measured" record (m): measured(x + SHIFT) = simulated(x).
-const SHIFT_M: f64 = 7.3;
-/// Spacing of the "measured" record (m), unlike the run's v·dt.
-const SPACING_M: f64 = 0.07;
-/// Standard deviation of the added noise (N).
-const NOISE_N: f64 = 5.0;
-
 fn v_mps() -> f64 {
     SPEED_KMH / 3.6
 }
 
-/// Deterministic normal noise (LCG + Box–Muller).
-fn noise(n: usize, seed: u64) -> Vec<f64> {
-    let mut s = seed;
-    let mut u = || {
-        s = s
-            .wrapping_mul(6_364_136_223_846_793_005)
-            .wrapping_add(1_442_695_040_888_963_407);
-        ((s >> 11) as f64 + 0.5) / (1u64 << 53) as f64
-    };
-    (0..n)
-        .map(|_| {
-            let (a, b) = (u(), u());
-            (-2.0 * a.ln()).sqrt() * (2.0 * std::f64::consts::PI * b).cos()
-        })
-        .collect()
-}
-
-/// Columns of a CSV file by name.
 fn read_columns(path: &Path, names: &[&str]) -> Vec<Vec<f64>> {
     let text = std::fs::read_to_string(path).unwrap();
     let mut lines = text.lines();
@@ -55,12 +31,6 @@ fn read_columns(path: &Path, names: &[&str]) -> Vec<Vec<f64>> {
         }
     }
     cols
-}
-
-fn interp(x: &[f64], f: &[f64], p: f64) -> f64 {
-    let j = x.partition_point(|&v| v < p).clamp(1, x.len() - 1);
-    let w = (p - x[j - 1]) / (x[j] - x[j - 1]);
-    f[j - 1] + (f[j] - f[j - 1]) * w
 }
 
 struct Made {
@@ -95,16 +65,7 @@ fn make_measured(tag: &str) -> Made {
     let c = read_columns(&run_csv, &["time_s", "x_m", "contact_force_raw_n"]);
     let (t, x, f) = (&c[0], &c[1], &c[2]);
     let x0_m = x[0] - v_mps() * t[0];
-    let first = x[0] + SHIFT_M;
-    let last = x[x.len() - 1] + SHIFT_M;
-    let n = ((last - first) / SPACING_M).floor() as usize;
-    let e = noise(n, 42);
-    let xm: Vec<f64> = (0..n).map(|j| first + j as f64 * SPACING_M).collect();
-    let fm: Vec<f64> = xm
-        .iter()
-        .zip(&e)
-        .map(|(&p, &z)| interp(x, f, p - SHIFT_M) + NOISE_N * z)
-        .collect();
+    let (xm, fm) = synthetic::record(x, f);
     Made {
         run_csv,
         x0_m,

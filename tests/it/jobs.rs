@@ -12,15 +12,6 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 
 /// The short-run overrides shared by the tests.
-const SHORT: [&str; 6] = [
-    "--set",
-    "line.element_length_m=0.5",
-    "--set",
-    "run.end_m=180",
-    "--set",
-    "run.analysis_window_m=[120,180]",
-];
-
 const BIN: &str = env!("CARGO_BIN_EXE_pantocat");
 
 fn text(b: &[u8]) -> String {
@@ -40,7 +31,7 @@ fn code(what: &str, out: &Output, expected: i32) {
 /// `args` with the short-run overrides after the first two (command and case).
 fn short(args: &[&str]) -> Vec<String> {
     let mut v: Vec<String> = args[..2].iter().map(|s| s.to_string()).collect();
-    v.extend(SHORT.iter().map(|s| s.to_string()));
+    v.extend(common::SHORT.iter().map(|s| s.to_string()));
     v.extend(args[2..].iter().map(|s| s.to_string()));
     v
 }

@@ -27,4 +27,5 @@ mod serve;
 mod shape_finding;
 mod statics;
 mod study;
+mod synthetic;
 mod validation;

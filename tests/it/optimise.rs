@@ -13,15 +13,6 @@ use serde_json::Value;
 use std::process::Output;
 use std::sync::atomic::AtomicBool;
 
-const SHORT: [&str; 6] = [
-    "--set",
-    "line.element_length_m=0.5",
-    "--set",
-    "run.end_m=180",
-    "--set",
-    "run.analysis_window_m=[120,180]",
-];
-
 const F0: &str = "pantograph[0].static_force_n";
 const C1: &str = "pantograph[0].stages[0].damping_ns_per_m";
 /// The bounds of the grid test.
@@ -36,14 +27,10 @@ fn stderr(out: &Output) -> String {
     String::from_utf8_lossy(&out.stderr).into_owned()
 }
 
-fn json_of(path: &std::path::Path) -> Value {
-    serde_json::from_str(&std::fs::read_to_string(path).expect("the JSON file")).expect("JSON")
-}
-
 /// `pantocat optimise en50318 -q SHORT… extra…`.
 fn optimise(extra: &[&str]) -> Output {
     let mut args = vec!["optimise", "en50318", "-q"];
-    args.extend_from_slice(&SHORT);
+    args.extend_from_slice(&common::SHORT);
     args.extend_from_slice(extra);
     common::pantocat(&args)
 }
@@ -121,7 +108,7 @@ fn optimum_beats_the_grid_and_its_case_file_reproduces_it() {
         stdout.contains("baseline") && stdout.contains("best"),
         "{stdout}"
     );
-    let j = json_of(&json);
+    let j = common::json_of(&json);
     assert_eq!(j["case"], "en50318");
     assert_eq!(j["objective"], "std_n");
     assert_eq!(j["over"], "worst");
@@ -208,7 +195,7 @@ fn optimum_beats_the_grid_and_its_case_file_reproduces_it() {
         run_json.to_str().unwrap(),
     ]);
     assert_eq!(code(&out), Some(0), "{}", stderr(&out));
-    let r = json_of(&run_json);
+    let r = common::json_of(&run_json);
     let p = &r["pantographs"][0];
     for f in fields {
         let got = if f == "uplift_max_mm" {
@@ -239,7 +226,10 @@ fn history(seed: &str) -> Vec<Value> {
         json.to_str().unwrap(),
     ]);
     assert_eq!(code(&out), Some(0), "{}", stderr(&out));
-    json_of(&json)["history"].as_array().unwrap().clone()
+    common::json_of(&json)["history"]
+        .as_array()
+        .unwrap()
+        .clone()
 }
 
 /// (b) The same seed gives the same history, value for value; another seed another one.
@@ -281,7 +271,7 @@ fn an_unsatisfiable_constraint_is_no_feasible_variant() {
     assert!(err.contains("no feasible variant"), "{err}");
     assert!(!err.contains("panicked"), "{err}");
     assert!(!best.exists(), "no case file without a feasible point");
-    let j = json_of(&json);
+    let j = common::json_of(&json);
     assert!(j["best"].is_null());
     assert!(
         j["history"]

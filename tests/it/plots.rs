@@ -7,29 +7,6 @@
 
 use crate::common;
 use std::path::Path;
-use std::process::Output;
-
-const SHORT: [&str; 6] = [
-    "--set",
-    "line.element_length_m=0.5",
-    "--set",
-    "run.end_m=180",
-    "--set",
-    "run.analysis_window_m=[120,180]",
-];
-
-fn ok(what: &str, out: &Output) {
-    assert!(
-        out.status.success(),
-        "{what}: exit {:?}: {}",
-        out.status.code(),
-        String::from_utf8_lossy(&out.stderr)
-    );
-}
-
-fn json_of(path: &Path) -> serde_json::Value {
-    serde_json::from_str(&std::fs::read_to_string(path).expect("the JSON file")).expect("JSON")
-}
 
 /// The figure file as text, checked to be one well-formed SVG document.
 fn svg_text(path: &Path) -> String {
@@ -67,7 +44,7 @@ fn run_plot(name: &str, case: &str, extra: &[&str]) -> (std::path::PathBuf, serd
     let plot = common::tmp_path(name);
     let json = common::tmp_path(&format!("{name}.json"));
     let mut args = vec!["run", case, "-q", "--no-save"];
-    args.extend_from_slice(&SHORT);
+    args.extend_from_slice(&common::SHORT);
     args.extend_from_slice(extra);
     args.extend_from_slice(&[
         "--plot",
@@ -76,8 +53,8 @@ fn run_plot(name: &str, case: &str, extra: &[&str]) -> (std::path::PathBuf, serd
         json.to_str().unwrap(),
     ]);
     let out = common::pantocat(&args);
-    ok(name, &out);
-    (plot, json_of(&json))
+    common::ok(name, &out);
+    (plot, common::json_of(&json))
 }
 
 /// The force figure of a run: per pantograph one raw and one filtered series (decimated to a
@@ -180,10 +157,10 @@ fn sweep_plot_draws_the_statistics_and_the_en50318_ranges() {
     let plot = common::tmp_path("sweep.svg");
     let mut args = vec!["sweep", "en50318", "--speeds", "250,300", "--plot"];
     args.push(plot.to_str().unwrap());
-    args.extend_from_slice(&SHORT);
+    args.extend_from_slice(&common::SHORT);
     // --set changes the model: no ranges
     let out = common::pantocat(&args);
-    ok("sweep", &out);
+    common::ok("sweep", &out);
     let text = svg_text(&plot);
     let doc = roxmltree::Document::parse(&text).unwrap();
     let circles = doc
@@ -202,7 +179,7 @@ fn sweep_plot_draws_the_statistics_and_the_en50318_ranges() {
         "--plot",
         plot.to_str().unwrap(),
     ]);
-    ok("sweep en50318", &out);
+    common::ok("sweep en50318", &out);
     let text = svg_text(&plot);
     let doc = roxmltree::Document::parse(&text).unwrap();
     let ranges = doc
@@ -238,10 +215,10 @@ fn tornado_bars_are_the_numbers_of_the_influence_json() {
         "--json",
         json.to_str().unwrap(),
     ];
-    args.extend_from_slice(&SHORT);
+    args.extend_from_slice(&common::SHORT);
     let out = common::pantocat(&args);
-    ok("influence", &out);
-    let r = json_of(&json);
+    common::ok("influence", &out);
+    let r = common::json_of(&json);
     let text = svg_text(&plot);
     let doc = roxmltree::Document::parse(&text).unwrap();
     let ranking = r["ranking"].as_array().unwrap();

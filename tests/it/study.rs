@@ -9,42 +9,19 @@ use pantocat::case::Case;
 use pantocat::report;
 use pantocat::simulation::{self, Model, NoObserver};
 use pantocat::study::{Study, Variant};
-use std::process::Output;
 use std::sync::atomic::AtomicBool;
 
 /// The short-run overrides shared by the tests.
-const SHORT: [&str; 6] = [
-    "--set",
-    "line.element_length_m=0.5",
-    "--set",
-    "run.end_m=180",
-    "--set",
-    "run.analysis_window_m=[120,180]",
-];
-
-fn ok(what: &str, out: &Output) {
-    assert!(
-        out.status.success(),
-        "{what}: exit {:?}: {}",
-        out.status.code(),
-        String::from_utf8_lossy(&out.stderr)
-    );
-}
-
-fn json_of(path: &std::path::Path) -> serde_json::Value {
-    serde_json::from_str(&std::fs::read_to_string(path).expect("the JSON file")).expect("JSON")
-}
-
 /// An influence run on en50318 (short) with `extra` arguments, its JSON parsed.
 fn influence(name: &str, extra: &[&str]) -> serde_json::Value {
     let json = common::tmp_path(&format!("{name}.json"));
     let mut args = vec!["influence", "en50318", "-q"];
-    args.extend_from_slice(&SHORT);
+    args.extend_from_slice(&common::SHORT);
     args.extend_from_slice(extra);
     args.extend_from_slice(&["--json", json.to_str().unwrap()]);
     let out = common::pantocat(&args);
-    ok(name, &out);
-    json_of(&json)
+    common::ok(name, &out);
+    common::json_of(&json)
 }
 
 /// Mean contact force of one independent `pantocat run --json`.
@@ -52,11 +29,11 @@ fn run_mean(static_force_n: f64, speed: &str) -> f64 {
     let json = common::tmp_path(&format!("run-f0-{static_force_n}.json"));
     let set = format!("pantograph[0].static_force_n={static_force_n}");
     let mut args = vec!["run", "en50318", "-q", "--no-save", "--speed", speed];
-    args.extend_from_slice(&SHORT);
+    args.extend_from_slice(&common::SHORT);
     args.extend_from_slice(&["--set", &set, "--json", json.to_str().unwrap()]);
     let out = common::pantocat(&args);
-    ok("run", &out);
-    json_of(&json)["pantographs"][0]["contact_force"]["mean_n"]
+    common::ok("run", &out);
+    common::json_of(&json)["pantographs"][0]["contact_force"]["mean_n"]
         .as_f64()
         .expect("mean_n")
 }
@@ -299,7 +276,7 @@ fn influence_refuses_bad_arguments_with_exit_2() {
     ];
     for (extra, names) in cases {
         let mut args = vec!["influence", "en50318", "-q"];
-        args.extend_from_slice(&SHORT);
+        args.extend_from_slice(&common::SHORT);
         args.extend_from_slice(extra);
         let out = common::pantocat(&args);
         let err = String::from_utf8_lossy(&out.stderr);
@@ -361,7 +338,7 @@ fn sigterm_stops_influence_with_130() {
 fn influence_without_param_takes_the_papers_list_and_skips_zeros() {
     let json = common::tmp_path("influence-default.json");
     let mut args = vec!["influence", "en50318", "-q", "--speeds", "250"];
-    args.extend_from_slice(&SHORT);
+    args.extend_from_slice(&common::SHORT);
     args.extend_from_slice(&[
         "--set",
         "pantograph[0].stages[0].damping_ns_per_m=0",
@@ -369,13 +346,13 @@ fn influence_without_param_takes_the_papers_list_and_skips_zeros() {
         json.to_str().unwrap(),
     ]);
     let out = common::pantocat(&args);
-    ok("default list", &out);
+    common::ok("default list", &out);
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(
         err.contains("skipping pantograph[0].stages[0].damping_ns_per_m"),
         "{err}"
     );
-    let j = json_of(&json);
+    let j = common::json_of(&json);
     let mut paths: Vec<&str> = j["ranking"]
         .as_array()
         .unwrap()
