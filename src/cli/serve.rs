@@ -16,6 +16,7 @@ pub fn serve(args: ServeArgs) -> Result<()> {
         None => None,
     };
     signals::check("serving")?;
+    signals::on_first_signal("stopping the server (signal again to quit at once)");
     let options = ServeOptions {
         bind: args.bind,
         web_port: args.port,

@@ -4,8 +4,19 @@
 //! 130. A second signal exits at once (130), for a user who does not want to wait for the
 //! files.
 
-use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicU32, Ordering};
+use std::sync::{Arc, RwLock};
+
+/// What the first signal prints (after `pantocat: `); [`on_first_signal`] changes it.
+static MESSAGE: RwLock<&str> = RwLock::new(
+    "stopping at the next step; the results so far are being written (signal again to quit at once)",
+);
+
+/// Sets what the first signal prints, for a command whose stop is not a run's (the server).
+/// The handler runs on its own thread (`ctrlc`), not in signal context, so a lock is safe.
+pub fn on_first_signal(message: &'static str) {
+    *MESSAGE.write().unwrap_or_else(|e| e.into_inner()) = message;
+}
 
 /// The process-wide stop flag. The first call installs the handler; [`super::main`] calls it
 /// before any work, so a signal is never lost to the default action (which would leave an
@@ -19,9 +30,8 @@ pub fn stop_flag() -> Arc<AtomicBool> {
         let installed = ctrlc::set_handler(move || {
             g.store(true, Ordering::Relaxed);
             if count.fetch_add(1, Ordering::Relaxed) == 0 {
-                eprintln!(
-                    "pantocat: stopping at the next step; the results so far are being written (signal again to quit at once)"
-                );
+                let message = *MESSAGE.read().unwrap_or_else(|e| e.into_inner());
+                eprintln!("pantocat: {message}");
             } else {
                 std::process::exit(130);
             }
