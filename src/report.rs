@@ -2,8 +2,9 @@
 //! statistics over the analysis window, contact-loss events, uplift at the supports, dropper
 //! forces and wire stresses; as a text table, JSON and CSV.
 
+use crate::catenary::Catenary;
 use crate::metrics::{self, ForceStatistics};
-use crate::simulation::{Model, RunResult};
+use crate::simulation::{Extremes, Model, RunResult};
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 
@@ -109,8 +110,6 @@ pub fn analyse(model: &Model, result: &RunResult) -> Analysis {
     let case = &model.case;
     let dt = case.integration.dt_s;
     let [a, b] = case.analysis_window_m();
-    let mut pans = Vec::new();
-    let mut filtered_all = Vec::new();
     let cat = &model.catenary;
     let support_uplift: Vec<SupportUplift> = cat
         .supports
@@ -126,90 +125,10 @@ pub fn analyse(model: &Model, result: &RunResult) -> Analysis {
         .iter()
         .map(|s| s.uplift_mm)
         .fold(0.0, f64::max);
-    for (i, h) in result.pantographs.iter().enumerate() {
-        let pan = &model.pantographs[i];
-        let filtered = if h.contact_force_n.len() > 3 * 2 * FILTER_ORDER {
-            metrics::lowpass_zero_phase(
-                &h.contact_force_n,
-                1.0 / dt,
-                case.run.filter_cutoff_hz,
-                FILTER_ORDER,
-            )
-        } else {
-            h.contact_force_n.clone()
-        };
-        let w = metrics::window_indices(&h.x_m, a, b);
-        let stats = metrics::force_statistics(&h.contact_force_n, &filtered, w.clone());
-        let raw_stats =
-            metrics::force_statistics(&h.contact_force_n, &h.contact_force_n, w.clone());
-        let head_uplift_max_mm = h.head_m[w.clone()]
-            .iter()
-            .zip(&h.x_m[w.clone()])
-            .map(|(y, &x)| y - cat.static_contact_wire_at(x))
-            .fold(f64::NEG_INFINITY, f64::max)
-            * 1e3;
-        let events = result
-            .events
-            .iter()
-            .filter(|e| e.pantograph == i)
-            .map(|e| EventSummary {
-                start_s: e.start_s,
-                end_s: e.end_s,
-                start_m: e.start_m,
-                end_m: e.end_m,
-                duration_s: e.duration_s(),
-                in_window: e.start_m >= a && e.start_m <= b,
-            })
-            .collect();
-        pans.push(PantographSummary {
-            name: pan.name.clone(),
-            contact_force: stats,
-            contact_force_raw: raw_stats,
-            uplift_max_mm,
-            head_uplift_max_mm: if head_uplift_max_mm.is_finite() {
-                head_uplift_max_mm
-            } else {
-                0.0
-            },
-            static_contact_force_n: pan.static_contact_force_n,
-            contact_loss_events: events,
-        });
-        filtered_all.push(filtered);
-    }
-    let ex = &result.extremes;
-    let mpa = |cw: &[f64], mw: &[f64]| PerWire {
-        contact_wire: cw.iter().map(|v| v * 1e-6).collect(),
-        messenger: mw.iter().map(|v| v * 1e-6).collect(),
-    };
-    let fold_max = |v: &[f64]| v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-    let fold_min = |v: &[f64]| v.iter().copied().fold(f64::INFINITY, f64::min);
-    let statics: Vec<f64> = cat.droppers.iter().map(|d| d.static_force_n).collect();
-    let slack_droppers_m: Vec<f64> = cat
-        .droppers
-        .iter()
-        .zip(&ex.dropper_slack_steps)
-        .filter(|(_, s)| **s > 0)
-        .map(|(d, _)| d.x_m)
-        .collect();
-    let catenary = CatenarySummary {
-        uplift_at_supports: support_uplift,
-        dropper_force_min_n: fold_min(&ex.dropper_force_min_n),
-        dropper_force_max_n: fold_max(&ex.dropper_force_max_n),
-        dropper_static_force_min_n: fold_min(&statics),
-        dropper_static_force_max_n: fold_max(&statics),
-        droppers_slack: slack_droppers_m.len(),
-        slack_droppers_m,
-        stress_max_mpa: mpa(&ex.contact_wire_stress_max_pa, &ex.messenger_stress_max_pa),
-        stress_min_mpa: mpa(&ex.contact_wire_stress_min_pa, &ex.messenger_stress_min_pa),
-        stress_range_mpa: mpa(
-            &ex.contact_wire_stress_range_pa,
-            &ex.messenger_stress_range_pa,
-        ),
-        stress_static_mpa: mpa(
-            &ex.contact_wire_stress_static_pa,
-            &ex.messenger_stress_static_pa,
-        ),
-    };
+    let (pans, filtered_all): (Vec<_>, Vec<_>) = (0..result.pantographs.len())
+        .map(|i| pantograph_summary(model, result, i, uplift_max_mm))
+        .unzip();
+    let catenary = catenary_summary(cat, &result.extremes, support_uplift);
     let scheme = match case.integration.scheme {
         crate::case::Scheme::Newmark => format!(
             "Newmark (beta {}, gamma {})",
@@ -235,6 +154,110 @@ pub fn analyse(model: &Model, result: &RunResult) -> Analysis {
             catenary,
         },
         filtered_force_n: filtered_all,
+    }
+}
+
+/// Pantograph `i`'s summary (statistics over the analysis window, losses) and its filtered
+/// contact force over the whole run.
+fn pantograph_summary(
+    model: &Model,
+    result: &RunResult,
+    i: usize,
+    uplift_max_mm: f64,
+) -> (PantographSummary, Vec<f64>) {
+    let case = &model.case;
+    let dt = case.integration.dt_s;
+    let [a, b] = case.analysis_window_m();
+    let cat = &model.catenary;
+    let h = &result.pantographs[i];
+    let pan = &model.pantographs[i];
+    let filtered = if h.contact_force_n.len() > 3 * 2 * FILTER_ORDER {
+        metrics::lowpass_zero_phase(
+            &h.contact_force_n,
+            1.0 / dt,
+            case.run.filter_cutoff_hz,
+            FILTER_ORDER,
+        )
+    } else {
+        h.contact_force_n.clone()
+    };
+    let w = metrics::window_indices(&h.x_m, a, b);
+    let stats = metrics::force_statistics(&h.contact_force_n, &filtered, w.clone());
+    let raw_stats = metrics::force_statistics(&h.contact_force_n, &h.contact_force_n, w.clone());
+    let head_uplift_max_mm = h.head_m[w.clone()]
+        .iter()
+        .zip(&h.x_m[w.clone()])
+        .map(|(y, &x)| y - cat.static_contact_wire_at(x))
+        .fold(f64::NEG_INFINITY, f64::max)
+        * 1e3;
+    let events = result
+        .events
+        .iter()
+        .filter(|e| e.pantograph == i)
+        .map(|e| EventSummary {
+            start_s: e.start_s,
+            end_s: e.end_s,
+            start_m: e.start_m,
+            end_m: e.end_m,
+            duration_s: e.duration_s(),
+            in_window: e.start_m >= a && e.start_m <= b,
+        })
+        .collect();
+    let summary = PantographSummary {
+        name: pan.name.clone(),
+        contact_force: stats,
+        contact_force_raw: raw_stats,
+        uplift_max_mm,
+        head_uplift_max_mm: if head_uplift_max_mm.is_finite() {
+            head_uplift_max_mm
+        } else {
+            0.0
+        },
+        static_contact_force_n: pan.static_contact_force_n,
+        contact_loss_events: events,
+    };
+    (summary, filtered)
+}
+
+/// The catenary's part of the summary: support uplift in the window, dropper forces and
+/// slack droppers, stresses per span (MPa).
+fn catenary_summary(
+    cat: &Catenary,
+    ex: &Extremes,
+    support_uplift: Vec<SupportUplift>,
+) -> CatenarySummary {
+    let mpa = |cw: &[f64], mw: &[f64]| PerWire {
+        contact_wire: cw.iter().map(|v| v * 1e-6).collect(),
+        messenger: mw.iter().map(|v| v * 1e-6).collect(),
+    };
+    let fold_max = |v: &[f64]| v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let fold_min = |v: &[f64]| v.iter().copied().fold(f64::INFINITY, f64::min);
+    let statics: Vec<f64> = cat.droppers.iter().map(|d| d.static_force_n).collect();
+    let slack_droppers_m: Vec<f64> = cat
+        .droppers
+        .iter()
+        .zip(&ex.dropper_slack_steps)
+        .filter(|(_, s)| **s > 0)
+        .map(|(d, _)| d.x_m)
+        .collect();
+    CatenarySummary {
+        uplift_at_supports: support_uplift,
+        dropper_force_min_n: fold_min(&ex.dropper_force_min_n),
+        dropper_force_max_n: fold_max(&ex.dropper_force_max_n),
+        dropper_static_force_min_n: fold_min(&statics),
+        dropper_static_force_max_n: fold_max(&statics),
+        droppers_slack: slack_droppers_m.len(),
+        slack_droppers_m,
+        stress_max_mpa: mpa(&ex.contact_wire_stress_max_pa, &ex.messenger_stress_max_pa),
+        stress_min_mpa: mpa(&ex.contact_wire_stress_min_pa, &ex.messenger_stress_min_pa),
+        stress_range_mpa: mpa(
+            &ex.contact_wire_stress_range_pa,
+            &ex.messenger_stress_range_pa,
+        ),
+        stress_static_mpa: mpa(
+            &ex.contact_wire_stress_static_pa,
+            &ex.messenger_stress_static_pa,
+        ),
     }
 }
 

@@ -7,7 +7,8 @@ use super::case_args::{input_file, load};
 use super::output::{self, Target};
 use super::progress::simulate;
 use super::signals;
-use pantocat::compare::{self, Columns, ForceUnit, Line, ReadOptions, XUnit};
+use pantocat::case::Case;
+use pantocat::compare::{self, Columns, ForceUnit, Line, Measured, ReadOptions, XUnit};
 use pantocat::simulation::Model;
 use pantocat::{Error, Result};
 use std::sync::Arc;
@@ -127,39 +128,8 @@ pub fn compare(args: CompareArgs) -> Result<()> {
             ),
         ));
     }
-    let columns = match &args.columns {
-        Some(c) => Columns::parse(c)?,
-        None => Columns::default(),
-    };
-    let window = args.window.as_deref().map(parse_window).transpose()?;
     let (case, _) = load(&args.case.case, args.speed, &args.case.set)?;
-    let window = window.unwrap_or_else(|| case.analysis_window_m());
-    let [start, end] = case.run_range_m();
-    if window[0] < start || window[1] > end {
-        return Err(Error::input(
-            "--window",
-            format!(
-                "[{}, {}] m is not inside the run ({start} to {end} m)",
-                window[0], window[1]
-            ),
-        ));
-    }
-    let opts = ReadOptions {
-        columns,
-        x_unit: if args.x_unit == "km" {
-            XUnit::Km
-        } else {
-            XUnit::M
-        },
-        force_unit: if args.force_unit == "kN" {
-            ForceUnit::KN
-        } else {
-            ForceUnit::N
-        },
-        speed_mps: case.speed_mps(),
-        x0_m: start + case.max_offset_m() - case.pantographs[0].offset_m,
-        min_length_m: case.line.span_length_m,
-    };
+    let (opts, window) = read_options(&args, &case)?;
     let measured = compare::measured::read_file(&args.measured, &opts)?;
     let outputs = plan_outputs(&args)?;
     signals::check("building the model")?;
@@ -204,6 +174,57 @@ pub fn compare(args: CompareArgs) -> Result<()> {
     );
     print!("{}", compare::table(&c));
 
+    write_outputs(&outputs, &args, &case, &measured, &c, &line)
+}
+
+/// How to read the measured file, and the window compared (`--window`, or the case's
+/// analysis window), checked against the run.
+fn read_options(args: &CompareArgs, case: &Case) -> Result<(ReadOptions, [f64; 2])> {
+    let columns = match &args.columns {
+        Some(c) => Columns::parse(c)?,
+        None => Columns::default(),
+    };
+    let window = args.window.as_deref().map(parse_window).transpose()?;
+    let window = window.unwrap_or_else(|| case.analysis_window_m());
+    let [start, end] = case.run_range_m();
+    if window[0] < start || window[1] > end {
+        return Err(Error::input(
+            "--window",
+            format!(
+                "[{}, {}] m is not inside the run ({start} to {end} m)",
+                window[0], window[1]
+            ),
+        ));
+    }
+    let opts = ReadOptions {
+        columns,
+        x_unit: if args.x_unit == "km" {
+            XUnit::Km
+        } else {
+            XUnit::M
+        },
+        force_unit: if args.force_unit == "kN" {
+            ForceUnit::KN
+        } else {
+            ForceUnit::N
+        },
+        speed_mps: case.speed_mps(),
+        x0_m: start + case.max_offset_m() - case.pantographs[0].offset_m,
+        min_length_m: case.line.span_length_m,
+    };
+    Ok((opts, window))
+}
+
+/// Writes the outputs asked for (`--json`, `--csv`, `--plot`, `--save`); every one is
+/// attempted, the first failure is returned.
+fn write_outputs(
+    outputs: &Outputs,
+    args: &CompareArgs,
+    case: &Case,
+    measured: &Measured,
+    c: &compare::Comparison,
+    line: &Line,
+) -> Result<()> {
     let mut written: Result<()> = Ok(());
     if let Some(t) = &outputs.json {
         let j = Json {
@@ -233,7 +254,7 @@ pub fn compare(args: CompareArgs) -> Result<()> {
         written = written.and(text.and_then(|s| output::write(t, &s)));
     }
     if let Some(t) = &outputs.csv {
-        written = written.and(output::write(t, &compare::csv(&c)));
+        written = written.and(output::write(t, &compare::csv(c)));
     }
     if let Some(t) = &outputs.plot {
         let title = format!(
@@ -243,11 +264,11 @@ pub fn compare(args: CompareArgs) -> Result<()> {
             args.measured.display()
         );
         written =
-            written.and(compare::plot::svg(&c, &line, &title).and_then(|s| output::write(t, &s)));
+            written.and(compare::plot::svg(c, line, &title).and_then(|s| output::write(t, &s)));
     }
     #[cfg(feature = "record")]
     if let Some(t) = &outputs.save {
-        written = written.and(record(&c).and_then(|b| output::write_bytes(t, &b)));
+        written = written.and(record(c).and_then(|b| output::write_bytes(t, &b)));
     }
     #[cfg(not(feature = "record"))]
     let _ = &outputs.save;

@@ -238,7 +238,75 @@ pub fn parse(text: &str, opts: &ReadOptions) -> Result<Measured> {
     let Some(((header_line, header), data)) = rows.split_first() else {
         return Err(Error::input("", "the measured file is empty"));
     };
-    let c = &opts.columns;
+    let (pos, force, time_based) = columns_of(*header_line, header, &opts.columns)?;
+    let x_scale = match opts.x_unit {
+        XUnit::M => 1.0,
+        XUnit::Km => 1000.0,
+    };
+    let f_scale = match opts.force_unit {
+        ForceUnit::N => 1.0,
+        ForceUnit::KN => 1000.0,
+    };
+    let mut x_m = Vec::with_capacity(data.len());
+    let mut force_n = Vec::with_capacity(data.len());
+    let mut lines = Vec::with_capacity(data.len());
+    for (line, cells) in data {
+        let p = number_at(*line, cells, &pos)?;
+        let f = number_at(*line, cells, &force)? * f_scale;
+        let x = if time_based {
+            opts.x0_m + opts.speed_mps * p
+        } else {
+            p * x_scale
+        };
+        if let Some(&prev) = x_m.last()
+            && x <= prev
+        {
+            return Err(Error::input(
+                "",
+                format!(
+                    "line {line}, column {} (`{}`): {p} does not increase (previous row {}): the samples must be in order along the track",
+                    pos.0 + 1,
+                    pos.1,
+                    lines.last().copied().unwrap_or(0)
+                ),
+            ));
+        }
+        if f.abs() > MAX_ABS_FORCE_N {
+            return Err(Error::input(
+                "",
+                format!(
+                    "line {line}, column {} (`{}`): a contact force of {f} N is absurd (|F| ≤ {MAX_ABS_FORCE_N} N): is --force-unit right?",
+                    force.0 + 1,
+                    force.1
+                ),
+            ));
+        }
+        x_m.push(x);
+        force_n.push(f);
+        lines.push(*line);
+    }
+    check_extent(
+        &x_m,
+        &force_n,
+        &lines,
+        &force,
+        time_based,
+        opts.min_length_m,
+    )?;
+    Ok(Measured {
+        x_m,
+        force_n,
+        columns: (pos.1, force.1),
+        time_based,
+    })
+}
+
+/// A column of the record: its index and name.
+type Column = (usize, String);
+
+/// The (position or time, force) columns of the header, by the names asked for or the
+/// defaults; whether the record is time-based.
+fn columns_of(header_line: u64, header: &[String], c: &Columns) -> Result<(Column, Column, bool)> {
     let missing = |what: &str, names: String| {
         Error::input(
             "",
@@ -282,75 +350,44 @@ pub fn parse(text: &str, opts: &ReadOptions) -> Result<Measured> {
             (t, true)
         }
     };
-    let x_scale = match opts.x_unit {
-        XUnit::M => 1.0,
-        XUnit::Km => 1000.0,
-    };
-    let f_scale = match opts.force_unit {
-        ForceUnit::N => 1.0,
-        ForceUnit::KN => 1000.0,
-    };
-    let mut x_m = Vec::with_capacity(data.len());
-    let mut force_n = Vec::with_capacity(data.len());
-    let mut lines = Vec::with_capacity(data.len());
-    for (line, cells) in data {
-        let cell = |(i, name): &(usize, String)| -> Result<f64> {
-            let s = cells.get(*i).map(String::as_str).unwrap_or("");
-            let v: f64 = s.parse().map_err(|_| {
-                Error::input(
-                    "",
-                    format!(
-                        "line {line}, column {} (`{name}`): `{}` is not a number",
-                        i + 1,
-                        crate::compare::echo(s)
-                    ),
-                )
-            })?;
-            if !v.is_finite() {
-                return Err(Error::input(
-                    "",
-                    format!(
-                        "line {line}, column {} (`{name}`): {s} is not a finite number",
-                        i + 1
-                    ),
-                ));
-            }
-            Ok(v)
-        };
-        let p = cell(&pos)?;
-        let f = cell(&force)? * f_scale;
-        let x = if time_based {
-            opts.x0_m + opts.speed_mps * p
-        } else {
-            p * x_scale
-        };
-        if let Some(&prev) = x_m.last()
-            && x <= prev
-        {
-            return Err(Error::input(
-                "",
-                format!(
-                    "line {line}, column {} (`{}`): {p} does not increase (previous row {}): the samples must be in order along the track",
-                    pos.0 + 1,
-                    pos.1,
-                    lines.last().copied().unwrap_or(0)
-                ),
-            ));
-        }
-        if f.abs() > MAX_ABS_FORCE_N {
-            return Err(Error::input(
-                "",
-                format!(
-                    "line {line}, column {} (`{}`): a contact force of {f} N is absurd (|F| ≤ {MAX_ABS_FORCE_N} N): is --force-unit right?",
-                    force.0 + 1,
-                    force.1
-                ),
-            ));
-        }
-        x_m.push(x);
-        force_n.push(f);
-        lines.push(*line);
+    Ok((pos, force, time_based))
+}
+
+/// The number in column `col` of a data line: finite, or an error naming line and column.
+fn number_at(line: u64, cells: &[String], (i, name): &Column) -> Result<f64> {
+    let s = cells.get(*i).map(String::as_str).unwrap_or("");
+    let v: f64 = s.parse().map_err(|_| {
+        Error::input(
+            "",
+            format!(
+                "line {line}, column {} (`{name}`): `{}` is not a number",
+                i + 1,
+                crate::compare::echo(s)
+            ),
+        )
+    })?;
+    if !v.is_finite() {
+        return Err(Error::input(
+            "",
+            format!(
+                "line {line}, column {} (`{name}`): {s} is not a finite number",
+                i + 1
+            ),
+        ));
     }
+    Ok(v)
+}
+
+/// The whole record's checks: enough samples, at least `min_length_m` long, a mean force a
+/// pantograph can have (else the units are wrong).
+fn check_extent(
+    x_m: &[f64],
+    force_n: &[f64],
+    lines: &[u64],
+    force: &Column,
+    time_based: bool,
+    min_length_m: f64,
+) -> Result<()> {
     if x_m.len() < MIN_SAMPLES {
         return Err(Error::input(
             "",
@@ -361,14 +398,14 @@ pub fn parse(text: &str, opts: &ReadOptions) -> Result<Measured> {
         ));
     }
     let length = x_m[x_m.len() - 1] - x_m[0];
-    if length < opts.min_length_m {
+    if length < min_length_m {
         return Err(Error::input(
             "",
             format!(
                 "the record covers {length:.3} m (lines {} to {}): too short to hold one span of {} m{}",
                 lines[0],
                 lines[lines.len() - 1],
-                opts.min_length_m,
+                min_length_m,
                 if time_based {
                     ""
                 } else {
@@ -390,12 +427,7 @@ pub fn parse(text: &str, opts: &ReadOptions) -> Result<Measured> {
             ),
         ));
     }
-    Ok(Measured {
-        x_m,
-        force_n,
-        columns: (pos.1, force.1),
-        time_based,
-    })
+    Ok(())
 }
 
 #[cfg(test)]
