@@ -4,12 +4,13 @@
     python assets/make_blueprint.py                 # assets/pantocat.rbl (1 pantograph)
                                                     # and assets/pantocat-2p.rbl (2)
     python assets/make_blueprint.py OUT.rbl N X     # N pantographs, 3-D camera on x = X m
+    python assets/make_blueprint.py --plots OUT.rbl # the plots alone, in a grid (docs/viewer-plots.png)
     rerun run.rrd assets/pantocat.rbl               # open a run with it
 
 Needs `pip install rerun-sdk==0.36.3` (the same version as the Rust crate). The layout is the
 one `src/record/blueprint.rs` embeds in every recording, plus what the Rust SDK 0.36 cannot set:
-  * the 3-D line view has a fixed camera beside and above the track, about three spans
-    around CENTER_M (the middle of en50318's analysis window), which the pantograph crosses;
+  * the 3-D line view has a fixed camera beside the track, the two spans around CENTER_M
+    (the middle of en50318's analysis window), which the pantograph crosses;
   * each close-up (x' = (x − x_head) × 0.2, see CLOSEUP_X_SCALE) is seen from the side, at the
     height of the wire, so the head–wire gap (drawn ×500) is plain;
   * plot legends in a corner; the time panel plays at 0.2× real time on `sim_time`.
@@ -50,10 +51,13 @@ def blueprint(pantographs: int, center_m: float = CENTER_M) -> rrb.Blueprint:
         origin="/world",
         eye_controls=rrb.EyeControls3D(
             kind=rrb.Eye3DKind.Orbital,
-            # fixed, beside and above the track: about three 60 m spans around center_m,
-            # which the pantograph crosses (a tracking camera drifts away in 0.36)
-            position=[center_m - 30.0, -80.0, 14.0],
-            look_target=[center_m, 0.0, 5.5],
+            # fixed, 55 m beside the track, a little above the wire, looking square at
+            # center_m: the two 60 m spans around it (en50318's whole analysis window) fill
+            # the view, which the pantograph crosses (a tracking camera drifts away in 0.36).
+            # Checked headless: the eye is applied (another center_m moves the picture); an
+            # eye 80 m away showed the whole line as a thin sliver.
+            position=[center_m, -55.0, 7.5],
+            look_target=[center_m, 0.0, 5.2],
             eye_up=[0.0, 0.0, 1.0],
         ),
         line_grid=False,
@@ -62,6 +66,7 @@ def blueprint(pantographs: int, center_m: float = CENTER_M) -> rrb.Blueprint:
     legend = rrb.PlotLegend(corner=rrb.Corner2D.LeftTop)
     force = rrb.TimeSeriesView(name="Contact force (N)", origin="/plots/contact_force", plot_legend=legend)
     force_x = rrb.Spatial2DView(name="Force against position (filtered, N vs m)", origin="/force_x")
+    envelope = rrb.Spatial2DView(name="Uplift envelope along the line (max/min over the run, mm vs m)", origin="/uplift_envelope")
     head = rrb.TimeSeriesView(name="Head displacement (mm)", origin="/plots/head", plot_legend=legend)
     uplift = rrb.TimeSeriesView(name="Uplift at each support (mm)", origin="/plots/uplift", plot_legend=legend)
     droppers = rrb.BarChartView(name="Dropper forces now (N, D1…)", origin="/plots/droppers")
@@ -76,7 +81,7 @@ def blueprint(pantographs: int, center_m: float = CENTER_M) -> rrb.Blueprint:
             rrb.Vertical(world, profile, near, row_shares=[1.0, 0.8, 1.2]),
             rrb.Vertical(
                 force,
-                rrb.Tabs(force_x, head, uplift, droppers, fmap, stress),
+                rrb.Tabs(force_x, envelope, head, uplift, droppers, fmap, stress),
                 rrb.Tabs(events, *docs),
                 row_shares=[1.3, 1.0, 1.0],
             ),
@@ -89,8 +94,34 @@ def blueprint(pantographs: int, center_m: float = CENTER_M) -> rrb.Blueprint:
     )
 
 
+def plots() -> rrb.Blueprint:
+    """The plots of a run on one screen: force (time and position), the uplift envelope, the
+    uplift per support, the dropper-force map and the stress per span."""
+    legend = rrb.PlotLegend(corner=rrb.Corner2D.LeftTop)
+    return rrb.Blueprint(
+        rrb.Grid(
+            rrb.TimeSeriesView(name="Contact force (N)", origin="/plots/contact_force", plot_legend=legend),
+            rrb.Spatial2DView(name="Force against position (filtered, N vs m)", origin="/force_x"),
+            rrb.Spatial2DView(name="Uplift envelope along the line (max/min over the run, mm vs m)", origin="/uplift_envelope"),
+            rrb.TimeSeriesView(name="Uplift at each support (mm)", origin="/plots/uplift", plot_legend=legend),
+            rrb.TensorView(name="Dropper force map (dropper × snapshot, N)", origin="/droppers"),
+            rrb.BarChartView(name="Max stress per span (MPa)", origin="/plots/stress"),
+            grid_columns=3,
+        ),
+        rrb.TimePanel(timeline="sim_time", play_state="paused", playback_speed=PLAYBACK_SPEED, state="collapsed"),
+        rrb.BlueprintPanel(state="collapsed"),
+        rrb.SelectionPanel(state="collapsed"),
+        auto_views=False,
+    )
+
+
 def main() -> None:
     here = Path(__file__).parent
+    if len(sys.argv) == 3 and sys.argv[1] == "--plots":
+        out = Path(sys.argv[2])
+        plots().save(APPLICATION_ID, str(out))
+        print(f"wrote {out} ({out.stat().st_size} bytes)")
+        return
     outs = [(1, here / "pantocat.rbl"), (2, here / "pantocat-2p.rbl")]
     center = CENTER_M
     if len(sys.argv) > 1:

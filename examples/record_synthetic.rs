@@ -222,6 +222,7 @@ fn main() {
                  | time step | {DT_S} s | example |\n\
                  | pantograph | 2 stages (fake dynamics) | example |\n"
             ),
+            demo: false,
         };
         Recorder::start(geo, options).unwrap_or_else(|e| {
             eprintln!("cannot start the recorder: {e}");
@@ -388,6 +389,7 @@ fn main() {
             .stop_early
             .then(|| "synthetic early stop (--stop-early)".to_owned()),
         summary: None,
+        envelope: None,
     })));
     drop(tx);
 

@@ -138,4 +138,16 @@ pub struct FinishedRun {
     /// The report's numbers (statistics over the analysis window, events, stresses), for the
     /// reference lines and end-of-run plots; `None` leaves those out.
     pub summary: Option<Box<crate::report::Summary>>,
+    /// The uplift envelope along the line (the monitor's, every step), if known.
+    pub envelope: Option<Box<UpliftEnvelope>>,
+}
+
+/// The largest and smallest displacement from the static shape over a run at every node (m),
+/// contact wire and messenger (`Extremes::{contact_wire,messenger}_uplift_{max,min}_m`).
+#[derive(Clone, Debug, Default)]
+pub struct UpliftEnvelope {
+    pub contact_wire_max_m: Vec<f64>,
+    pub contact_wire_min_m: Vec<f64>,
+    pub messenger_max_m: Vec<f64>,
+    pub messenger_min_m: Vec<f64>,
 }

@@ -186,11 +186,18 @@ pub struct RunArgs {
     /// Write the summary as JSON.
     #[arg(long)]
     pub json: Option<PathBuf>,
-    /// Write the force figure (force raw and filtered against position, window, Fm, Fm ± 3σ,
-    /// spans, droppers, losses; pan-head and uplift below): SVG, or PNG if the name ends in
-    /// .png.
-    #[arg(long, value_name = "F.svg|F.png")]
+    /// Figures. A name ending in .svg or .png: the force figure alone (force raw and filtered
+    /// against position, window, Fm, Fm ± 3σ, spans, droppers, losses; pan-head and wire
+    /// below). A directory (a name without an extension; made if missing, its parent must
+    /// exist): force.svg, uplift.svg (the uplift envelope along the line) and droppers.svg
+    /// (the dropper-force map, dropper × time, at --wire-rate), each also as .png.
+    #[arg(long, value_name = "F.svg|F.png|DIR")]
     pub plot: Option<PathBuf>,
+    /// Demo layout for the recording: plays at 0.2× and loops over the analysis window, or
+    /// over the second around the worst contact loss in the window if there is one (set when
+    /// the run ends; an .rbl opened beside the file is overridden).
+    #[arg(long)]
+    pub demo: bool,
     #[command(flatten)]
     pub record: RecordArgs,
     /// No progress bar.
@@ -236,6 +243,9 @@ pub struct SweepArgs {
     /// core.
     #[arg(long, short)]
     pub jobs: Option<usize>,
+    /// No progress bar.
+    #[arg(long, short)]
+    pub quiet: bool,
 }
 
 #[derive(Args)]

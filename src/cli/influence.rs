@@ -137,7 +137,7 @@ pub fn influence(args: InfluenceArgs) -> Result<()> {
         speeds.len(),
         runs.len()
     );
-    let bar = progress_bar(runs.len() as u64, args.quiet);
+    let bar = super::progress::runs_bar("influence", runs.len() as u64, args.quiet);
     let outcomes = study::run_planned(&runs, jobs, &signals::stop_flag(), &|_| bar.inc(1));
     bar.finish_and_clear();
     let plot = plot_target.as_ref().zip(stat).map(|((t, f), s)| (t, *f, s));
@@ -214,22 +214,6 @@ fn plan_outputs(args: &InfluenceArgs) -> Result<Outputs> {
     let mut targets = output::plan(&inputs, &list, |_| Vec::new())?;
     let mut take = |flag: &str| output::take(&mut targets, flag);
     Ok((take("--json"), take("--csv"), take("--plot").zip(format)))
-}
-
-/// A bar over all runs (drawn only on a terminal, and not with --quiet).
-fn progress_bar(len: u64, quiet: bool) -> indicatif::ProgressBar {
-    if quiet {
-        return indicatif::ProgressBar::hidden();
-    }
-    let bar = indicatif::ProgressBar::new(len);
-    let style = indicatif::ProgressStyle::with_template(
-        "influence [{bar:40}] {pos}/{len} runs, {elapsed} (eta {eta})",
-    )
-    .map(|s| s.progress_chars("=> "))
-    .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar());
-    bar.set_style(style);
-    bar.enable_steady_tick(std::time::Duration::from_millis(200));
-    bar
 }
 
 /// The ranking as a table: one row per parameter (its first speed), the other speeds on the

@@ -19,6 +19,7 @@ mod progress;
 #[cfg(feature = "record")]
 mod recording;
 mod run;
+mod run_plot;
 mod serve;
 mod show;
 mod signals;

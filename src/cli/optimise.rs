@@ -40,18 +40,15 @@ pub fn optimise(args: OptimiseArgs) -> Result<()> {
         problem.study.jobs,
         problem.seed
     );
-    let bar = progress_bar(runs as u64, args.quiet);
+    let bar = super::progress::runs_bar("optimise", runs as u64, args.quiet);
     let total = problem.evaluations();
     let last = Mutex::new(String::new());
     let progress = |p: Progress| match p {
         Progress::Run => bar.inc(1),
         Progress::Evaluated { evaluation, best } => {
             let msg = match best {
-                Some(b) => format!(
-                    "{evaluation}/{total} evaluations, best {} {b:.3}",
-                    problem.objective.name()
-                ),
-                None => format!("{evaluation}/{total} evaluations, none feasible yet"),
+                Some(b) => format!("eval {evaluation}/{total}, best {b:.3}"),
+                None => format!("eval {evaluation}/{total}, none feasible"),
             };
             if let Ok(mut l) = last.lock() {
                 *l = msg.clone();
@@ -176,23 +173,6 @@ fn plan_outputs(args: &OptimiseArgs) -> Result<Outputs> {
         json: take("--json"),
         save: take("--save"),
     })
-}
-
-/// A bar over all runs (drawn only on a terminal, and not with --quiet), with the
-/// evaluations and the best so far as its message.
-fn progress_bar(len: u64, quiet: bool) -> indicatif::ProgressBar {
-    if quiet {
-        return indicatif::ProgressBar::hidden();
-    }
-    let bar = indicatif::ProgressBar::new(len);
-    let style = indicatif::ProgressStyle::with_template(
-        "optimise [{bar:30}] {pos}/{len} runs, {msg}, {elapsed} (eta {eta})",
-    )
-    .map(|s| s.progress_chars("=> "))
-    .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar());
-    bar.set_style(style);
-    bar.enable_steady_tick(std::time::Duration::from_millis(200));
-    bar
 }
 
 /// What the problem asks, in words.

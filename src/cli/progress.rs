@@ -1,8 +1,14 @@
 //! Running one model on its own thread, with a progress bar after the first second, and the
-//! observer that forwards the simulation's frames to the recorder.
+//! observer that forwards the simulation's frames to the recorder; the bar over the runs of
+//! a study (`sweep`, `influence`, `optimise`).
+//!
+//! Bars are drawn on stderr only when it is a terminal (indicatif hides them otherwise), never
+//! with `--quiet`, and fill the terminal's width (`{wide_bar}`), so they fit 80 columns.
+//! Several runs side by side (`validate`) share one [`indicatif::MultiProgress`]: one line each.
 
 use super::signals;
 use pantocat::frames::{ContactLossEvent, Frame, Snapshot, StepFrame};
+use pantocat::plot::droppers::DropperSamples;
 use pantocat::simulation::{self, Model, Observer};
 use pantocat::{Error, Result};
 use std::sync::Arc;
@@ -15,6 +21,10 @@ pub struct Forward {
     pub snapshot_every: Option<u64>,
     pub progress: Arc<AtomicU64>,
     pub stop: Arc<AtomicBool>,
+    /// The dropper forces of every snapshot, kept for the dropper-force figure.
+    pub droppers: Option<DropperSamples>,
+    /// Track the uplift envelope (for the recording and the figures).
+    pub envelope: bool,
 }
 
 impl Observer for Forward {
@@ -32,6 +42,9 @@ impl Observer for Forward {
         self.snapshot_every
     }
     fn snapshot(&mut self, s: &Snapshot) {
+        if let Some(d) = &mut self.droppers {
+            d.push(s);
+        }
         if let Some(tx) = &self.tx
             && tx.send(Frame::Snapshot(s.clone())).is_err()
         {
@@ -47,6 +60,9 @@ impl Observer for Forward {
     }
     fn should_stop(&self) -> bool {
         self.stop.load(Ordering::Relaxed)
+    }
+    fn uplift_envelope(&self) -> bool {
+        self.envelope
     }
 }
 
@@ -67,6 +83,16 @@ pub fn panicked(label: &str, payload: &(dyn std::any::Any + Send)) -> Error {
     ))
 }
 
+/// What a run keeps besides its result.
+pub struct Keep {
+    /// Forward snapshots every this many steps (to the recorder, to the dropper samples).
+    pub snapshot_every: Option<u64>,
+    /// Keep the dropper forces of every snapshot (needs `snapshot_every`).
+    pub droppers: bool,
+    /// Track the uplift envelope.
+    pub envelope: bool,
+}
+
 /// Runs the model on its own thread, with a progress bar after the first second (none if
 /// `quiet`). A panic in the simulation becomes `Error::Run`; the sender `tx` is dropped with
 /// the thread either way, so the recorder sees the end of the stream.
@@ -77,38 +103,95 @@ pub fn simulate(
     quiet: bool,
     label: &str,
 ) -> Result<simulation::RunResult> {
+    let keep = Keep {
+        snapshot_every,
+        droppers: false,
+        envelope: false,
+    };
+    simulate_keeping(model, tx, keep, quiet, label, None).map(|(r, _)| r)
+}
+
+/// [`simulate`], keeping what `keep` asks for, its bar in `multi` if given (one line per run
+/// when runs go side by side).
+pub fn simulate_keeping(
+    model: Arc<Model>,
+    tx: Option<crossbeam_channel::Sender<Frame>>,
+    keep: Keep,
+    quiet: bool,
+    label: &str,
+    multi: Option<&indicatif::MultiProgress>,
+) -> Result<(simulation::RunResult, Option<DropperSamples>)> {
     let progress = Arc::new(AtomicU64::new(0));
     let steps = model.steps();
+    let droppers = match (keep.droppers, keep.snapshot_every) {
+        (true, Some(every)) => Some(DropperSamples::with_capacity(
+            model.catenary.droppers.len(),
+            (steps / every.max(1)) as usize + 2,
+        )),
+        _ => None,
+    };
     let mut obs = Forward {
         tx,
-        snapshot_every,
+        snapshot_every: keep.snapshot_every,
         progress: progress.clone(),
         stop: signals::stop_flag(),
+        droppers,
+        envelope: keep.envelope,
     };
     let m = model.clone();
     let handle = std::thread::Builder::new()
         .name("simulation".into())
-        .spawn(move || simulation::run(&m, &mut obs))
+        .spawn(move || {
+            let r = simulation::run(&m, &mut obs);
+            (r, obs.droppers)
+        })
         .map_err(|e| Error::Run(format!("cannot start the simulation thread: {e}")))?;
     let started = std::time::Instant::now();
     let bar = indicatif::ProgressBar::hidden();
     bar.set_length(steps);
-    let style = indicatif::ProgressStyle::with_template(
-        "{msg} [{bar:40}] {pos}/{len} steps, {elapsed} (eta {eta})",
-    )
-    .map(|s| s.progress_chars("=> "))
-    .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar());
-    bar.set_style(style);
+    bar.set_style(style(
+        "{msg} [{wide_bar}] {percent:>3}% {elapsed}, eta {eta}",
+    ));
     bar.set_message(label.to_string());
     let mut shown = false;
     while !handle.is_finished() {
         std::thread::sleep(std::time::Duration::from_millis(50));
         if !quiet && !shown && started.elapsed().as_secs_f64() > 1.0 {
-            bar.set_draw_target(indicatif::ProgressDrawTarget::stderr());
+            match multi {
+                Some(m) => {
+                    m.add(bar.clone());
+                }
+                None => bar.set_draw_target(indicatif::ProgressDrawTarget::stderr()),
+            }
             shown = true;
         }
         bar.set_position(progress.load(Ordering::Relaxed));
     }
     bar.finish_and_clear();
+    if let Some(m) = multi {
+        m.remove(&bar);
+    }
     handle.join().map_err(|p| panicked(label, p.as_ref()))
+}
+
+/// A bar style from `template`, `=> ` as its characters.
+fn style(template: &str) -> indicatif::ProgressStyle {
+    indicatif::ProgressStyle::with_template(template)
+        .map(|s| s.progress_chars("=> "))
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
+}
+
+/// One bar over the `len` runs of a study named `what` (`sweep`, `influence`, ...), drawn
+/// only on a terminal and not if `quiet`; its message (set by the caller) goes last.
+pub fn runs_bar(what: &str, len: u64, quiet: bool) -> indicatif::ProgressBar {
+    if quiet {
+        return indicatif::ProgressBar::hidden();
+    }
+    let bar = indicatif::ProgressBar::new(len);
+    bar.set_style(style(
+        "{prefix} {pos}/{len} runs [{wide_bar}] {elapsed}, eta {eta} {msg}",
+    ));
+    bar.set_prefix(what.to_string());
+    bar.enable_steady_tick(std::time::Duration::from_millis(200));
+    bar
 }

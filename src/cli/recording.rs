@@ -22,6 +22,7 @@ pub fn open(
     save: Option<&Path>,
     model: &Model,
     source: &str,
+    demo: bool,
 ) -> Result<Option<Recorder>> {
     let sink = if args.spawn {
         Sink::Spawn
@@ -61,6 +62,7 @@ pub fn open(
         recording_name: format!("{} at {} km/h", model.case.name, model.case.run.speed_kmh),
         exaggerate: args.exaggerate,
         case_markdown,
+        demo,
     };
     Recorder::start(model.geometry(), options).map(Some)
 }

@@ -3,10 +3,10 @@
 use super::args::RunArgs;
 use super::case_args::{input_file, load};
 use super::output::{self, Target};
-use super::progress::simulate;
+use super::progress::{Keep, simulate_keeping};
+use super::run_plot::{self, Planned, RunData};
 use super::signals;
 use pantocat::frames::Frame;
-use pantocat::plot;
 use pantocat::report;
 use pantocat::simulation::Model;
 use pantocat::{Error, Result};
@@ -41,10 +41,16 @@ fn check_record_flags(args: &RunArgs) -> Result<()> {
         ));
     }
     #[cfg(not(feature = "record"))]
-    if r.spawn || r.connect.is_some() || r.serve || r.save.is_some() {
+    if r.spawn || r.connect.is_some() || r.serve || r.save.is_some() || args.demo {
         return Err(Error::input(
-            "--save/--spawn/--connect/--serve",
+            "--save/--spawn/--connect/--serve/--demo",
             "this build has no recording: rebuild with the default feature `record`",
+        ));
+    }
+    if args.demo && r.save_path().is_none() && !r.spawn && r.connect.is_none() && !r.serve {
+        return Err(Error::input(
+            "--demo",
+            "sets the layout of the recording, and this run records nothing (--no-save): drop --no-save, or give --save FILE.rrd, --spawn, --connect or --serve",
         ));
     }
     Ok(())
@@ -73,7 +79,9 @@ struct Outputs {
     csv: Option<Target>,
     json: Option<Target>,
     save: Option<Target>,
-    plot: Option<(Target, plot::Format)>,
+    plot: Option<Planned>,
+    /// The figures need the dropper forces of every snapshot.
+    droppers: bool,
 }
 
 fn plan_outputs(args: &RunArgs) -> Result<Outputs> {
@@ -88,22 +96,36 @@ fn plan_outputs(args: &RunArgs) -> Result<Outputs> {
     if let Some(p) = &save {
         list.push(("--save", p));
     }
-    let format = match &args.plot {
-        Some(p) => {
-            list.push(("--plot", p));
-            Some(plot::Format::of_path("--plot", p)?)
-        }
-        None => None,
+    let request = args.plot.as_deref().map(run_plot::request).transpose()?;
+    let plot_paths = match (&args.plot, &request) {
+        (Some(p), Some(r)) => run_plot::planned(p, r),
+        _ => Vec::new(),
     };
+    for p in &plot_paths {
+        list.push(("--plot", p));
+    }
+    let droppers = request.as_ref().is_some_and(|r| r.needs_droppers());
     let inputs: Vec<PathBuf> = input_file(&args.case.case).into_iter().collect();
     let mut targets = output::plan(&inputs, &list, recorder_partial)?;
-    let mut take = |flag: &str| output::take(&mut targets, flag);
     Ok(Outputs {
-        csv: take("--csv"),
-        json: take("--json"),
-        save: take("--save"),
-        plot: take("--plot").zip(format),
+        csv: output::take(&mut targets, "--csv"),
+        json: output::take(&mut targets, "--json"),
+        save: output::take(&mut targets, "--save"),
+        plot: request.and_then(|r| Planned::take(&mut targets, r)),
+        droppers,
     })
+}
+
+/// The uplift envelope of the run, for the recording.
+#[cfg(feature = "record")]
+fn envelope(result: &pantocat::simulation::RunResult) -> pantocat::frames::UpliftEnvelope {
+    let ex = &result.extremes;
+    pantocat::frames::UpliftEnvelope {
+        contact_wire_max_m: ex.contact_wire_uplift_max_m.clone(),
+        contact_wire_min_m: ex.contact_wire_uplift_min_m.clone(),
+        messenger_max_m: ex.messenger_uplift_max_m.clone(),
+        messenger_min_m: ex.messenger_uplift_min_m.clone(),
+    }
 }
 
 pub fn run(args: RunArgs) -> Result<()> {
@@ -121,6 +143,7 @@ pub fn run(args: RunArgs) -> Result<()> {
         outputs.save.as_ref().map(|t| t.path.as_path()),
         &model,
         &source,
+        args.demo,
     )?;
     #[cfg(feature = "record")]
     let tx = recorder.as_ref().map(|r| r.sender());
@@ -129,19 +152,24 @@ pub fn run(args: RunArgs) -> Result<()> {
         let _ = (&source, &outputs.save);
         None
     };
-    let snaps = tx.as_ref().map(|_| every);
+    let keep = Keep {
+        snapshot_every: (tx.is_some() || outputs.droppers).then_some(every),
+        droppers: outputs.droppers,
+        envelope: tx.is_some() || outputs.droppers,
+    };
 
     let label = format!("{} at {} km/h", case.name, case.run.speed_kmh);
-    let result = match simulate(model.clone(), tx, snaps, args.quiet, &label) {
-        Ok(r) => r,
-        Err(e) => {
-            #[cfg(feature = "record")]
-            if let Some(rec) = recorder {
-                let _ = rec.fail(&e.to_string());
+    let (result, droppers) =
+        match simulate_keeping(model.clone(), tx, keep, args.quiet, &label, None) {
+            Ok(r) => r,
+            Err(e) => {
+                #[cfg(feature = "record")]
+                if let Some(rec) = recorder {
+                    let _ = rec.fail(&e.to_string());
+                }
+                return Err(e);
             }
-            return Err(e);
-        }
-    };
+        };
     let analysis = report::analyse(&model, &result);
     let text = report::table(&analysis.summary);
     print!("{text}");
@@ -158,10 +186,14 @@ pub fn run(args: RunArgs) -> Result<()> {
             .map_err(|e| Error::Run(format!("the summary cannot be written as JSON: {e}")));
         written = written.and(json.and_then(|j| output::write(t, &j)));
     }
-    if let Some((t, format)) = &outputs.plot {
-        let figure = plot::force::ForcePlot::of_run(&model, &result, &analysis);
-        written =
-            written.and(plot::render(&figure, *format).and_then(|b| output::write_bytes(t, &b)));
+    if let Some(planned) = &outputs.plot {
+        let data = RunData {
+            model: &model,
+            result: &result,
+            analysis: &analysis,
+            droppers,
+        };
+        written = written.and(run_plot::write(planned, &data));
     }
     #[cfg(feature = "record")]
     if let Some(rec) = recorder {
@@ -171,6 +203,7 @@ pub fn run(args: RunArgs) -> Result<()> {
             time_s: result.time_s.clone(),
             stopped_early: result.stopped_early.clone(),
             summary: Some(Box::new(analysis.summary.clone())),
+            envelope: Some(Box::new(envelope(&result))),
         };
         let _ = rec.sender().send(Frame::Finished(Box::new(fin)));
         written = written.and(super::recording::end(

@@ -288,7 +288,10 @@ pub fn sweep(args: SweepArgs) -> Result<()> {
         runs.len(),
         setup.axis.key
     );
-    let outcomes = study::run_planned(&runs, jobs, &signals::stop_flag(), &|_| {})?;
+    let bar = super::progress::runs_bar("sweep", runs.len() as u64, args.quiet);
+    let outcomes = study::run_planned(&runs, jobs, &signals::stop_flag(), &|_| bar.inc(1));
+    bar.finish_and_clear();
+    let outcomes = outcomes?;
     let en50318 = args.param.is_none() && args.case.set.is_empty() && setup.study.name == "en50318";
     let plot = plot_target.as_ref().map(|(t, f)| (t, *f, en50318));
     setup.finish(outcomes, csv.as_ref(), json.as_ref(), plot)

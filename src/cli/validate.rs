@@ -3,7 +3,7 @@
 use super::args::ValidateArgs;
 use super::case_args::load;
 use super::output;
-use super::progress::{panicked, simulate};
+use super::progress::{Keep, panicked, simulate_keeping};
 use super::signals;
 use pantocat::report;
 use pantocat::simulation::{Model, RunResult};
@@ -33,15 +33,25 @@ pub fn validate(args: ValidateArgs) -> Result<()> {
             Ok((v, Arc::new(Model::build(&case)?)))
         })
         .collect::<Result<_>>()?;
+    // both runs side by side, one bar line each
+    let multi = indicatif::MultiProgress::new();
     let results: Vec<RunResult> = std::thread::scope(|s| {
         let hs: Vec<_> = runs
             .iter()
             .map(|(v, m)| {
                 let m = m.clone();
                 let label = format!("en50318 at {v} km/h");
+                let multi = &multi;
+                let keep = Keep {
+                    snapshot_every: None,
+                    droppers: false,
+                    envelope: false,
+                };
                 (
                     label.clone(),
-                    s.spawn(move || simulate(m, None, None, false, &label)),
+                    s.spawn(move || {
+                        simulate_keeping(m, None, keep, false, &label, Some(multi)).map(|r| r.0)
+                    }),
                 )
             })
             .collect();

@@ -1,5 +1,6 @@
-//! The monitor stage of a step: extremes over the run (support uplift, dropper forces, wire
-//! stresses) and the divergence check. Nothing here changes the state.
+//! The monitor stage of a step: extremes over the run (support uplift, the uplift envelope of
+//! both wires, dropper forces, wire stresses) and the divergence check. Nothing here changes
+//! the state.
 
 use crate::case::{Case, Wire};
 use crate::catenary::{CW_T, CW_W, Catenary, Dropper, MW_T, MW_W};
@@ -13,6 +14,15 @@ pub const RUNAWAY_M: f64 = 3.0;
 pub struct Extremes {
     /// Largest contact-wire uplift at every support (m).
     pub support_uplift_max_m: Vec<f64>,
+    /// The uplift envelope along the line: largest and smallest displacement from the static
+    /// shape over the run at every node (m, upwards positive; 0 at fixed nodes), contact wire
+    /// and messenger, checked every step; empty unless asked for
+    /// ([`Monitor::track_uplift_envelope`], `Observer::uplift_envelope`): it costs about 5 % of
+    /// a step.
+    pub contact_wire_uplift_max_m: Vec<f64>,
+    pub contact_wire_uplift_min_m: Vec<f64>,
+    pub messenger_uplift_max_m: Vec<f64>,
+    pub messenger_uplift_min_m: Vec<f64>,
     /// Largest and smallest force in every dropper (N).
     pub dropper_force_max_n: Vec<f64>,
     pub dropper_force_min_n: Vec<f64>,
@@ -138,6 +148,8 @@ pub struct Monitor {
     /// Elements either side of a head whose stress is checked every step.
     stress_reach: usize,
     curvature: Curvature,
+    /// (node, free vertical DOF) of every node not fixed: contact wire, messenger.
+    vertical_dofs: [Vec<(usize, usize)>; 2],
 }
 
 impl Monitor {
@@ -174,6 +186,7 @@ impl Monitor {
                 dropper_slack_steps: vec![0; nd],
                 ..Default::default()
             },
+            vertical_dofs: [Vec::new(), Vec::new()],
             wires: [
                 track(CW_W, CW_T, &case.contact_wire),
                 track(MW_W, MW_T, &case.messenger_wire),
@@ -185,12 +198,51 @@ impl Monitor {
         }
     }
 
-    /// Support uplift and dropper forces at the new state `u` (dynamic displacement).
+    /// Tracks the uplift envelope from now on (from the static state, 0 everywhere).
+    pub fn track_uplift_envelope(&mut self, cat: &Catenary) {
+        let nodes = cat.n_nodes();
+        let vertical = |w: usize| {
+            (0..nodes)
+                .filter_map(|i| cat.dof(i, w).map(|d| (i, d)))
+                .collect::<Vec<_>>()
+        };
+        self.vertical_dofs = [vertical(CW_W), vertical(MW_W)];
+        let ex = &mut self.extremes;
+        for v in [
+            &mut ex.contact_wire_uplift_max_m,
+            &mut ex.contact_wire_uplift_min_m,
+            &mut ex.messenger_uplift_max_m,
+            &mut ex.messenger_uplift_min_m,
+        ] {
+            *v = vec![0.0; nodes];
+        }
+    }
+
+    /// Support uplift, the uplift envelope and dropper forces at the new state `u` (dynamic
+    /// displacement).
     pub fn catenary(&mut self, cat: &Catenary, u: &[f64], dropper_lambda: &[f64]) {
         let ex = &mut self.extremes;
         for (s, sup) in cat.supports.iter().enumerate() {
             if let Some(d) = sup.cw_dof {
                 ex.support_uplift_max_m[s] = ex.support_uplift_max_m[s].max(u[d]);
+            }
+        }
+        let [cw, mw] = &self.vertical_dofs;
+        for (dofs, max, min) in [
+            (
+                cw,
+                &mut ex.contact_wire_uplift_max_m,
+                &mut ex.contact_wire_uplift_min_m,
+            ),
+            (
+                mw,
+                &mut ex.messenger_uplift_max_m,
+                &mut ex.messenger_uplift_min_m,
+            ),
+        ] {
+            for &(i, d) in dofs {
+                max[i] = max[i].max(u[d]);
+                min[i] = min[i].min(u[d]);
             }
         }
         for (j, d) in cat.droppers.iter().enumerate() {

@@ -152,6 +152,11 @@ pub trait Observer {
     }
     fn snapshot(&mut self, _snapshot: &Snapshot) {}
     fn contact_loss(&mut self, _event: &ContactLossEvent) {}
+    /// Whether the run tracks the uplift envelope of both wires at every node
+    /// (`Extremes::{contact_wire,messenger}_uplift_{max,min}_m`; about 5 % of a step).
+    fn uplift_envelope(&self) -> bool {
+        false
+    }
     /// Polled every step; true stops the run early (Ctrl-C).
     fn should_stop(&self) -> bool {
         false
@@ -686,6 +691,9 @@ pub fn try_run(model: &Model, observer: &mut dyn Observer) -> Result<RunResult> 
     let _ftz = flush_denormals();
     let started = std::time::Instant::now();
     let mut sim = Simulation::new(model)?;
+    if observer.uplift_envelope() {
+        sim.lane.monitor.track_uplift_envelope(&model.catenary);
+    }
     let steps = sim.steps();
     observer.step(sim.frame());
     let snap_every = observer.snapshot_every();

@@ -5,7 +5,10 @@
 //! pan-head and the contact wire under it (elevation from the wire's height at the
 //! supports, mm) with the largest uplift at each support.
 
-use super::{DrawResult, Figure, Key, decimate, font, legend, padded};
+use super::{
+    DrawResult, Figure, Key, Panel, SUPPORT, WINDOW, decimate, font, legend, legend_corner, padded,
+    panel,
+};
 use crate::report::Analysis;
 use crate::simulation::{Model, RunResult};
 use plotters::coord::Shift;
@@ -23,8 +26,6 @@ const TITLE_H: u32 = 50;
 pub(crate) const RAW: RGBColor = RGBColor(160, 178, 205);
 pub(crate) const FILTERED: RGBColor = RGBColor(20, 60, 160);
 const BAND: RGBColor = RGBColor(215, 110, 0);
-const WINDOW: RGBColor = RGBColor(255, 236, 170);
-const SUPPORT: RGBColor = RGBColor(120, 120, 120);
 const DROPPER: RGBColor = RGBColor(0, 130, 110);
 const LOSS: RGBColor = RGBColor(220, 0, 0);
 const HEAD: RGBColor = RGBColor(150, 40, 150);
@@ -161,48 +162,29 @@ impl ForcePlot {
         let fmin = p.raw_n.iter().copied().fold(0.0, f64::min);
         let (ylo, yhi) = padded(fmin.min(p.mean_n - 3.0 * p.std_n), fmax, 0.06);
         let in_window = p.losses_m.iter().filter(|l| l.2).count();
-        let mut chart = ChartBuilder::on(area)
-            .caption(
-                format!(
-                    "{}: Fm {:.1} N, σ {:.1} N over the window; {} contact losses ({} in the window)",
-                    p.title,
-                    p.mean_n,
-                    p.std_n,
-                    p.losses_m.len(),
-                    in_window
-                ),
-                font(18.0),
-            )
-            .margin(10)
-            .margin_right(LEGEND_W)
-            .x_label_area_size(40)
-            .y_label_area_size(70)
-            .build_cartesian_2d(xlo..xhi, ylo..yhi)?;
-        chart
-            .configure_mesh()
-            .light_line_style(WHITE.mix(0.0))
-            .bold_line_style(BLACK.mix(0.08))
-            .x_desc("position along the track (m)")
-            .x_label_formatter(&|v| format!("{v:.0}"))
-            .y_desc("contact force (N)")
-            .y_label_formatter(&|v| format!("{v:.0}"))
-            .label_style(font(14.0))
-            .axis_desc_style(font(15.0))
-            .draw()?;
+        let caption = format!(
+            "{}: Fm {:.1} N, σ {:.1} N over the window; {} contact losses ({} in the window)",
+            p.title,
+            p.mean_n,
+            p.std_n,
+            p.losses_m.len(),
+            in_window
+        );
+        let mut chart = panel(
+            area,
+            &Panel {
+                caption: &caption,
+                caption_size: 18.0,
+                x: (xlo, xhi),
+                y: (ylo, yhi),
+                x_desc: "position along the track (m)",
+                y_desc: "contact force (N)",
+                legend_w: LEGEND_W,
+                window: Some(self.window_m),
+                verticals: &self.support_x_m,
+            },
+        )?;
         let [wa, wb] = self.window_m;
-        chart.draw_series([Rectangle::new(
-            [(wa.max(xlo), ylo), (wb.min(xhi), yhi)],
-            WINDOW.mix(0.55).filled(),
-        )])?;
-        let supports: Vec<f64> = self
-            .support_x_m
-            .iter()
-            .copied()
-            .filter(|x| (xlo..=xhi).contains(x))
-            .collect();
-        chart.draw_series(supports.iter().map(|&x| {
-            PathElement::new(vec![(x, ylo), (x, yhi)], SUPPORT.mix(0.6).stroke_width(1))
-        }))?;
         let tick = 0.04 * (yhi - ylo);
         chart.draw_series(
             self.dropper_x_m
@@ -255,7 +237,12 @@ impl ForcePlot {
         if !p.losses_m.is_empty() {
             keys.push((Key::Triangle(LOSS), "contact loss (raw F ≤ 0)".to_string()));
         }
-        legend(area, legend_corner(area), LEGEND_W as i32 - 30, &keys)?;
+        legend(
+            area,
+            legend_corner(area, LEGEND_W),
+            LEGEND_W as i32 - 30,
+            &keys,
+        )?;
         Ok(())
     }
 
@@ -279,37 +266,19 @@ impl ForcePlot {
             .copied();
         let (lo, hi) = all.fold((0.0f64, 0.0f64), |(a, b), v| (a.min(v), b.max(v)));
         let (ylo, yhi) = padded(lo, hi, 0.08);
-        let mut chart = ChartBuilder::on(area)
-            .caption(
-                "pan-head and contact wire under it: elevation from the wire's height at the supports",
-                font(15.0),
-            )
-            .margin(10)
-            .margin_right(LEGEND_W)
-            .x_label_area_size(40)
-            .y_label_area_size(70)
-            .build_cartesian_2d(xlo..xhi, ylo..yhi)?;
-        chart
-            .configure_mesh()
-            .light_line_style(WHITE.mix(0.0))
-            .bold_line_style(BLACK.mix(0.08))
-            .x_desc("position along the track (m)")
-            .x_label_formatter(&|v| format!("{v:.0}"))
-            .y_desc("elevation (mm)")
-            .y_label_formatter(&|v| format!("{v:.0}"))
-            .label_style(font(14.0))
-            .axis_desc_style(font(15.0))
-            .draw()?;
-        let [wa, wb] = self.window_m;
-        chart.draw_series([Rectangle::new(
-            [(wa.max(xlo), ylo), (wb.min(xhi), yhi)],
-            WINDOW.mix(0.55).filled(),
-        )])?;
-        chart.draw_series(
-            self.support_x_m
-                .iter()
-                .filter(|x| (xlo..=xhi).contains(*x))
-                .map(|&x| PathElement::new(vec![(x, ylo), (x, yhi)], SUPPORT.mix(0.6))),
+        let mut chart = panel(
+            area,
+            &Panel {
+                caption: "pan-head and contact wire under it: elevation from the wire's height at the supports",
+                caption_size: 15.0,
+                x: (xlo, xhi),
+                y: (ylo, yhi),
+                x_desc: "position along the track (m)",
+                y_desc: "elevation (mm)",
+                legend_w: LEGEND_W,
+                window: Some(self.window_m),
+                verticals: &self.support_x_m,
+            },
         )?;
         chart.draw_series(LineSeries::new(decimate(&p.x_m, &p.wire_mm, BUCKETS), WIRE))?;
         chart.draw_series(LineSeries::new(decimate(&p.x_m, &p.head_mm, BUCKETS), HEAD))?;
@@ -326,13 +295,12 @@ impl ForcePlot {
             (Key::Dot(DROPPER), "largest uplift at a support".to_string()),
             (Key::Line(SUPPORT, 1), "support (mast)".to_string()),
         ];
-        legend(area, legend_corner(area), LEGEND_W as i32 - 30, &keys)?;
+        legend(
+            area,
+            legend_corner(area, LEGEND_W),
+            LEGEND_W as i32 - 30,
+            &keys,
+        )?;
         Ok(())
     }
-}
-
-/// Top-left corner of a panel's legend: in the margin right of its chart.
-fn legend_corner<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>) -> (i32, i32) {
-    let (w, _) = area.dim_in_pixel();
-    (w as i32 - LEGEND_W as i32 + 15, 40)
 }

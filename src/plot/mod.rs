@@ -12,12 +12,15 @@
 //! drawing its own plotters charts in this crate must call it too (plotters' `ab_glyph`
 //! text layout knows only registered fonts).
 
+pub mod droppers;
 pub mod force;
 pub mod sweep;
 pub mod tornado;
+pub mod uplift;
 
 use crate::{Error, Result};
 use plotters::coord::Shift;
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 use std::path::Path;
 
@@ -188,6 +191,79 @@ pub(crate) fn legend<DB: DrawingBackend>(
         ))?;
     }
     Ok(())
+}
+
+/// A chart of the run along the line, as every panel of the line figures has it.
+pub(crate) struct Panel<'a> {
+    pub caption: &'a str,
+    pub caption_size: f64,
+    /// The x range (m along the track) and the y range.
+    pub x: (f64, f64),
+    pub y: (f64, f64),
+    pub x_desc: &'a str,
+    pub y_desc: &'a str,
+    /// Room right of the chart for the legend (px).
+    pub legend_w: u32,
+    /// Shaded x interval (the analysis window, m), if any.
+    pub window: Option<[f64; 2]>,
+    /// Vertical lines over the whole height (the supports, m).
+    pub verticals: &'a [f64],
+}
+
+/// Colour of the shaded analysis window and of the support lines of [`Panel`].
+pub(crate) const WINDOW: RGBColor = RGBColor(255, 236, 170);
+pub(crate) const SUPPORT: RGBColor = RGBColor(120, 120, 120);
+
+/// Builds a [`Panel`] on `area`: caption, mesh with whole-number labels, the window shaded
+/// and the vertical lines drawn; the caller draws its series on the returned chart.
+pub(crate) fn panel<'a, DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    p: &Panel,
+) -> std::result::Result<
+    ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+    DrawingAreaErrorKind<DB::ErrorType>,
+> {
+    let ((xlo, xhi), (ylo, yhi)) = (p.x, p.y);
+    let mut chart = ChartBuilder::on(area)
+        .caption(p.caption, font(p.caption_size))
+        .margin(10)
+        .margin_right(p.legend_w)
+        .x_label_area_size(40)
+        .y_label_area_size(70)
+        .build_cartesian_2d(xlo..xhi, ylo..yhi)?;
+    chart
+        .configure_mesh()
+        .light_line_style(WHITE.mix(0.0))
+        .bold_line_style(BLACK.mix(0.08))
+        .x_desc(p.x_desc)
+        .x_label_formatter(&|v| format!("{v:.0}"))
+        .y_desc(p.y_desc)
+        .y_label_formatter(&|v| format!("{v:.0}"))
+        .label_style(font(14.0))
+        .axis_desc_style(font(15.0))
+        .draw()?;
+    if let Some([wa, wb]) = p.window {
+        chart.draw_series([Rectangle::new(
+            [(wa.max(xlo), ylo), (wb.min(xhi), yhi)],
+            WINDOW.mix(0.55).filled(),
+        )])?;
+    }
+    chart.draw_series(
+        p.verticals
+            .iter()
+            .filter(|x| (xlo..=xhi).contains(*x))
+            .map(|&x| PathElement::new(vec![(x, ylo), (x, yhi)], SUPPORT.mix(0.6).stroke_width(1))),
+    )?;
+    Ok(chart)
+}
+
+/// Top-left corner of a panel's legend: in the margin of `legend_w` px right of its chart.
+pub(crate) fn legend_corner<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    legend_w: u32,
+) -> (i32, i32) {
+    let (w, _) = area.dim_in_pixel();
+    (w as i32 - legend_w as i32 + 15, 40)
 }
 
 /// `[lo, hi]` widened by `pad` of its span on both sides (a flat range by ±1 or ±|v|/10).

@@ -47,6 +47,12 @@ impl Logger {
         }
         self.force_against_position(f);
         self.dropper_map();
+        if let Some(env) = &f.envelope {
+            self.uplift_envelope(env);
+        }
+        if self.demo && f.stopped_early.is_none() {
+            self.demo_layout(f);
+        }
         let r = self.rec.log_static(
             "report",
             &TextDocument::from_markdown(format!("```text\n{}\n```\n", f.report_text)),
@@ -63,6 +69,42 @@ impl Logger {
             );
             self.check(r, "stopped-early message");
         }
+    }
+
+    /// The demo's loop (simulated time, ns): around the worst (longest) contact loss in the
+    /// analysis window, else pantograph 1's time in the window, else the whole run.
+    pub(super) fn demo_loop(&self, f: &FinishedRun) -> (i64, i64) {
+        let end = f.time_s.last().copied().unwrap_or(0.0);
+        let worst = f
+            .summary
+            .iter()
+            .flat_map(|s| s.pantographs.iter())
+            .flat_map(|p| p.contact_loss_events.iter())
+            .filter(|e| e.in_window)
+            .max_by(|a, b| a.duration_s.total_cmp(&b.duration_s));
+        let (a, b) = match (worst, self.window_s[0]) {
+            (Some(e), _) => (
+                (e.start_s - super::blueprint::DEMO_BEFORE_S).max(0.0),
+                (e.end_s + super::blueprint::DEMO_AFTER_S).min(end),
+            ),
+            (None, Some([w0, w1])) => (w0, w1),
+            (None, None) => (0.0, end),
+        };
+        (ns(a), ns(b.max(a)))
+    }
+
+    fn demo_layout(&mut self, f: &FinishedRun) {
+        let range = self.demo_loop(f);
+        let bp =
+            super::blueprint::demo_blueprint(self.scene.k, self.scene.pantograph_count(), range);
+        let r = bp.send(
+            &self.rec,
+            rerun::blueprint::BlueprintActivation {
+                make_active: true,
+                make_default: true,
+            },
+        );
+        self.check(r, "demo layout");
     }
 
     /// A horizontal line on the force plot from t0 to t1 (two samples).

@@ -56,6 +56,8 @@ pub(super) struct Logger {
     /// Per pantograph: its contact point's position at every step (m), for the force against
     /// position.
     pub(super) pan_x: Vec<Vec<f64>>,
+    /// Send the demo layout when the run ends (`run --demo`).
+    pub(super) demo: bool,
 }
 
 impl Logger {
@@ -78,6 +80,7 @@ impl Logger {
             dropper_rows: Vec::new(),
             dropper_times: Vec::new(),
             pan_x: vec![Vec::new(); scene.pantograph_count()],
+            demo: false,
             scene,
         }
     }

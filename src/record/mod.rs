@@ -84,14 +84,20 @@
 //! * `force_x/...`: force against position (2-D, x in m as in the profile, 1 N =
 //!   [`FORCE_X_SCALE_PER_N`]) with grid, masts, droppers, the window, Fm ± 3σ and the losses;
 //! * `droppers/force_map_n`: tensor droppers × snapshots (N, slack = 0);
-//! * `plots/stress/{contact_wire,messenger}_max_mpa`: bar charts per span (from the report).
+//! * `plots/stress/{contact_wire,messenger}_max_mpa`: bar charts per span (from the report);
+//! * `uplift_envelope/...` (`envelope.rs`): the uplift envelope along the line, largest and
+//!   smallest displacement over the run at every node (`contact_wire/{max,min}_mm`,
+//!   `messenger_wire/{max,min}_mm`, x as in the profile, 1 mm = [`UPLIFT_SCALE_PER_MM`]),
+//!   masts, the window and the largest uplift at each support (`at_supports_mm`);
+//! * with `--demo`, the demo layout (blueprint with a looping time selection).
 //!
 //! # Layout
 //!
 //! `blueprint.rs`: the line, the side profile and one close-up per pantograph on the left; the
 //! force plot, the other plots (tabs) and events / legend / report / case (tabs) on the right;
 //! playback at 0.2× real time. `.rrd` files carry it as the *default* blueprint, so an `.rbl`
-//! given next to the file wins; live streams (spawn, connect, serve) send it as the *active*
+//! given next to the file wins (except a demo recording's: its demo layout, sent at the end,
+//! is active); live streams (spawn, connect, serve) send it as the *active*
 //! blueprint, because over gRPC a default blueprint loses to the viewer's heuristic layout.
 //!
 //! # Cost (measured, release, 2-core machine)
@@ -117,6 +123,7 @@
 //! process alive (before calling `finish`) for as long as the page should stay live.
 
 mod blueprint;
+mod envelope;
 mod events;
 mod file_sink;
 mod finished;
@@ -143,6 +150,8 @@ use logger::{Logger, Outcome};
 use scene::Scene;
 use static_scene::log_static_scene;
 
+pub use blueprint::{DEMO_AFTER_S, DEMO_BEFORE_S, PLAYBACK_SPEED};
+pub use envelope::UPLIFT_SCALE_PER_MM;
 pub use finished::FORCE_X_SCALE_PER_N;
 pub use scene::{
     CLOSEUP_HALF_WIDTH_M, CLOSEUP_X_SCALE, GAP_SCALE, PROFILE_DISP_SCALE, PROFILE_X_SCALE,
@@ -189,6 +198,10 @@ pub struct RecordOptions {
     pub exaggerate: f64,
     /// The resolved case with provenance (markdown), shown at `case`.
     pub case_markdown: String,
+    /// Demo layout (`run --demo`): when the run ends, a layout that loops at
+    /// [`PLAYBACK_SPEED`] over the analysis window, or around the worst contact loss in it,
+    /// is sent as the active and default blueprint.
+    pub demo: bool,
 }
 
 /// What a recorder did.
@@ -326,7 +339,8 @@ impl Recorder {
 
         let (tx, rx) = crossbeam_channel::bounded::<Frame>(CHANNEL_CAPACITY);
         let (stop_tx, stop_rx) = crossbeam_channel::bounded::<()>(1);
-        let logger = Logger::new(rec.clone(), scene);
+        let mut logger = Logger::new(rec.clone(), scene);
+        logger.demo = options.demo;
         let thread = std::thread::Builder::new()
             .name("pantocat-recorder".into())
             .spawn(move || logger.run(rx, stop_rx))

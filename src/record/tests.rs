@@ -63,6 +63,7 @@ fn options(sink: Sink) -> RecordOptions {
         recording_name: "test".into(),
         exaggerate: 20.0,
         case_markdown: "# case".into(),
+        demo: false,
     }
 }
 
@@ -119,6 +120,7 @@ fn send_run(tx: &Sender<Frame>, steps: u64) {
         time_s: (0..steps).map(|s| s as f64 * 1e-3).collect(),
         stopped_early: None,
         summary: None,
+        envelope: None,
     })))
     .unwrap();
 }

@@ -27,7 +27,16 @@ Rerun server). Checks:
     with `--every-step` (one snapshot per step) its min/max equal the JSON's
     `dropper_force_min_n`/`dropper_force_max_n` and the droppers that reach 0 N are the
     JSON's `slack_droppers_m`;
-  * the filtered force covers the same number of samples as the raw force.
+  * the filtered force covers the same number of samples as the raw force;
+  * the uplift envelope (`/uplift_envelope/{contact_wire,messenger_wire}/{max,min}_mm`): one
+    point per node at the nodes' x (× 0.1), max ≥ 0 ≥ min, the contact wire's max at every
+    support equal to the JSON's `catenary.uplift_at_supports`, and every snapshot's wire
+    displacement (world strips: z = static z + K × displacement, K = `--exaggerate`) inside
+    [min, max] at every node: the envelope is the simulation's every-step extreme, the
+    snapshots are separate samples of the same run;
+  * with `--demo`: a second blueprint whose time panel plays (0.2×) and loops over a time
+    selection: from 0.25 s before the longest in-window contact loss of the JSON to 0.75 s
+    after it, or the analysis window's first to last CSV sample if there is none.
 
 Exits non-zero with a message on the first class of mismatch; prints one OK line otherwise.
 """
@@ -63,6 +72,11 @@ REQUIRED_ENTITIES = [
     "/plots/droppers/force_n",
     "/droppers/force_map_n",
     "/force_x/p1/filtered_n",
+    "/uplift_envelope/contact_wire/max_mm",
+    "/uplift_envelope/contact_wire/min_mm",
+    "/uplift_envelope/messenger_wire/max_mm",
+    "/uplift_envelope/messenger_wire/min_mm",
+    "/uplift_envelope/at_supports_mm",
     "/legend",
     "/case",
     "/report",
@@ -356,7 +370,108 @@ def check(args) -> str:
                 if slack_x != want_x:
                     raise Mismatch(f"droppers at 0 N in the map at {slack_x}, JSON slack_droppers_m {want_x}")
         summary.append(f"dropper map {n_drop}×{n_snap}")
+
+        # --- uplift envelope --------------------------------------------------------------
+        summary.append(check_envelope(ds, st, doc, args))
+    if args.demo:
+        summary.append(check_demo(path, doc, csv_rows if args.csv else None))
     return ", ".join(summary)
+
+
+UPLIFT_SCALE_PER_MM = 0.3  # src/record/envelope.rs
+PROFILE_X_SCALE = 0.1  # src/record/scene.rs
+
+
+def check_envelope(ds, st, doc, args) -> str:
+    env = ds.filter_contents(["/uplift_envelope/**"]).reader(index=None).to_arrow_table()
+    wires = {}
+    for wire in ("contact_wire", "messenger_wire"):
+        und = first(st.column(f"/world/catenary/undeformed/{wire}:LineStrips3D:strips").to_pylist())[0]
+        xs = [p[0] for p in und]
+        z0 = [p[2] for p in und]
+        bounds = {}
+        for side in ("max", "min"):
+            col = f"/uplift_envelope/{wire}/{side}_mm:LineStrips2D:strips"
+            strips = first(env.column(col).to_pylist())
+            if len(strips) != 1 or len(strips[0]) != len(xs):
+                raise Mismatch(f"{col}: strips {[len(s_) for s_ in strips]}, expected one of {len(xs)} points")
+            for (px, _), x in zip(strips[0], xs):
+                if abs(px - x * PROFILE_X_SCALE) > 1e-4 * max(1.0, abs(x)):
+                    raise Mismatch(f"{col}: point at x' = {px}, node at {x} m")
+            bounds[side] = [-py / UPLIFT_SCALE_PER_MM for _, py in strips[0]]
+        tol = 1e-3
+        for i, (hi, lo) in enumerate(zip(bounds["max"], bounds["min"])):
+            if hi < -tol or lo > tol:
+                raise Mismatch(f"{wire} envelope at node {i}: max {hi} mm, min {lo} mm (the static state is in it)")
+        wires[wire] = (xs, z0, bounds)
+    xs, _, cw = wires["contact_wire"]
+    n_sup = 0
+    if doc is not None:
+        for sup in doc["catenary"]["uplift_at_supports"]:
+            x = float(sup["x_m"])
+            i = min(range(len(xs)), key=lambda k: abs(xs[k] - x))
+            if not close(cw["max"][i], sup["uplift_mm"], floor=1e-3):
+                raise Mismatch(f"envelope at the support at {x} m: {cw['max'][i]} mm, JSON uplift {sup['uplift_mm']} mm")
+            n_sup += 1
+    # every snapshot inside the envelope
+    k = args.exaggerate
+    n_checked = 0
+    for wire in ("contact_wire", "messenger_wire"):
+        xs, z0, b = wires[wire]
+        ent = f"/world/catenary/{wire}"
+        cells = [v for v in table(ds, ent).column(f"{ent}:LineStrips3D:strips").to_pylist() if v]
+        for si, strips in enumerate(cells):
+            for i, p in enumerate(strips[0]):
+                d_mm = (p[2] - z0[i]) / k * 1e3
+                tol = 1e-3 + 2e-6 * abs(p[2]) / k * 1e3
+                if not (b["min"][i] - tol <= d_mm <= b["max"][i] + tol):
+                    raise Mismatch(
+                        f"{wire} snapshot {si} node {i} (x = {xs[i]} m): {d_mm} mm outside the envelope "
+                        f"[{b['min'][i]}, {b['max'][i]}] mm"
+                    )
+                n_checked += 1
+    return f"uplift envelope: {n_sup} supports = JSON, {n_checked} snapshot points inside"
+
+
+def check_demo(path, doc, csv_rows) -> str:
+    from rerun.experimental import RrdReader
+
+    reader = RrdReader(str(path))
+    panels = []
+    for bp in reader.blueprints():
+        for chunk in reader.stream(store=bp):
+            if chunk.entity_path == "/time_panel":
+                for row in chunk.to_record_batch().to_pylist():
+                    panels.append(row)
+    sel = [r for r in panels if first(r.get("TimePanelBlueprint:time_selection"))]
+    if len(sel) != 1:
+        raise Mismatch(f"demo: {len(sel)} time panels with a time selection, expected 1")
+    r = sel[0]
+    got = first(r["TimePanelBlueprint:time_selection"])
+    if first(r.get("TimePanelBlueprint:loop_mode")) != 2:
+        raise Mismatch(f"demo: loop mode {r.get('TimePanelBlueprint:loop_mode')}, expected 2 (selection)")
+    if first(r.get("TimePanelBlueprint:playback_speed")) != 0.2:
+        raise Mismatch(f"demo: playback speed {r.get('TimePanelBlueprint:playback_speed')}")
+    plays = [first(p.get("TimePanelBlueprint:play_state")) for p in panels if p.get("TimePanelBlueprint:play_state")]
+    if 2 not in plays:
+        raise Mismatch(f"demo: play states {plays}, none playing (2)")
+    if doc is None or csv_rows is None:
+        return "demo loop present"
+    end = float(csv_rows[-1]["time_s"])
+    events = [e for p in doc["pantographs"] for e in p["contact_loss_events"] if e["in_window"]]
+    if events:
+        worst = max(events, key=lambda e: float(e["duration_s"]))
+        want = (max(0.0, float(worst["start_s"]) - 0.25), min(end, float(worst["end_s"]) + 0.75))
+        what = f"worst loss {float(worst['duration_s']) * 1e3:.1f} ms"
+    else:
+        a, b = (float(v) for v in doc["analysis_window_m"])
+        inside = [row for row in csv_rows if a <= float(row["x_m"]) <= b]
+        want = (float(inside[0]["time_s"]), float(inside[-1]["time_s"]))
+        what = "analysis window"
+    lo, hi = got["min"] * 1e-9, got["max"] * 1e-9
+    if abs(lo - want[0]) > 1e-6 or abs(hi - want[1]) > 1e-6:
+        raise Mismatch(f"demo: loops over {lo}–{hi} s, expected {want[0]}–{want[1]} s ({what})")
+    return f"demo loops {lo:.3f}–{hi:.3f} s ({what})"
 
 
 def main() -> int:
@@ -367,6 +482,8 @@ def main() -> int:
     p.add_argument("--nodes", type=int, help="number of wire nodes")
     p.add_argument("--every-step", action="store_true", help="the run has one wire snapshot per step")
     p.add_argument("--pantographs", type=int, default=1, help="number of pantographs in the run")
+    p.add_argument("--exaggerate", type=float, default=20.0, help="the run's --exaggerate (K)")
+    p.add_argument("--demo", action="store_true", help="the run was recorded with --demo")
     args = p.parse_args()
     try:
         summary = check(args)

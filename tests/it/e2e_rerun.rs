@@ -100,6 +100,8 @@ fn check_rrd(args: &[&std::ffi::OsStr]) {
 
 /// A short en50318 run at 300 km/h: its start-up transient lifts the head off the wire near
 /// x = 76 m, so the recording has contact-loss events to compare with the JSON summary.
+/// Recorded with `--demo`: the demo layout loops around the longest loss in the window.
+/// The uplift envelope holds every snapshot and equals the JSON's support uplift.
 #[test]
 fn recording_matches_csv_and_json_and_verifies() {
     let rrd = tmp("run.rrd");
@@ -117,6 +119,7 @@ fn recording_matches_csv_and_json_and_verifies() {
             "--set",
             "run.analysis_window_m=[60.0, 150.0]",
             "-q",
+            "--demo",
         ])
         .arg("--save")
         .arg(&rrd)
@@ -155,6 +158,7 @@ fn recording_matches_csv_and_json_and_verifies() {
         json.as_os_str(),
         "--nodes".as_ref(),
         line_nodes.to_string().as_ref(),
+        "--demo".as_ref(),
     ]);
 }
 

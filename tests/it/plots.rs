@@ -302,12 +302,143 @@ fn tornado_bars_are_the_numbers_of_the_influence_json() {
     assert!(text.contains("1. "), "ranked labels");
 }
 
+/// Decodes a PNG: (width, height, distinct colours).
+fn png_info(path: &Path) -> (u32, u32, usize) {
+    let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(path).unwrap()));
+    let mut reader = decoder.read_info().expect("a PNG header");
+    let mut buf = vec![0; reader.output_buffer_size().unwrap()];
+    let info = reader.next_frame(&mut buf).expect("PNG data");
+    let step = info.color_type.samples();
+    let colours: std::collections::HashSet<&[u8]> =
+        buf[..info.buffer_size()].chunks(step).collect();
+    (info.width, info.height, colours.len())
+}
+
+/// The (x, y) points of an SVG polyline.
+fn polyline_points(n: &roxmltree::Node) -> Vec<(f64, f64)> {
+    n.attribute("points")
+        .unwrap_or("")
+        .split_whitespace()
+        .filter_map(|p| {
+            let (x, y) = p.split_once(',')?;
+            Some((x.parse().ok()?, y.parse().ok()?))
+        })
+        .collect()
+}
+
+/// `run --plot DIR`: six figures (force, uplift envelope, dropper map; SVG and PNG), valid and
+/// not blank, drawn from the run:
+/// - the uplift figure's support dots are the JSON's `uplift_at_supports`, all on one linear
+///   scale, and the envelope's max line (the monitor's every-step extreme at every node, a
+///   separate array) passes through each of them;
+/// - with one snapshot per step, the droppers drawn slack in the map are exactly the JSON's
+///   `slack_droppers_m` (the solver's slack set over the whole run), one row each.
+#[test]
+fn run_plot_dir_writes_the_figures_of_the_run() {
+    let dir = common::tmp_path("figures");
+    let _ = std::fs::remove_dir_all(&dir);
+    let json = common::tmp_path("figures.json");
+    let mut args = vec!["run", "en50318", "-q", "--no-save", "--speed", "300"];
+    args.extend_from_slice(&SHORT);
+    // one snapshot per step: 1 / integration.dt_s of en50318
+    args.extend_from_slice(&["--wire-rate", "2000"]);
+    args.extend_from_slice(&[
+        "--plot",
+        dir.to_str().unwrap(),
+        "--json",
+        json.to_str().unwrap(),
+    ]);
+    let out = common::pantocat(&args);
+    ok("run --plot DIR", &out);
+    let j = json_of(&json);
+    for stem in ["force", "uplift", "droppers"] {
+        svg_text(&dir.join(format!("{stem}.svg")));
+        let (w, h, colours) = png_info(&dir.join(format!("{stem}.png")));
+        assert!(w >= 1000 && h >= 500, "{stem}.png is {w}×{h}");
+        assert!(colours > 20, "{stem}.png has {colours} colours");
+    }
+
+    // uplift envelope
+    let text = svg_text(&dir.join("uplift.svg"));
+    let doc = roxmltree::Document::parse(&text).unwrap();
+    let ups = j["catenary"]["uplift_at_supports"].as_array().unwrap();
+    let dots: Vec<(f64, f64)> = elements(&doc, "circle", "fill", "#00826E")
+        .iter()
+        .map(|c| (num(c, "cx"), num(c, "cy")))
+        .collect();
+    // a dot at every support of the line (+ the legend's); the JSON gives those of the window
+    let case: toml::Value = toml::from_str(&common::en50318_text()).unwrap();
+    let span = case["line"]["span_length_m"].as_float().unwrap();
+    let spans = case["line"]["spans"].as_integer().unwrap() as usize;
+    assert_eq!(
+        dots.len(),
+        spans + 1 + 1,
+        "a dot per support (+ its legend)"
+    );
+    let dots: Vec<(f64, f64)> = ups
+        .iter()
+        .map(|u| dots[(u["x_m"].as_f64().unwrap() / span).round() as usize])
+        .collect();
+    let mm: Vec<f64> = ups
+        .iter()
+        .map(|u| u["uplift_mm"].as_f64().unwrap())
+        .collect();
+    assert!(mm.len() >= 2, "supports in the window: {mm:?}");
+    let (lo, hi) = (0..mm.len()).fold((0, 0), |(a, b), i| {
+        (
+            if mm[i] < mm[a] { i } else { a },
+            if mm[i] > mm[b] { i } else { b },
+        )
+    });
+    assert!(mm[hi] - mm[lo] > 0.5, "uplifts {mm:?}");
+    let px_per_mm = (dots[hi].1 - dots[lo].1) / (mm[hi] - mm[lo]);
+    assert!(px_per_mm < 0.0, "uplift drawn upwards");
+    for (i, (&(_, cy), &u)) in dots.iter().zip(&mm).enumerate() {
+        let want = dots[lo].1 + (u - mm[lo]) * px_per_mm;
+        assert!(
+            (cy - want).abs() <= 1.5,
+            "support {i}: dot at y {cy}, {u} mm is y {want}"
+        );
+    }
+    let max_lines: Vec<_> = elements(&doc, "polyline", "stroke", "#C8281E")
+        .into_iter()
+        .filter(|p| points(p) > 100)
+        .collect();
+    assert_eq!(max_lines.len(), 2, "contact wire and messenger envelopes");
+    let cw = polyline_points(&max_lines[0]);
+    for (i, &(cx, cy)) in dots.iter().enumerate() {
+        assert!(
+            cw.iter()
+                .any(|&(x, y)| (x - cx).abs() <= 1.0 && (y - cy).abs() <= 1.0),
+            "support {i}: the envelope does not pass through its dot ({cx}, {cy})"
+        );
+    }
+
+    // dropper map
+    let text = svg_text(&dir.join("droppers.svg"));
+    let doc = roxmltree::Document::parse(&text).unwrap();
+    let slack = j["catenary"]["slack_droppers_m"].as_array().unwrap().len();
+    assert!(slack > 0, "the case has slack droppers");
+    let rows: std::collections::BTreeSet<i64> = elements(&doc, "rect", "fill", "#E61414")
+        .iter()
+        .filter(|r| num(r, "x") < 1600.0 - 250.0) // not the key in the colour bar
+        .map(|r| num(r, "y") as i64)
+        .collect();
+    assert_eq!(
+        rows.len(),
+        slack,
+        "rows with slack cells = the JSON's slack droppers"
+    );
+    assert!(text.contains("slack (0 N)") && text.contains("dropper force (N)"));
+}
+
 /// Bad `--plot` paths and formats, and a bad `--plot-stat`, are refused with exit 2 before
 /// any run (nothing printed on stdout, no file made).
 #[test]
 fn bad_plot_arguments_exit_2_before_the_run() {
     let dir = common::tmp_path("plot-dir");
-    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::create_dir_all(dir.join("uplift.svg")).unwrap();
+    let missing_dir = common::tmp_path("no-such-dir/figures");
     let missing = common::tmp_path("no-such-dir/f.svg");
     let pdf = common::tmp_path("f.pdf");
     let svg = common::tmp_path("never.svg");
@@ -333,6 +464,7 @@ fn bad_plot_arguments_exit_2_before_the_run() {
             ".svg or .png",
         ),
         (
+            // a directory of figures whose uplift.svg is a directory
             vec![
                 "run",
                 "en50318",
@@ -340,7 +472,17 @@ fn bad_plot_arguments_exit_2_before_the_run() {
                 "--plot",
                 dir.to_str().unwrap(),
             ],
-            "--plot",
+            "uplift.svg",
+        ),
+        (
+            vec![
+                "run",
+                "en50318",
+                "--no-save",
+                "--plot",
+                missing_dir.to_str().unwrap(),
+            ],
+            "does not exist",
         ),
         (
             vec![
@@ -393,4 +535,8 @@ fn bad_plot_arguments_exit_2_before_the_run() {
         assert!(!err.contains("running"), "{args:?}: a run started: {err}");
     }
     assert!(!pdf.exists() && !svg.exists());
+    assert!(
+        !dir.join("force.svg").exists(),
+        "nothing written in the directory"
+    );
 }

@@ -1,0 +1,176 @@
+//! `run --plot`: one figure file (a name ending in .svg or .png: the force figure), or a
+//! directory of figures (a name without an extension, or an existing directory):
+//! [`FIGURES`] each as SVG and PNG.
+//!
+//! The paths go through the command's output planning (`output::plan`) like every other
+//! output: in an existing directory each figure file is checked (no directory, device or
+//! input case in its place, no clash with `--csv` and the others); a directory not yet made
+//! is checked as a new file would be (its parent exists and is writable, nothing else takes
+//! its path) and is made only when the figures are written, after the run: a failed run
+//! leaves nothing.
+
+use super::output::{self, Target};
+use pantocat::plot::droppers::{DropperMap, DropperSamples};
+use pantocat::plot::force::ForcePlot;
+use pantocat::plot::uplift::UpliftPlot;
+use pantocat::plot::{self, Format};
+use pantocat::report::Analysis;
+use pantocat::simulation::{Model, RunResult};
+use pantocat::{Error, Result};
+use std::path::{Path, PathBuf};
+
+/// The figures of a `--plot DIR`, by file stem.
+pub const FIGURES: [&str; 3] = ["force", "uplift", "droppers"];
+const FORMATS: [(&str, Format); 2] = [("svg", Format::Svg), ("png", Format::Png)];
+
+/// What `--plot` asks for.
+pub enum Request {
+    File(Format),
+    /// An existing directory: the figure files in it.
+    Dir(Vec<(PathBuf, Format)>),
+    /// A directory to make.
+    NewDir,
+}
+
+impl Request {
+    /// Whether the figures need the dropper forces of every snapshot.
+    pub fn needs_droppers(&self) -> bool {
+        !matches!(self, Request::File(_))
+    }
+}
+
+/// Reads `--plot PATH`: a directory, or a file named .svg/.png; anything else is refused.
+pub fn request(path: &Path) -> Result<Request> {
+    if std::fs::metadata(path).is_ok_and(|m| m.is_dir()) {
+        let files = FIGURES
+            .iter()
+            .flat_map(|f| {
+                FORMATS
+                    .iter()
+                    .map(move |(e, fmt)| (path.join(format!("{f}.{e}")), *fmt))
+            })
+            .collect();
+        return Ok(Request::Dir(files));
+    }
+    match path.extension() {
+        None => Ok(Request::NewDir),
+        Some(_) => Format::of_path("--plot", path).map(Request::File).map_err(|_| {
+            Error::input(
+                "--plot",
+                format!(
+                    "{}: a figure's name must end in .svg or .png; a directory of figures is named without an extension",
+                    path.display()
+                ),
+            )
+        }),
+    }
+}
+
+/// The paths `--plot` adds to the output plan.
+pub fn planned(path: &Path, req: &Request) -> Vec<PathBuf> {
+    match req {
+        Request::Dir(files) => files.iter().map(|(p, _)| p.clone()).collect(),
+        Request::File(_) | Request::NewDir => vec![path.to_path_buf()],
+    }
+}
+
+/// The planned targets of `--plot`, taken out of the plan.
+pub enum Planned {
+    File(Target, Format),
+    Dir(Vec<(Target, Format)>),
+    NewDir(Target),
+}
+
+impl Planned {
+    pub fn take(targets: &mut Vec<Target>, req: Request) -> Option<Planned> {
+        match req {
+            Request::File(f) => output::take(targets, "--plot").map(|t| Planned::File(t, f)),
+            Request::NewDir => output::take(targets, "--plot").map(Planned::NewDir),
+            Request::Dir(files) => files
+                .into_iter()
+                .map(|(_, f)| output::take(targets, "--plot").map(|t| (t, f)))
+                .collect::<Option<Vec<_>>>()
+                .map(Planned::Dir),
+        }
+    }
+}
+
+/// What the figures are drawn from.
+pub struct RunData<'a> {
+    pub model: &'a Model,
+    pub result: &'a RunResult,
+    pub analysis: &'a Analysis,
+    pub droppers: Option<DropperSamples>,
+}
+
+/// Pantograph 1's first and last time in the analysis window (s).
+fn window_time(result: &RunResult, [a, b]: [f64; 2]) -> Option<[f64; 2]> {
+    let p = result.pantographs.first()?;
+    let inside = |k: &usize| (a..=b).contains(&p.x_m[*k]);
+    let first = (0..p.x_m.len()).find(inside)?;
+    let last = (0..p.x_m.len()).rev().find(inside)?;
+    Some([result.time_s[first], result.time_s[last]])
+}
+
+/// The figure `stem` of a run as file bytes.
+fn figure(stem: &str, format: Format, d: &RunData) -> Result<Vec<u8>> {
+    let s = &d.analysis.summary;
+    let title = format!("{} at {} km/h", s.case, s.speed_kmh);
+    match stem {
+        "force" => plot::render(&ForcePlot::of_run(d.model, d.result, d.analysis), format),
+        "uplift" => plot::render(
+            &UpliftPlot::of_run(d.model, d.result, &title, s.analysis_window_m),
+            format,
+        ),
+        _ => {
+            let map = DropperMap {
+                title,
+                samples: d.droppers.clone().unwrap_or_default(),
+                window_s: window_time(d.result, s.analysis_window_m),
+            };
+            plot::render(&map, format)
+        }
+    }
+}
+
+/// Draws and writes the figures (every figure is drawn before the first file is written).
+pub fn write(planned: &Planned, d: &RunData) -> Result<()> {
+    match planned {
+        Planned::File(t, f) => output::write_bytes(t, &figure("force", *f, d)?),
+        Planned::Dir(files) => {
+            let drawn = FIGURES
+                .iter()
+                .flat_map(|s| FORMATS.iter().map(move |(_, f)| (*s, *f)))
+                .zip(files)
+                .map(|((stem, f), (t, _))| Ok((t, figure(stem, f, d)?)))
+                .collect::<Result<Vec<_>>>()?;
+            for (t, bytes) in drawn {
+                output::write_bytes(t, &bytes)?;
+            }
+            Ok(())
+        }
+        Planned::NewDir(dir) => {
+            let drawn = FIGURES
+                .iter()
+                .flat_map(|s| FORMATS.iter().map(move |(e, f)| (*s, *e, *f)))
+                .map(|(stem, e, f)| Ok((format!("{stem}.{e}"), figure(stem, f, d)?)))
+                .collect::<Result<Vec<_>>>()?;
+            match std::fs::create_dir(&dir.path) {
+                Ok(()) => {}
+                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists && dir.path.is_dir() => {}
+                Err(e) => {
+                    return Err(Error::File {
+                        path: dir.given.clone(),
+                        message: format!("--plot: cannot make the directory: {e}"),
+                        input: false,
+                    });
+                }
+            }
+            for (name, bytes) in drawn {
+                let t = output::resolve("--plot", &dir.path.join(name))?;
+                output::write_bytes(&t, &bytes)?;
+            }
+            Ok(())
+        }
+    }
+}
