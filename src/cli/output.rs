@@ -198,9 +198,9 @@ pub fn plan(
 
 /// The checked outputs of one command, each taken out by the flag that named it.
 #[derive(Debug, Default)]
-pub struct Planned(Vec<Target>);
+pub struct Plan(Vec<Target>);
 
-impl Planned {
+impl Plan {
     /// The target of `flag`, if that output was given (each is taken once).
     pub fn take(&mut self, flag: &str) -> Option<Target> {
         let i = self.0.iter().position(|t| t.flag == flag)?;
@@ -214,16 +214,16 @@ pub fn plan_given(
     inputs: &[Option<&Path>],
     outputs: &[(&str, Option<&Path>)],
     reserved: impl Fn(&Target) -> Vec<PathBuf>,
-) -> Result<Planned> {
+) -> Result<Plan> {
     let inputs: Vec<PathBuf> = inputs.iter().flatten().map(|p| p.to_path_buf()).collect();
     let outputs: Vec<(&str, &Path)> = outputs
         .iter()
         .filter_map(|(flag, p)| p.map(|p| (*flag, p)))
         .collect();
     if outputs.is_empty() {
-        return Ok(Planned::default());
+        return Ok(Plan::default());
     }
-    plan(&inputs, &outputs, reserved).map(Planned)
+    plan(&inputs, &outputs, reserved).map(Plan)
 }
 
 /// Writes `text` to the target atomically: a unique temporary file in the same directory,
