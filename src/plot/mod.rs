@@ -214,15 +214,16 @@ pub(crate) struct Panel<'a> {
 pub(crate) const WINDOW: RGBColor = RGBColor(255, 236, 170);
 pub(crate) const SUPPORT: RGBColor = RGBColor(120, 120, 120);
 
+/// A chart with x and y in f64 (metres along the track, and the quantity).
+pub(crate) type LineChart<'a, DB> =
+    ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
 /// Builds a [`Panel`] on `area`: caption, mesh with whole-number labels, the window shaded
 /// and the vertical lines drawn; the caller draws its series on the returned chart.
 pub(crate) fn panel<'a, DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     p: &Panel,
-) -> std::result::Result<
-    ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
-    DrawingAreaErrorKind<DB::ErrorType>,
-> {
+) -> std::result::Result<LineChart<'a, DB>, DrawingAreaErrorKind<DB::ErrorType>> {
     let ((xlo, xhi), (ylo, yhi)) = (p.x, p.y);
     let mut chart = ChartBuilder::on(area)
         .caption(p.caption, font(p.caption_size))
