@@ -316,7 +316,7 @@ fn run_plot_dir_writes_the_figures_of_the_run() {
     let _ = std::fs::remove_dir_all(&dir);
     let json = common::tmp_path("figures.json");
     let mut args = vec!["run", "en50318", "-q", "--no-save", "--speed", "300"];
-    args.extend_from_slice(&SHORT);
+    args.extend_from_slice(&common::SHORT);
     // one snapshot per step: 1 / integration.dt_s of en50318
     args.extend_from_slice(&["--wire-rate", "2000"]);
     args.extend_from_slice(&[
@@ -326,8 +326,8 @@ fn run_plot_dir_writes_the_figures_of_the_run() {
         json.to_str().unwrap(),
     ]);
     let out = common::pantocat(&args);
-    ok("run --plot DIR", &out);
-    let j = json_of(&json);
+    common::ok("run --plot DIR", &out);
+    let j = common::json_of(&json);
     for stem in ["force", "uplift", "droppers"] {
         svg_text(&dir.join(format!("{stem}.svg")));
         let (w, h, colours) = png_info(&dir.join(format!("{stem}.png")));
