@@ -18,14 +18,8 @@ use pantocat::report;
 use pantocat::simulation::{self, Model, NoObserver};
 use std::time::Instant;
 
-/// CPU time of this thread (s), from the scheduler's accounting: on a shared machine the
-/// wall time also counts the time other processes held the core.
-fn cpu_s() -> f64 {
-    std::fs::read_to_string("/proc/thread-self/schedstat")
-        .ok()
-        .and_then(|s| s.split_whitespace().next()?.parse::<f64>().ok())
-        .map_or(f64::NAN, |ns| ns * 1e-9)
-}
+mod common;
+use common::thread_cpu_s as cpu_s;
 
 /// Runs `f` and returns its result with its wall and CPU time (s).
 fn timed<T>(f: impl FnOnce() -> T) -> (T, f64, f64) {

@@ -1,10 +1,12 @@
 //! Speed of the simulation core: `cargo run --release --example bench [CASE] [--speed KMH]`.
 //!
 //! Prints, for the case (default en50318 at 300 km/h, 0.25 m elements, dt = 0.5 ms): DOFs,
-//! steps, wall time, µs per step, the real-time factor and the peak memory of the process,
-//! then the per-step pieces measured on the same K_eff: the twisted band LDLᵀ solve used by
-//! the stepper, the one-sided band LDLᵀ and faer's sparse Cholesky (AMD), and the mass
-//! product. Best of 3 runs.
+//! steps, CPU and wall time, µs per step, the real-time factor and the peak memory of the
+//! process, then the per-step pieces measured on the same K_eff: the twisted band LDLᵀ solve
+//! used by the stepper (2 columns: one pantograph; 3 columns: two), the one-sided band LDLᵀ
+//! and faer's sparse Cholesky (AMD), and the mass product. Best of 3 runs. The per-step
+//! figures are the thread's CPU time (`/proc/thread-self/schedstat`): on the shared machine
+//! the wall time also counts the other processes.
 
 use pantocat::case::Case;
 use pantocat::integrator::Coefficients;
@@ -13,7 +15,7 @@ use pantocat::simulation::{self, Model, NoObserver};
 use std::time::Instant;
 
 mod common;
-use common::peak_rss_mb;
+use common::{peak_rss_mb, thread_cpu_s};
 
 fn best_of<F: FnMut()>(reps: usize, inner: usize, mut f: F) -> f64 {
     let mut best = f64::INFINITY;
@@ -55,24 +57,28 @@ fn main() {
         }
     );
     let mut best: Option<simulation::RunResult> = None;
+    let mut cpu = f64::INFINITY;
     for _ in 0..3 {
+        let c0 = thread_cpu_s();
         let r = simulation::run(&model, &mut NoObserver);
+        cpu = cpu.min(thread_cpu_s() - c0);
         if best.as_ref().is_none_or(|b| r.wall_time_s < b.wall_time_s) {
             best = Some(r);
         }
     }
     let r = best.expect("ran");
-    let us = r.wall_time_s / r.steps_done as f64 * 1e6;
+    let us = cpu / r.steps_done as f64 * 1e6;
     println!("| quantity | value |");
     println!("|---|---|");
     println!("| DOFs (catenary + pantograph) | {} |", model.dofs());
     println!("| steps | {} |", r.steps_done);
     println!("| simulated time | {:.3} s |", r.simulated_time_s());
+    println!("| CPU time (best of 3) | {cpu:.3} s |");
     println!("| wall time (best of 3) | {:.3} s |", r.wall_time_s);
-    println!("| per step | {us:.1} µs |");
+    println!("| per step (CPU) | {us:.1} µs |");
     println!(
-        "| real-time factor | {:.2}× |",
-        r.simulated_time_s() / r.wall_time_s
+        "| real-time factor (CPU) | {:.2}× |",
+        r.simulated_time_s() / cpu
     );
     println!("| peak memory (process) | {:.1} MB |", peak_rss_mb());
 
@@ -96,6 +102,12 @@ fn main() {
     let t_twisted = best_of(5, 200, || {
         x3.copy_from_slice(&rhs);
         twisted.solve_in_place(&mut x3, 2);
+    });
+    let rhs3: Vec<f64> = (0..3 * n).map(|i| ((i * 37) % 101) as f64 * 1e-3).collect();
+    let mut x4 = rhs3.clone();
+    let t_twisted3 = best_of(5, 200, || {
+        x4.copy_from_slice(&rhs3);
+        twisted.solve_in_place(&mut x4, 3);
     });
     let mut x2 = rhs.clone();
     let t_faer = best_of(5, 200, || {
@@ -121,6 +133,10 @@ fn main() {
     println!(
         "| 2-column solve, twisted band LDLᵀ (used: two recurrences side by side) | {:.1} |",
         t_twisted * 1e6
+    );
+    println!(
+        "| 3-column solve, twisted band LDLᵀ (two pantographs) | {:.1} |",
+        t_twisted3 * 1e6
     );
     println!(
         "| 2-column solve, one-sided band LDLᵀ (half-bandwidth {}) | {:.1} |",

@@ -14,7 +14,12 @@
 //! - each lane solves its own constraints (contacts, slack droppers: `contact`), on the shared
 //!   z_p and the shared cache of dropper columns K_eff⁻¹(e_c − e_m) (they depend on the factor
 //!   only);
-//! - one pass adds each lane's constraint terms and makes the Newmark update of all lanes.
+//! - one pass adds each lane's constraint terms and makes the Newmark update of all lanes;
+//! - each lane's monitor reads its column of the row-major state in place (no copy).
+//!
+//! The lane loops of a row read the state into local arrays and write the results back whole:
+//! with the block's stores interleaved with the state's loads the compiler could not prove
+//! them apart and left the lanes scalar (the update pass took 38 % of the batch's time).
 //!
 //! Every entry of every lane gets the arithmetic of a single run in the same order (the
 //! row-major kernels `TwistedLdlt::solve_rows` and `Dia::mul_rows` are written that way), so
@@ -69,8 +74,6 @@ struct LaneBlock {
     /// n × w, row-major: after the solve, K_eff⁻¹(M p̄ + …) of each lane (x₀ − s, s = r/c_K
     /// recomputed from u, v, a where needed, see `Shift`) and the contact columns.
     x: Vec<f64>,
-    /// Each lane's new displacement, contiguous (lane l at l·n), for its monitor.
-    u_lane: Vec<f64>,
     /// Rows whose mass product has remainder entries (finished after them).
     rest_row: Vec<bool>,
     scratch: Vec<f64>,
@@ -93,7 +96,6 @@ impl LaneBlock {
             a: vec![0.0; n * k],
             pbar: vec![0.0; n * k],
             x: vec![0.0; n * w],
-            u_lane: vec![0.0; n * k],
             rest_row,
             scratch: vec![0.0; n],
         }
@@ -266,12 +268,17 @@ fn predict_k<const K: usize>(st: &mut Stepper, b: &mut LaneBlock, loads: &[Load4
             .zip(b.pbar[lo * k..hi * k].as_chunks_mut::<K>().0)
             .zip(&st.scale[lo..hi])
         {
+            // each row through local copies: the lane loop is then one vector operation
+            // (stores into the block cannot alias the loads of the state)
+            let (u, v, a) = (*u, *v, *a);
+            let mut out = [0.0; K];
             for l in 0..K {
                 let (p, q, r) = c.predictor(beta_r, u[l], v[l], a[l]);
                 let si = r * inv_ck;
                 let qbar = q - c_d * si;
-                pb[l] = (p - a0 * si) + sc * qbar;
+                out[l] = (p - a0 * si) + sc * qbar;
             }
+            *pb = out;
         }
         let upto = if hi == n { n } else { hi.saturating_sub(lag) };
         if upto > done {
@@ -338,9 +345,12 @@ fn update_k<const K: usize>(st: &Stepper, b: &mut LaneBlock, terms: &[Terms], st
             .zip(b.a[lo * k..hi * k].as_chunks::<K>().0)
         {
             let x = lanes_of::<K>(row);
+            let (u, v, a) = (*u, *v, *a);
+            let mut out = *x;
             for l in 0..K {
-                x[l] += shift.at(u[l], v[l], a[l]);
+                out[l] += shift.at(u[l], v[l], a[l]);
             }
+            *x = out;
         }
         // + Σ λ z, in the order of each lane's active set: the contact columns for all lanes
         // at once when every lane lists its contacts in index order (λ = 0 for a lane
@@ -379,18 +389,15 @@ fn update_k<const K: usize>(st: &Stepper, b: &mut LaneBlock, terms: &[Terms], st
             .zip(b.v[lo * k..hi * k].as_chunks_mut::<K>().0)
             .zip(b.a[lo * k..hi * k].as_chunks_mut::<K>().0)
         {
-            let row = lanes_of::<K>(row);
+            let row = *lanes_of::<K>(row);
+            let (u0, v0, a0) = (*u, *v, *a);
+            let (mut v2, mut a2) = ([0.0; K], [0.0; K]);
             for l in 0..K {
-                let (v1, a1) = c.correct(row[l], u[l], v[l], a[l]);
-                u[l] = row[l];
-                v[l] = v1;
-                a[l] = a1;
+                (v2[l], a2[l]) = c.correct(row[l], u0[l], v0[l], a0[l]);
             }
-        }
-        for l in 0..k {
-            for (i, row) in (lo..hi).zip(x.chunks_exact(w)) {
-                b.u_lane[l * n + i] = row[l];
-            }
+            *u = row;
+            *v = v2;
+            *a = a2;
         }
         lo = hi;
     }
@@ -439,7 +446,7 @@ impl<'m> Batch<'m> {
         for p in lanes {
             let mut lane = Lane::new(model, p)?;
             // step 0: the initial state (u = 0)
-            lane.record(0.0, &block.u_lane[..n]);
+            lane.record(0.0, |d| block.u[d * k]);
             ls.push(lane);
         }
         Ok(Batch {
@@ -499,13 +506,14 @@ impl<'m> Batch<'m> {
             &terms[..k],
             self.cache.store(),
         );
-        let n = self.block.n;
+        let u = &self.block.u;
         for (l, lane) in self.lanes.iter_mut().enumerate() {
             if self.failed[l].is_some() {
                 continue;
             }
             lane.correct_chains();
-            lane.monitor(t, &self.block.u_lane[l * n..(l + 1) * n]);
+            // lane l's new displacement: column l of the row-major state
+            lane.monitor(t, |d| u[d * k + l]);
             if let StepStatus::Failed(why) = lane.status(t, solved[l]) {
                 self.failed[l] = Some(why);
             }

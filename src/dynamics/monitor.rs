@@ -121,10 +121,16 @@ struct WireTrack {
 /// Force in a dropper (N): 0 while slack (its correction λ > 0 cancels the compression the
 /// linear spring would carry), else the linear spring force.
 pub fn dropper_force_n(d: &Dropper, u: &[f64], slack_lambda: f64) -> f64 {
+    dropper_force_at(d, |i| u[i], slack_lambda)
+}
+
+/// As [`dropper_force_n`], with the displacement given by its entries (the same arithmetic).
+#[inline]
+fn dropper_force_at(d: &Dropper, u: impl Fn(usize) -> f64, slack_lambda: f64) -> f64 {
     if slack_lambda > 0.0 {
         0.0
     } else {
-        d.linear_force_n(u)
+        d.force_at_n(u(d.mw_dof), u(d.cw_dof))
     }
 }
 
@@ -152,7 +158,7 @@ impl Monitor {
             let static_pa: Vec<f64> = (0..elements)
                 .map(|e| {
                     section.element_pa(
-                        &element_values(cat, &cat.static_u, None, e, w, t),
+                        &element_values(cat, &cat.static_u, None::<fn(usize) -> f64>, e, w, t),
                         cat.element_length_m,
                     )
                 })
@@ -185,12 +191,18 @@ impl Monitor {
         }
     }
 
-    /// Support uplift and dropper forces at the new state `u` (dynamic displacement).
-    pub fn catenary(&mut self, cat: &Catenary, u: &[f64], dropper_lambda: &[f64]) {
+    /// Support uplift and dropper forces at the new state `u` (dynamic displacement, given by
+    /// its entries: a lane of a lock-step batch reads one column of a row-major block).
+    pub fn catenary(
+        &mut self,
+        cat: &Catenary,
+        u: impl Fn(usize) -> f64 + Copy,
+        dropper_lambda: &[f64],
+    ) {
         let ex = &mut self.extremes;
         for (s, sup) in cat.supports.iter().enumerate() {
             if let Some(d) = sup.cw_dof {
-                ex.support_uplift_max_m[s] = ex.support_uplift_max_m[s].max(u[d]);
+                ex.support_uplift_max_m[s] = ex.support_uplift_max_m[s].max(u(d));
             }
         }
         for (j, d) in cat.droppers.iter().enumerate() {
@@ -198,7 +210,7 @@ impl Monitor {
             if slack_lambda > 0.0 {
                 ex.dropper_slack_steps[j] += 1;
             }
-            let f = dropper_force_n(d, u, slack_lambda);
+            let f = dropper_force_at(d, u, slack_lambda);
             ex.dropper_force_max_n[j] = ex.dropper_force_max_n[j].max(f);
             ex.dropper_force_min_n[j] = ex.dropper_force_min_n[j].min(f);
         }
@@ -206,7 +218,7 @@ impl Monitor {
 
     /// Wire stresses within a span either side of a head at `x_m`, for the dynamic
     /// displacement `u` (added to the static state).
-    pub fn stresses_near(&mut self, cat: &Catenary, u: &[f64], x_m: f64) {
+    pub fn stresses_near(&mut self, cat: &Catenary, u: impl Fn(usize) -> f64 + Copy, x_m: f64) {
         let e = (x_m / cat.element_length_m).floor() as isize;
         let reach = self.stress_reach as isize;
         for wt in self.wires.iter_mut() {
@@ -261,7 +273,7 @@ impl Monitor {
 fn element_values(
     cat: &Catenary,
     u_static: &[f64],
-    du: Option<&[f64]>,
+    du: Option<impl Fn(usize) -> f64>,
     e: usize,
     w: usize,
     t: usize,
@@ -270,7 +282,7 @@ fn element_values(
     let mut ue = [0.0; 4];
     for k in 0..4 {
         if let Some(d) = cat.dof(locals[k].0, locals[k].1) {
-            ue[k] = u_static[d] + du.map_or(0.0, |du| du[d]);
+            ue[k] = u_static[d] + du.as_ref().map_or(0.0, |du| du(d));
         }
     }
     ue

@@ -428,8 +428,9 @@ impl<'m> Lane<'m> {
     }
 
     /// Stage 5: histories and frame, extremes, stresses near the heads, contact-loss events,
-    /// for the new catenary state `u`.
-    pub(crate) fn monitor(&mut self, t: f64, u: &[f64]) {
+    /// for the new catenary state `u` given by its entries (a slice of a single run, a column
+    /// of a lock-step batch's row-major block).
+    pub(crate) fn monitor(&mut self, t: f64, u: impl Fn(usize) -> f64 + Copy) {
         self.record(t, u);
         let cat = &self.model.catenary;
         self.monitor
@@ -475,14 +476,14 @@ impl<'m> Lane<'m> {
     }
 
     /// Appends the state of this step to the histories and fills the frame.
-    pub(crate) fn record(&mut self, t: f64, u: &[f64]) {
+    pub(crate) fn record(&mut self, t: f64, u: impl Fn(usize) -> f64 + Copy) {
         let cat = &self.model.catenary;
         self.time_s.push(t);
         self.frame.step = self.step;
         self.frame.time_s = t;
         for (i, (p, c)) in self.pans.iter().zip(&self.contacts).enumerate() {
             let x = p.x_m;
-            let wire = c.load.dot(u);
+            let wire = c.load.dot_at(u);
             let static_wire = cat.static_contact_wire_at(x.clamp(0.0, self.line_length_m));
             let y = &p.chain.y;
             let n = p.chain.stages();
@@ -505,7 +506,7 @@ impl<'m> Lane<'m> {
             let span = cat.supports[1].x_m - cat.supports[0].x_m;
             let si = ((x / span).round() as usize).min(cat.supports.len() - 1);
             st.nearest_support = si;
-            st.nearest_support_uplift_m = cat.supports[si].cw_dof.map_or(0.0, |d| u[d]);
+            st.nearest_support_uplift_m = cat.supports[si].cw_dof.map_or(0.0, u);
             self.frame.pantographs[i] = st;
         }
     }
@@ -572,7 +573,8 @@ impl<'m> Simulation<'m> {
         let cache = ColumnCache::for_catenary(&model.catenary, stepper.n());
         let mut lane = Lane::new(model, &model.pantographs)?;
         // step 0: the initial state
-        lane.record(0.0, &stepper.u);
+        let u = &stepper.u;
+        lane.record(0.0, |d| u[d]);
         Ok(Simulation {
             lane,
             stepper,
@@ -627,7 +629,8 @@ impl<'m> Simulation<'m> {
         lane.constraints.apply(&mut self.stepper, &self.cache);
         lane.correct_chains();
         // 5. monitor
-        lane.monitor(t, &self.stepper.u);
+        let u = &self.stepper.u;
+        lane.monitor(t, |d| u[d]);
         lane.status(t, solved)
     }
 

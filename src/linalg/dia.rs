@@ -188,7 +188,39 @@ impl Dia {
     ) {
         let n = self.n;
         assert!(K <= ys && x.len() == n && y.len() >= n * ys && rows.end <= n);
-        for i in rows {
+        // Interior rows (every diagonal reaches both ways) four at a time: the sums of one
+        // row are a chain of dependent adds, so four rows side by side keep the adders busy.
+        // Each row still adds its terms in the order of the one-row loop below.
+        const R: usize = 4;
+        let far = self.max_offset();
+        let (lo, hi) = (rows.start.max(far), rows.end.min(n.saturating_sub(far)));
+        let mut i = rows.start;
+        while i < rows.end {
+            if i >= lo && i + R <= hi {
+                let mut acc = [[0.0; K]; R];
+                for (d, &off) in self.offsets.iter().enumerate() {
+                    let a = &self.diag[d];
+                    for r in 0..R {
+                        let (ai, xr) = (a[i + r], &x[i + r + off]);
+                        for l in 0..K {
+                            acc[r][l] += ai * xr[l];
+                        }
+                    }
+                    if off > 0 {
+                        for r in 0..R {
+                            let (aj, xr) = (a[i + r - off], &x[i + r - off]);
+                            for l in 0..K {
+                                acc[r][l] += aj * xr[l];
+                            }
+                        }
+                    }
+                }
+                for r in 0..R {
+                    y[(i + r) * ys..(i + r) * ys + K].copy_from_slice(&acc[r]);
+                }
+                i += R;
+                continue;
+            }
             let mut acc = [0.0; K];
             for (d, &off) in self.offsets.iter().enumerate() {
                 let a = &self.diag[d];
@@ -206,6 +238,7 @@ impl Dia {
                 }
             }
             y[i * ys..i * ys + K].copy_from_slice(&acc);
+            i += 1;
         }
     }
 

@@ -206,10 +206,11 @@ mod tests {
     }
 
     /// The row-major multi-column solve gives every column exactly the bits of the same
-    /// column solved alone (the lanes of a lock-step batch rely on it), for 1–16 columns.
+    /// column solved alone (the lanes of a lock-step batch rely on it), for 1–16 columns,
+    /// and so does the packed column-major solve of 2 and 3 columns (a single run's block).
     #[test]
     fn twisted_row_major_solve_is_bitwise_the_single_column_solve() {
-        for n in [57, 403] {
+        for n in [57, 58, 403, 404] {
             let a = combine_upper(&[(1.0, &catenary_like(n))]);
             let tw = TwistedLdlt::new(&a).unwrap();
             for w in [1, 2, 5, 9, 16] {
@@ -236,6 +237,20 @@ mod tests {
                             alone[i].to_bits(),
                             "n {n} w {w} c {c} i {i}"
                         );
+                    }
+                }
+                // the packed column-major kernel of 2 and 3 columns: the same bits again
+                for k in [2, 3].into_iter().filter(|&k| k <= w) {
+                    let mut block: Vec<f64> = cols[..k].concat();
+                    tw.solve_in_place(&mut block, k);
+                    for c in 0..k {
+                        for i in 0..n {
+                            assert_eq!(
+                                rows[i * w + c].to_bits(),
+                                block[c * n + i].to_bits(),
+                                "n {n} k {k} c {c} i {i}"
+                            );
+                        }
                     }
                 }
             }

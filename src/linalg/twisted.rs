@@ -10,6 +10,17 @@ use faer::sparse::SparseColMat;
 /// substitutions run as two independent recurrences side by side, and the latency-bound solve
 /// takes about half as long as the one-sided band solve. Same results to round-off.
 ///
+/// Two kernels run the recurrences for half-bandwidth 5, both in one fixed order of IEEE
+/// operations per entry (so they agree bit for bit, see the tests in `linalg`):
+/// - `solve_packed` (1–3 columns, column-major: a single run's x₀ and contact columns) packs
+///   the top and bottom chains of every column into the lanes of one vector and keeps the last
+///   5 results of each lane in registers, so a row pair is one vector recurrence;
+/// - `solve_rows` (row-major, up to 16 columns: a lock-step batch) makes each row operation a
+///   vector operation over the columns.
+///
+/// In both the diagonal D⁻¹ is applied to each entry just before its backward step instead of
+/// in a pass of its own (the same multiplication, in the same place of the order).
+///
 /// Elimination order: top rows 0..p (natural), bottom rows n−1 down to p+b, then the
 /// separator p..p+b. `lt` holds the rows of top and separator (natural order, row-major
 /// band: `lt[i·b + k−1] = L[i][i−k]`); `lb` the bottom and the separator in reversed order
@@ -101,9 +112,14 @@ impl TwistedLdlt {
     pub fn solve_in_place(&self, x: &mut [f64], k: usize) {
         assert!(x.len() == self.n * k);
         match (self.b, k) {
-            (5, 1) => self.solve_bk::<5, 1>(x),
-            (5, 2) => self.solve_bk::<5, 2>(x),
-            (5, 3) => self.solve_bk::<5, 3>(x),
+            (5, 1..=3) => {
+                #[cfg(target_arch = "x86_64")]
+                if std::is_x86_feature_detected!("avx2") {
+                    // SAFETY: the CPU supports AVX2 (checked above).
+                    return unsafe { self.solve_packed_avx2(x, k) };
+                }
+                self.solve_packed_portable(x, k)
+            }
             _ => {
                 for c in 0..k {
                     self.solve_one(&mut x[c * self.n..(c + 1) * self.n]);
@@ -163,130 +179,208 @@ impl TwistedLdlt {
         }
     }
 
-    /// K columns, half-bandwidth B: the top and bottom recurrences interleaved row by row.
-    fn solve_bk<const B: usize, const K: usize>(&self, x: &mut [f64]) {
+    /// K columns (column-major), half-bandwidth B, with the top and bottom recurrences of
+    /// every column packed as the L = 2K lanes of one vector: lane 2c is the top chain of
+    /// column c (rows 0, 1, … down), lane 2c + 1 its bottom chain (rows n−1, n−2, … up).
+    /// The B previous results of every lane stay in registers (a sliding window), so a row
+    /// pair costs one vector recurrence of 2B − 1 multiplies and adds plus the loads of the
+    /// factor row and of the right-hand side, instead of 2K scalar recurrences that reload
+    /// their neighbours. The critical path is one multiply and one subtraction per row pair.
+    ///
+    /// Every entry gets the IEEE operations of the reference order (separate multiplies and
+    /// adds, no fused multiply–add; the far terms k = B … 2 summed from 0 in increasing k,
+    /// then the right-hand side minus them, minus the nearest term), which is also the order
+    /// of [`TwistedLdlt::solve_rows`]: a column solved here equals it bit for bit.
+    #[inline(always)]
+    #[allow(clippy::needless_range_loop)]
+    fn solve_packed<const B: usize, const K: usize, const L: usize>(&self, x: &mut [f64]) {
         let (n, p, nb) = (self.n, self.p, self.nb);
-        assert!(x.len() == n * K && self.b == B && p > B && nb > B);
+        assert!(L == 2 * K && x.len() == n * K && self.b == B && p > B && nb >= p);
         assert!(self.lt.len() == (p + B) * B && self.lb.len() == (nb + B) * B);
-        let lt = self.lt.as_ptr();
-        let lb = self.lb.as_ptr();
-        let xp = x.as_mut_ptr();
-        // SAFETY: indices stay inside the asserted lengths: top rows i < p+B of lt, bottom
-        // rows i' < nb+B of lb (k ≤ B, with i − k ≥ 0 in the forward loops and i + k < p+B or
-        // i' + k < nb+B in the backward ones), and natural rows < n of each column of x.
-        unsafe {
-            // forward, first B rows of each side (short rows)
+        let (lt, lb) = (&self.lt[..], &self.lb[..]);
+        // forward, first B rows of each side (short rows)
+        for c in 0..K {
+            let col = &mut x[c * n..(c + 1) * n];
             for i in 1..B {
+                let mut s = col[i];
+                let mut sb = col[n - 1 - i];
+                for k in 1..=i {
+                    s -= lt[i * B + k - 1] * col[i - k];
+                    sb -= lb[i * B + k - 1] * col[n - 1 - (i - k)];
+                }
+                col[i] = s;
+                col[n - 1 - i] = sb;
+            }
+        }
+        let xp = x.as_mut_ptr();
+        // the window: win[k − 1] holds every lane's value k rows back along its chain
+        let mut win = [[0.0f64; L]; B];
+        for k in 1..=B {
+            for c in 0..K {
+                win[k - 1][2 * c] = x[c * n + B - k];
+                win[k - 1][2 * c + 1] = x[c * n + n - 1 - (B - k)];
+            }
+        }
+        // forward, both chains: top row i and bottom row n − 1 − i
+        for i in B..p {
+            let r = n - 1 - i;
+            let mut f = [[0.0f64; L]; B];
+            for k in 0..B {
+                let (a, b) = (lt[i * B + k], lb[i * B + k]);
                 for c in 0..K {
-                    let col = xp.add(c * n);
-                    let mut s = *col.add(i);
-                    let mut sb = *col.add(n - 1 - i);
-                    for k in 1..=i {
-                        s -= *lt.add(i * B + k - 1) * *col.add(i - k);
-                        sb -= *lb.add(i * B + k - 1) * *col.add(n - 1 - (i - k));
-                    }
-                    *col.add(i) = s;
-                    *col.add(n - 1 - i) = sb;
+                    f[k][2 * c] = a;
+                    f[k][2 * c + 1] = b;
                 }
             }
-            // forward, both chains
-            let common = p.min(nb);
-            for i in B..common {
-                let rt = lt.add(i * B);
-                let rb = lb.add(i * B);
-                for c in 0..K {
-                    let col = xp.add(c * n);
-                    let (mut ft, mut fb) = (0.0, 0.0);
-                    for k in 2..=B {
-                        ft += *rt.add(k - 1) * *col.add(i - k);
-                        fb += *rb.add(k - 1) * *col.add(n - 1 - i + k);
-                    }
-                    *col.add(i) = (*col.add(i) - ft) - *rt * *col.add(i - 1);
-                    let r = n - 1 - i;
-                    *col.add(r) = (*col.add(r) - fb) - *rb * *col.add(r + 1);
+            let mut far = [0.0f64; L];
+            for k in 2..=B {
+                for l in 0..L {
+                    far[l] += f[k - 1][l] * win[k - 1][l];
                 }
             }
-            for i in common..p {
-                let rt = lt.add(i * B);
+            let mut v = [0.0f64; L];
+            // SAFETY: c < K and i, r < n, so c·n + i and c·n + r < n·K = x.len().
+            unsafe {
                 for c in 0..K {
-                    let col = xp.add(c * n);
-                    let mut s = *col.add(i);
-                    for k in 1..=B {
-                        s -= *rt.add(k - 1) * *col.add(i - k);
-                    }
-                    *col.add(i) = s;
+                    v[2 * c] = *xp.add(c * n + i);
+                    v[2 * c + 1] = *xp.add(c * n + r);
                 }
             }
-            for i in common..nb {
-                let rb = lb.add(i * B);
+            for l in 0..L {
+                v[l] = (v[l] - far[l]) - f[0][l] * win[0][l];
+            }
+            // SAFETY: as above.
+            unsafe {
                 for c in 0..K {
-                    let col = xp.add(c * n);
-                    let r = n - 1 - i;
-                    let mut s = *col.add(r);
-                    for k in 1..=B {
-                        s -= *rb.add(k - 1) * *col.add(r + k);
-                    }
-                    *col.add(r) = s;
+                    *xp.add(c * n + i) = v[2 * c];
+                    *xp.add(c * n + r) = v[2 * c + 1];
                 }
+            }
+            for k in (1..B).rev() {
+                win[k] = win[k - 1];
+            }
+            win[0] = v;
+        }
+        // the bottom chain's extra row (nb = p + 1 when n − B is odd)
+        for c in 0..K {
+            let col = &mut x[c * n..(c + 1) * n];
+            for i in p..nb {
+                let r = n - 1 - i;
+                let mut s = col[r];
+                for k in 1..=B {
+                    s -= lb[i * B + k - 1] * col[r + k];
+                }
+                col[r] = s;
             }
         }
         // separator and the diagonal: short, on the reference formulas
-        let (b, p, nb) = (B, self.p, self.nb);
+        let b = B;
         for c in 0..K {
             let x = &mut x[c * n..(c + 1) * n];
             for s in p..p + b {
                 for k in 1..=b {
-                    x[s] -= self.lt[s * b + k - 1] * x[s - k];
+                    x[s] -= lt[s * b + k - 1] * x[s - k];
                 }
                 let ip = n - 1 - s;
                 for k in 1..=b {
                     if ip - k < nb {
-                        x[s] -= self.lb[ip * b + k - 1] * x[n - 1 - (ip - k)];
+                        x[s] -= lb[ip * b + k - 1] * x[n - 1 - (ip - k)];
                     }
                 }
             }
-            for (xi, d) in x[..p + b].iter_mut().zip(&self.inv_dt) {
+            // the diagonal of the separator rows here, that of the chain rows as the backward
+            // sweep reaches them (each entry is scaled before its backward step, as in the
+            // reference order, without a pass of its own)
+            for (xi, d) in x[p..p + b].iter_mut().zip(&self.inv_dt[p..p + b]) {
                 *xi *= d;
-            }
-            for (ip, d) in self.inv_db.iter().enumerate() {
-                x[n - 1 - ip] *= d;
             }
             for s in (p..p + b).rev() {
                 for j in s + 1..p + b {
-                    x[s] -= self.lt[j * b + (j - s) - 1] * x[j];
+                    x[s] -= lt[j * b + (j - s) - 1] * x[j];
                 }
             }
         }
-        // backward, both chains (from the separator outwards)
-        // SAFETY: as above.
-        unsafe {
-            let mut i = p;
-            let mut ip = nb;
-            while i > 0 || ip > 0 {
-                if i > 0 {
-                    i -= 1;
-                    for c in 0..K {
-                        let col = xp.add(c * n);
-                        let mut far = 0.0;
-                        for k in 2..=B {
-                            far += *lt.add((i + k) * B + k - 1) * *col.add(i + k);
-                        }
-                        *col.add(i) = (*col.add(i) - far) - *lt.add((i + 1) * B) * *col.add(i + 1);
-                    }
-                }
-                if ip > 0 {
-                    ip -= 1;
-                    let r = n - 1 - ip;
-                    for c in 0..K {
-                        let col = xp.add(c * n);
-                        let mut far = 0.0;
-                        for k in 2..=B {
-                            far += *lb.add((ip + k) * B + k - 1) * *col.add(r - k);
-                        }
-                        *col.add(r) = (*col.add(r) - far) - *lb.add((ip + 1) * B) * *col.add(r - 1);
-                    }
+        // backward, both chains from the separator outwards: pair j has top row p − 1 − j
+        // and bottom row nb − 1 − j (reversed index), the pairs of the reference order
+        let (inv_dt, inv_db) = (&self.inv_dt[..p], &self.inv_db[..nb]);
+        let r0 = n - nb;
+        for k in 1..=B {
+            for c in 0..K {
+                win[k - 1][2 * c] = x[c * n + p - 1 + k];
+                win[k - 1][2 * c + 1] = x[c * n + r0 - k];
+            }
+        }
+        for j in 0..p {
+            let i = p - 1 - j;
+            let ip = nb - 1 - j;
+            let r = n - 1 - ip;
+            let mut f = [[0.0f64; L]; B];
+            for k in 1..=B {
+                let (a, b) = (lt[(i + k) * B + k - 1], lb[(ip + k) * B + k - 1]);
+                for c in 0..K {
+                    f[k - 1][2 * c] = a;
+                    f[k - 1][2 * c + 1] = b;
                 }
             }
+            let mut far = [0.0f64; L];
+            for k in 2..=B {
+                for l in 0..L {
+                    far[l] += f[k - 1][l] * win[k - 1][l];
+                }
+            }
+            let (dt, db) = (inv_dt[i], inv_db[ip]);
+            let mut v = [0.0f64; L];
+            // SAFETY: c < K and i, r < n, so c·n + i and c·n + r < n·K = x.len().
+            unsafe {
+                for c in 0..K {
+                    v[2 * c] = *xp.add(c * n + i) * dt;
+                    v[2 * c + 1] = *xp.add(c * n + r) * db;
+                }
+            }
+            for l in 0..L {
+                v[l] = (v[l] - far[l]) - f[0][l] * win[0][l];
+            }
+            // SAFETY: as above.
+            unsafe {
+                for c in 0..K {
+                    *xp.add(c * n + i) = v[2 * c];
+                    *xp.add(c * n + r) = v[2 * c + 1];
+                }
+            }
+            for k in (1..B).rev() {
+                win[k] = win[k - 1];
+            }
+            win[0] = v;
+        }
+        // the bottom chain's last rows (reversed index nb − p − 1 down to 0)
+        for c in 0..K {
+            let col = &mut x[c * n..(c + 1) * n];
+            for ip in (0..nb - p).rev() {
+                let r = n - 1 - ip;
+                let mut far = 0.0;
+                for k in 2..=B {
+                    far += lb[(ip + k) * B + k - 1] * col[r - k];
+                }
+                col[r] = (col[r] * inv_db[ip] - far) - lb[(ip + 1) * B] * col[r - 1];
+            }
+        }
+    }
+
+    /// The packed kernel for 1–3 columns, compiled for AVX2 (the same IEEE operations in the
+    /// same order as the portable build, so the same bits).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn solve_packed_avx2(&self, x: &mut [f64], k: usize) {
+        self.solve_packed_portable(x, k)
+    }
+
+    #[inline(always)]
+    fn solve_packed_portable(&self, x: &mut [f64], k: usize) {
+        match k {
+            1 => self.solve_packed::<5, 1, 2>(x),
+            2 => self.solve_packed::<5, 2, 4>(x),
+            3 => self.solve_packed::<5, 3, 6>(x),
+            _ => unreachable!("1 to 3 columns"),
         }
     }
 }
@@ -339,7 +433,7 @@ impl TwistedLdlt {
         true
     }
 
-    /// Row-major kernel: the formulas of `solve_bk`, each row a `[f64; W]`.
+    /// Row-major kernel: the formulas of `solve_packed`, each row a `[f64; W]`.
     #[inline(always)]
     #[allow(clippy::needless_range_loop)]
     fn solve_rows_w<const B: usize, const W: usize>(&self, x: &mut [f64]) {
@@ -429,16 +523,14 @@ impl TwistedLdlt {
             }
             rows[s] = v;
         }
-        for (row, d) in rows[..p + b].iter_mut().zip(&self.inv_dt) {
+        // the diagonal: separator rows here, chain rows in the backward sweep (as in
+        // `solve_packed`: each entry scaled just before its backward step)
+        for (row, d) in rows[p..p + b].iter_mut().zip(&self.inv_dt[p..p + b]) {
             for v in row.iter_mut() {
                 *v *= d;
             }
         }
-        for (ip, d) in self.inv_db.iter().enumerate() {
-            for v in rows[n - 1 - ip].iter_mut() {
-                *v *= d;
-            }
-        }
+        let (inv_dt, inv_db) = (&self.inv_dt[..p], &self.inv_db[..nb]);
         for s in (p..p + b).rev() {
             let mut v = rows[s];
             for j in s + 1..p + b {
@@ -463,8 +555,9 @@ impl TwistedLdlt {
                     }
                 }
                 let (mut v, next, l1) = (rows[i], rows[i + 1], lt[(i + 1) * B]);
+                let d = inv_dt[i];
                 for c in 0..W {
-                    v[c] = (v[c] - far[c]) - l1 * next[c];
+                    v[c] = (v[c] * d - far[c]) - l1 * next[c];
                 }
                 rows[i] = v;
             }
@@ -479,8 +572,9 @@ impl TwistedLdlt {
                     }
                 }
                 let (mut v, next, l1) = (rows[r], rows[r - 1], lb[(ip + 1) * B]);
+                let d = inv_db[ip];
                 for c in 0..W {
-                    v[c] = (v[c] - far[c]) - l1 * next[c];
+                    v[c] = (v[c] * d - far[c]) - l1 * next[c];
                 }
                 rows[r] = v;
             }
