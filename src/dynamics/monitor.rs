@@ -110,8 +110,8 @@ impl Curvature {
 
 /// Stress of every element of one wire: static, and extremes over the run.
 struct WireTrack {
-    w: usize,
-    t: usize,
+    /// Per node, its (w, θ) DOF of this wire (`FIXED_NODE_DOF`: fixed) and static value.
+    nodes: Vec<[(u32, f64); 2]>,
     section: WireStress,
     static_pa: Vec<f64>,
     max_pa: Vec<f64>,
@@ -158,14 +158,21 @@ impl Monitor {
             let static_pa: Vec<f64> = (0..elements)
                 .map(|e| {
                     section.element_pa(
-                        &element_values(cat, &cat.static_u, None::<fn(usize) -> f64>, e, w, t),
+                        &element_values(cat, &cat.static_u, e, w, t),
                         cat.element_length_m,
                     )
                 })
                 .collect();
+            let nodes = (0..cat.n_nodes())
+                .map(|nd| {
+                    [w, t].map(|local| match cat.dof(nd, local) {
+                        Some(d) => (d as u32, cat.static_u[d]),
+                        None => (FIXED_NODE_DOF, 0.0),
+                    })
+                })
+                .collect();
             WireTrack {
-                w,
-                t,
+                nodes,
                 section,
                 max_pa: static_pa.clone(),
                 min_pa: static_pa.clone(),
@@ -224,11 +231,29 @@ impl Monitor {
         for wt in self.wires.iter_mut() {
             let lo = (e - reach).max(0) as usize;
             let hi = ((e + reach).max(0) as usize).min(wt.static_pa.len());
+            if lo >= hi {
+                continue;
+            }
+            // the values of `element_values` (static + dynamic, 0 at fixed DOFs), node by
+            // node: each node's pair is read once and serves the elements either side
+            let nodes = &wt.nodes;
+            let value = |nd: usize| {
+                nodes[nd].map(|(d, st)| {
+                    if d == FIXED_NODE_DOF {
+                        0.0
+                    } else {
+                        st + u(d as usize)
+                    }
+                })
+            };
+            let mut left = value(lo);
             for el in lo..hi {
-                let ue = element_values(cat, &cat.static_u, Some(u), el, wt.w, wt.t);
+                let right = value(el + 1);
+                let ue = [left[0], left[1], right[0], right[1]];
                 let s = wt.section.element_pa_with(&ue, &self.curvature);
                 wt.max_pa[el] = wt.max_pa[el].max(s);
                 wt.min_pa[el] = wt.min_pa[el].min(s);
+                left = right;
             }
         }
     }
@@ -268,21 +293,17 @@ impl Monitor {
     }
 }
 
-/// End values (w₀, θ₀, w₁, θ₁) of element `e` of one wire (local DOFs `w`, `t`): static plus
-/// dynamic displacement; 0 at fixed DOFs.
-fn element_values(
-    cat: &Catenary,
-    u_static: &[f64],
-    du: Option<impl Fn(usize) -> f64>,
-    e: usize,
-    w: usize,
-    t: usize,
-) -> [f64; 4] {
+/// Marks a fixed DOF in `WireTrack::nodes`.
+const FIXED_NODE_DOF: u32 = u32::MAX;
+
+/// Static end values (w₀, θ₀, w₁, θ₁) of element `e` of one wire (local DOFs `w`, `t`); 0 at
+/// fixed DOFs. (A step adds the dynamic displacement node by node in `stresses_near`.)
+fn element_values(cat: &Catenary, u_static: &[f64], e: usize, w: usize, t: usize) -> [f64; 4] {
     let locals = [(e, w), (e, t), (e + 1, w), (e + 1, t)];
     let mut ue = [0.0; 4];
     for k in 0..4 {
         if let Some(d) = cat.dof(locals[k].0, locals[k].1) {
-            ue[k] = u_static[d] + du.as_ref().map_or(0.0, |du| du(d));
+            ue[k] = u_static[d];
         }
     }
     ue
