@@ -225,11 +225,8 @@ impl TwistedLdlt {
         for i in B..p {
             let r = n - 1 - i;
             let mut f = [[0.0f64; L]; B];
-            // the factor rows as fixed-size arrays: one bounds check per row, not per entry
-            let rt: &[f64; B] = lt[i * B..(i + 1) * B].try_into().expect("B entries");
-            let rb: &[f64; B] = lb[i * B..(i + 1) * B].try_into().expect("B entries");
             for k in 0..B {
-                let (a, b) = (rt[k], rb[k]);
+                let (a, b) = (lt[i * B + k], lb[i * B + k]);
                 for c in 0..K {
                     f[k][2 * c] = a;
                     f[k][2 * c + 1] = b;
@@ -318,11 +315,8 @@ impl TwistedLdlt {
             let ip = nb - 1 - j;
             let r = n - 1 - ip;
             let mut f = [[0.0f64; L]; B];
-            // column i of L: entry (i + k, i) at (i + k)·B + k − 1 = (i + 1)·B + (k − 1)(B + 1)
-            let ct = &lt[(i + 1) * B..(i + 1) * B + B * B];
-            let cb = &lb[(ip + 1) * B..(ip + 1) * B + B * B];
             for k in 1..=B {
-                let (a, b) = (ct[(k - 1) * (B + 1)], cb[(k - 1) * (B + 1)]);
+                let (a, b) = (lt[(i + k) * B + k - 1], lb[(ip + k) * B + k - 1]);
                 for c in 0..K {
                     f[k - 1][2 * c] = a;
                     f[k - 1][2 * c + 1] = b;
