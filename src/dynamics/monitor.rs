@@ -120,8 +120,8 @@ impl Curvature {
 
 /// Stress of every element of one wire: static, and extremes over the run.
 struct WireTrack {
-    w: usize,
-    t: usize,
+    /// Per node, its (w, θ) DOF of this wire (`FIXED_NODE_DOF`: fixed) and static value.
+    nodes: Vec<[(u32, f64); 2]>,
     section: WireStress,
     static_pa: Vec<f64>,
     max_pa: Vec<f64>,
@@ -131,10 +131,16 @@ struct WireTrack {
 /// Force in a dropper (N): 0 while slack (its correction λ > 0 cancels the compression the
 /// linear spring would carry), else the linear spring force.
 pub fn dropper_force_n(d: &Dropper, u: &[f64], slack_lambda: f64) -> f64 {
+    dropper_force_at(d, |i| u[i], slack_lambda)
+}
+
+/// As [`dropper_force_n`], with the displacement given by its entries (the same arithmetic).
+#[inline]
+fn dropper_force_at(d: &Dropper, u: impl Fn(usize) -> f64, slack_lambda: f64) -> f64 {
     if slack_lambda > 0.0 {
         0.0
     } else {
-        d.linear_force_n(u)
+        d.force_at_n(u(d.mw_dof), u(d.cw_dof))
     }
 }
 
@@ -164,14 +170,21 @@ impl Monitor {
             let static_pa: Vec<f64> = (0..elements)
                 .map(|e| {
                     section.element_pa(
-                        &element_values(cat, &cat.static_u, None, e, w, t),
+                        &element_values(cat, &cat.static_u, e, w, t),
                         cat.element_length_m,
                     )
                 })
                 .collect();
+            let nodes = (0..cat.n_nodes())
+                .map(|nd| {
+                    [w, t].map(|local| match cat.dof(nd, local) {
+                        Some(d) => (d as u32, cat.static_u[d]),
+                        None => (FIXED_NODE_DOF, 0.0),
+                    })
+                })
+                .collect();
             WireTrack {
-                w,
-                t,
+                nodes,
                 section,
                 max_pa: static_pa.clone(),
                 min_pa: static_pa.clone(),
@@ -219,12 +232,18 @@ impl Monitor {
     }
 
     /// Support uplift, the uplift envelope and dropper forces at the new state `u` (dynamic
-    /// displacement).
-    pub fn catenary(&mut self, cat: &Catenary, u: &[f64], dropper_lambda: &[f64]) {
+    /// displacement, given by its entries: a lane of a lock-step batch reads one column of a
+    /// row-major block).
+    pub fn catenary(
+        &mut self,
+        cat: &Catenary,
+        u: impl Fn(usize) -> f64 + Copy,
+        dropper_lambda: &[f64],
+    ) {
         let ex = &mut self.extremes;
         for (s, sup) in cat.supports.iter().enumerate() {
             if let Some(d) = sup.cw_dof {
-                ex.support_uplift_max_m[s] = ex.support_uplift_max_m[s].max(u[d]);
+                ex.support_uplift_max_m[s] = ex.support_uplift_max_m[s].max(u(d));
             }
         }
         let [cw, mw] = &self.vertical_dofs;
@@ -241,8 +260,8 @@ impl Monitor {
             ),
         ] {
             for &(i, d) in dofs {
-                max[i] = max[i].max(u[d]);
-                min[i] = min[i].min(u[d]);
+                max[i] = max[i].max(u(d));
+                min[i] = min[i].min(u(d));
             }
         }
         for (j, d) in cat.droppers.iter().enumerate() {
@@ -250,7 +269,7 @@ impl Monitor {
             if slack_lambda > 0.0 {
                 ex.dropper_slack_steps[j] += 1;
             }
-            let f = dropper_force_n(d, u, slack_lambda);
+            let f = dropper_force_at(d, u, slack_lambda);
             ex.dropper_force_max_n[j] = ex.dropper_force_max_n[j].max(f);
             ex.dropper_force_min_n[j] = ex.dropper_force_min_n[j].min(f);
         }
@@ -258,17 +277,35 @@ impl Monitor {
 
     /// Wire stresses within a span either side of a head at `x_m`, for the dynamic
     /// displacement `u` (added to the static state).
-    pub fn stresses_near(&mut self, cat: &Catenary, u: &[f64], x_m: f64) {
+    pub fn stresses_near(&mut self, cat: &Catenary, u: impl Fn(usize) -> f64 + Copy, x_m: f64) {
         let e = (x_m / cat.element_length_m).floor() as isize;
         let reach = self.stress_reach as isize;
         for wt in self.wires.iter_mut() {
             let lo = (e - reach).max(0) as usize;
             let hi = ((e + reach).max(0) as usize).min(wt.static_pa.len());
+            if lo >= hi {
+                continue;
+            }
+            // the values of `element_values` (static + dynamic, 0 at fixed DOFs), node by
+            // node: each node's pair is read once and serves the elements either side
+            let nodes = &wt.nodes;
+            let value = |nd: usize| {
+                nodes[nd].map(|(d, st)| {
+                    if d == FIXED_NODE_DOF {
+                        0.0
+                    } else {
+                        st + u(d as usize)
+                    }
+                })
+            };
+            let mut left = value(lo);
             for el in lo..hi {
-                let ue = element_values(cat, &cat.static_u, Some(u), el, wt.w, wt.t);
+                let right = value(el + 1);
+                let ue = [left[0], left[1], right[0], right[1]];
                 let s = wt.section.element_pa_with(&ue, &self.curvature);
                 wt.max_pa[el] = wt.max_pa[el].max(s);
                 wt.min_pa[el] = wt.min_pa[el].min(s);
+                left = right;
             }
         }
     }
@@ -308,21 +345,17 @@ impl Monitor {
     }
 }
 
-/// End values (w₀, θ₀, w₁, θ₁) of element `e` of one wire (local DOFs `w`, `t`): static plus
-/// dynamic displacement; 0 at fixed DOFs.
-fn element_values(
-    cat: &Catenary,
-    u_static: &[f64],
-    du: Option<&[f64]>,
-    e: usize,
-    w: usize,
-    t: usize,
-) -> [f64; 4] {
+/// Marks a fixed DOF in `WireTrack::nodes`.
+const FIXED_NODE_DOF: u32 = u32::MAX;
+
+/// Static end values (w₀, θ₀, w₁, θ₁) of element `e` of one wire (local DOFs `w`, `t`); 0 at
+/// fixed DOFs. (A step adds the dynamic displacement node by node in `stresses_near`.)
+fn element_values(cat: &Catenary, u_static: &[f64], e: usize, w: usize, t: usize) -> [f64; 4] {
     let locals = [(e, w), (e, t), (e + 1, w), (e + 1, t)];
     let mut ue = [0.0; 4];
     for k in 0..4 {
         if let Some(d) = cat.dof(locals[k].0, locals[k].1) {
-            ue[k] = u_static[d] + du.map_or(0.0, |du| du[d]);
+            ue[k] = u_static[d];
         }
     }
     ue
