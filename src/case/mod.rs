@@ -11,6 +11,7 @@
 
 use serde::{Deserialize, Deserializer, Serialize};
 
+mod profile_file;
 mod source;
 mod validate;
 
@@ -85,6 +86,14 @@ pub struct Irregularity {
     /// line (dz upwards), linearly interpolated, 0 outside; e.g. a surveyed profile.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub profile_m: Vec<[f64; 2]>,
+    /// A given height deviation read from a CSV file with a header and the columns `x_m`
+    /// and `dz_m` (or `x`, `dz`), in m; the path is relative to the case file. Used as
+    /// `profile_m`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub profile_file: Option<String>,
+    /// The points read from `profile_file` when the case was loaded.
+    #[serde(skip)]
+    pub profile_file_points: Vec<[f64; 2]>,
     /// RMS of the dropper-length errors (m): each dropper is off by a seeded normal error
     /// `e` (longer: the contact wire there hangs `e` lower); 0: none.
     #[serde(default)]
@@ -98,23 +107,56 @@ fn default_wavelength_max() -> f64 {
     50.0
 }
 
-/// Geometry of the line: equal spans between supports, anchored at both ends.
+/// Geometry of the line, anchored at both ends. Its spans are given in one of two forms:
+/// - regular: `spans` equal spans of `span_length_m`, each with the same `dropper_positions_m`
+///   and `presag_m` (the EN 50318 and benchmark cases);
+/// - listed: `[[line.span]]`, one entry per span with its own length, droppers and presag
+///   (a real tension section); then `spans`, `span_length_m`, `dropper_positions_m` and
+///   `presag_m` are left out.
 #[derive(Deserialize, Serialize, Clone, Debug, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct Line {
+    /// Number of equal spans (regular form; 0 = not given).
+    #[serde(default, skip_serializing_if = "is_zero_count")]
     pub spans: usize,
+    /// Length of every span (regular form; 0 = not given).
+    #[serde(default, skip_serializing_if = "is_zero_length")]
     pub span_length_m: f64,
     /// System height: messenger above contact wire at a support (m).
     pub encumbrance_m: f64,
     /// Contact-wire height at the supports above rail level (m); sets the display only.
     pub contact_wire_height_m: f64,
-    /// Finite-element length (m); must divide the span and land on every dropper.
+    /// Finite-element length (m); must divide every span and land on every dropper.
     pub element_length_m: f64,
-    /// Dropper positions from the start of each span (m).
+    /// Dropper positions from the start of each span (m), regular form.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub dropper_positions_m: Vec<f64>,
     /// Designed contact-wire sag at each dropper, positive downwards (m); empty = none.
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub presag_m: Vec<f64>,
+    /// The spans one by one (listed form), from the first anchor on.
+    #[serde(default, rename = "span", skip_serializing_if = "Vec::is_empty")]
+    pub span_list: Vec<Span>,
+}
+
+/// One span of a line given span by span.
+#[derive(Deserialize, Serialize, Clone, Debug, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Span {
+    /// Distance between its two supports (m).
+    pub length_m: f64,
+    /// Dropper positions from the span's first support (m), increasing.
+    pub dropper_positions_m: Vec<f64>,
+    /// Designed contact-wire sag at each of its droppers, positive downwards (m); empty = none.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub presag_m: Vec<f64>,
+}
+
+fn is_zero_count(v: &usize) -> bool {
+    *v == 0
+}
+fn is_zero_length(v: &f64) -> bool {
+    *v == 0.0
 }
 
 #[derive(Deserialize, Serialize, Clone, Debug, PartialEq)]
@@ -342,8 +384,10 @@ fn window_pair<'de, D: Deserializer<'de>>(d: D) -> Result<Option<[f64; 2]>, D::E
 
 impl Case {
     /// Parses and validates a case from TOML text.
+    /// A `profile_file` is read relative to the current directory.
     pub fn from_toml(text: &str) -> crate::Result<Case> {
-        let case = source::parse_case(text)?;
+        let mut case = source::parse_case(text)?;
+        profile_file::read_into(&mut case, std::path::Path::new("."))?;
         case.validate()?;
         Ok(case)
     }
@@ -359,13 +403,103 @@ impl Case {
         self.run.speed_kmh / 3.6
     }
 
-    pub fn line_length_m(&self) -> f64 {
-        self.line.spans as f64 * self.line.span_length_m
+    /// Whether the spans are listed one by one (`[[line.span]]`) rather than regular.
+    pub fn spans_listed(&self) -> bool {
+        !self.line.span_list.is_empty()
     }
 
-    /// Elements per span (validated to be an integer).
-    pub fn elements_per_span(&self) -> usize {
-        (self.line.span_length_m / self.line.element_length_m).round() as usize
+    /// Number of spans, in either form.
+    pub fn span_count(&self) -> usize {
+        if self.spans_listed() {
+            self.line.span_list.len()
+        } else {
+            self.line.spans
+        }
+    }
+
+    /// The spans of the line in order, in either form (the regular span repeated).
+    pub fn span_layout(&self) -> Vec<Span> {
+        if self.spans_listed() {
+            return self.line.span_list.clone();
+        }
+        let l = &self.line;
+        let one = Span {
+            length_m: l.span_length_m,
+            dropper_positions_m: l.dropper_positions_m.clone(),
+            presag_m: l.presag_m.clone(),
+        };
+        vec![one; l.spans]
+    }
+
+    /// Position of every support, the anchors included: `spans + 1` values from 0 (m).
+    pub fn support_positions_m(&self) -> Vec<f64> {
+        if !self.spans_listed() {
+            let l = self.line.span_length_m;
+            return (0..=self.line.spans).map(|s| s as f64 * l).collect();
+        }
+        let mut x = 0.0;
+        let mut out = Vec::with_capacity(self.line.span_list.len() + 1);
+        out.push(0.0);
+        for s in &self.line.span_list {
+            x += s.length_m;
+            out.push(x);
+        }
+        out
+    }
+
+    pub fn line_length_m(&self) -> f64 {
+        if self.spans_listed() {
+            self.line.span_list.iter().map(|s| s.length_m).sum()
+        } else {
+            self.line.spans as f64 * self.line.span_length_m
+        }
+    }
+
+    /// Mean span length (m): the span length of a regular line.
+    pub fn mean_span_length_m(&self) -> f64 {
+        if self.spans_listed() {
+            self.line_length_m() / self.span_count() as f64
+        } else {
+            self.line.span_length_m
+        }
+    }
+
+    /// Mean distance between neighbouring droppers within a span (m), over all spans; the
+    /// mean span length where no span has two droppers.
+    pub fn mean_dropper_spacing_m(&self) -> f64 {
+        let gaps = |d: &[f64]| -> Vec<f64> {
+            let mut d = d.to_vec();
+            d.sort_by(f64::total_cmp);
+            d.windows(2).map(|w| w[1] - w[0]).collect()
+        };
+        let all: Vec<f64> = if self.spans_listed() {
+            self.line
+                .span_list
+                .iter()
+                .flat_map(|s| gaps(&s.dropper_positions_m))
+                .collect()
+        } else {
+            gaps(&self.line.dropper_positions_m)
+        };
+        if all.is_empty() {
+            self.mean_span_length_m()
+        } else {
+            all.iter().sum::<f64>() / all.len() as f64
+        }
+    }
+
+    /// Elements in each span (validated to be integers).
+    pub fn span_elements(&self) -> Vec<usize> {
+        let h = self.line.element_length_m;
+        self.span_layout()
+            .iter()
+            .map(|s| (s.length_m / h).round() as usize)
+            .collect()
+    }
+
+    /// Elements per wire over the whole line.
+    pub fn element_count(&self) -> usize {
+        self.span_elements().iter().sum()
     }
 
     /// Contact-wire wave speed √(T/ρ) (m/s).
@@ -378,14 +512,15 @@ impl Case {
         if let Some(w) = self.run.analysis_window_m {
             return w;
         }
-        let n = self.line.spans;
-        let l = self.line.span_length_m;
-        if n.is_multiple_of(2) {
-            let c = n / 2;
-            [(c - 1) as f64 * l, (c + 1) as f64 * l]
+        let n = self.span_count();
+        let x = self.support_positions_m();
+        let c = n / 2;
+        if n == 0 {
+            [0.0, 0.0]
+        } else if n.is_multiple_of(2) {
+            [x[c - 1], x[c + 1]]
         } else {
-            let c = n / 2;
-            [c as f64 * l, (c + 1) as f64 * l]
+            [x[c], x[c + 1]]
         }
     }
 
@@ -399,7 +534,10 @@ impl Case {
     /// Start of the trailing pantograph and end of the leading one (m).
     pub fn run_range_m(&self) -> [f64; 2] {
         let start = self.run.start_m.unwrap_or(0.0);
-        let last_support = (self.line.spans.max(2) - 1) as f64 * self.line.span_length_m;
+        let x = self.support_positions_m();
+        // the last support before the far anchor (the far anchor of a single span)
+        let n = x.len() - 1;
+        let last_support = x[(n.max(2) - 1).min(n)];
         let end = self.run.end_m.unwrap_or(last_support);
         [start, end]
     }

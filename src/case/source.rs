@@ -84,10 +84,20 @@ pub fn load_text(
         overridden.push("run.speed_kmh".to_string());
     }
     let resolved = doc.to_string();
-    let case = match parse_case(&resolved) {
+    let mut case = match parse_case(&resolved) {
         Ok(c) => c,
         Err(e) => return Err(blame_set(&base, &parsed_sets, speed_kmh, e)),
     };
+    // files named in the case are relative to the case file (to the current directory for
+    // a built-in case)
+    let dir = match builtin_text(name_or_path) {
+        Some(_) => Path::new("."),
+        None => Path::new(name_or_path)
+            .parent()
+            .filter(|p| !p.as_os_str().is_empty())
+            .unwrap_or(Path::new(".")),
+    };
+    super::profile_file::read_into(&mut case, dir)?;
     if let Err(e) = case.validate() {
         return Err(annotate(e, &parsed_sets, speed_kmh));
     }
@@ -466,7 +476,7 @@ fn describe_with(case: &Case, prov: &HashMap<String, String>) -> String {
     ));
     out.push_str(&format!(
         "  elements per wire           {:>12}\n",
-        case.elements_per_span() * case.line.spans
+        case.element_count()
     ));
     out.push_str(&format!(
         "  wave speed √(T/ρ)           {:>12.1} km/h ({:.1} m/s)\n",

@@ -10,6 +10,7 @@ use super::{Case, Damping, Scheme, Wire};
 use crate::{Error, Result};
 
 mod irregularity;
+mod line;
 mod run;
 use run::{filter, run_range, speed, step_count, time_step, window};
 
@@ -81,8 +82,7 @@ pub const MIN_WINDOW_SAMPLES: usize = 3 * 2 * crate::report::FILTER_ORDER + 1;
 
 /// Checks a case; the first problem found is returned.
 pub fn validate(c: &Case) -> Result<()> {
-    line(c)?;
-    droppers_on_nodes(c)?;
+    line::line(c)?;
     wire("contact_wire", &c.contact_wire)?;
     wire("messenger_wire", &c.messenger_wire)?;
     droppers(c)?;
@@ -105,164 +105,6 @@ pub fn validate(c: &Case) -> Result<()> {
     window(c)?;
     filter(c)?;
     irregularity::irregularity(c)
-}
-
-fn line(c: &Case) -> Result<()> {
-    let l = &c.line;
-    if l.spans < 1 || l.spans > 200 {
-        return Err(err(
-            "line.spans",
-            format!(
-                "{} is not allowed: must be in 1..=200 (a tensioned section has at most about 30 spans; 200 bounds the model's size)",
-                l.spans
-            ),
-        ));
-    }
-    range(
-        "line.span_length_m",
-        l.span_length_m,
-        5.0,
-        150.0,
-        "m",
-        "overhead-line spans are 20–80 m",
-    )?;
-    range(
-        "line.encumbrance_m",
-        l.encumbrance_m,
-        0.2,
-        5.0,
-        "m",
-        "the system height of a catenary is 0.3–2 m",
-    )?;
-    range(
-        "line.contact_wire_height_m",
-        l.contact_wire_height_m,
-        2.0,
-        10.0,
-        "m",
-        "contact wires hang 4–6.5 m above the rail; the value only places the drawing",
-    )?;
-    range(
-        "line.element_length_m",
-        l.element_length_m,
-        0.01,
-        0.5 * l.span_length_m,
-        "m",
-        "at least 2 elements per span; below 1 cm the mesh resolves nothing the pantograph feels",
-    )?;
-    let ratio = l.span_length_m / l.element_length_m;
-    if (ratio - ratio.round()).abs() > 1e-6 * ratio.max(1.0) {
-        return Err(err(
-            "line.element_length_m",
-            format!(
-                "{} m does not fit the span of {} m: the span must be a whole number (≥ 2) of elements",
-                fmt_num(l.element_length_m),
-                fmt_num(l.span_length_m)
-            ),
-        ));
-    }
-    let total_elements = ratio.round() as usize * l.spans;
-    if total_elements > 200_000 {
-        return Err(err(
-            "line.element_length_m",
-            format!(
-                "{} m gives {total_elements} elements per wire on {} spans of {} m: at most 200000 are allowed",
-                fmt_num(l.element_length_m),
-                l.spans,
-                fmt_num(l.span_length_m)
-            ),
-        ));
-    }
-    if !l.presag_m.is_empty() {
-        if l.presag_m.len() != l.dropper_positions_m.len() {
-            return Err(err(
-                "line.presag_m",
-                format!(
-                    "has {} values: must have one per dropper ({}) or be empty",
-                    l.presag_m.len(),
-                    l.dropper_positions_m.len()
-                ),
-            ));
-        }
-        let half = 0.5 * l.encumbrance_m;
-        for (i, &s) in l.presag_m.iter().enumerate() {
-            range(
-                &format!("line.presag_m[{i}]"),
-                s,
-                -half,
-                half,
-                "m",
-                "a sag must stay below half the encumbrance, or the droppers would be shorter than the sag",
-            )?;
-        }
-    }
-    Ok(())
-}
-
-/// Every dropper on an interior node of the mesh, at least one element from both supports
-/// (the supports' nodes carry the support springs, not a dropper), positions increasing.
-fn droppers_on_nodes(c: &Case) -> Result<()> {
-    let l = &c.line;
-    if l.dropper_positions_m.is_empty() {
-        return Err(err(
-            "line.dropper_positions_m",
-            "is empty: a catenary needs at least one dropper per span",
-        ));
-    }
-    let h = l.element_length_m;
-    let per_span = c.elements_per_span();
-    let mut prev: Option<(f64, usize)> = None;
-    for (i, &d) in l.dropper_positions_m.iter().enumerate() {
-        let field = format!("line.dropper_positions_m[{i}]");
-        if !(d.is_finite() && d > 0.0 && d < l.span_length_m) {
-            return Err(err(
-                field,
-                format!(
-                    "{} m is outside its span: must be strictly between 0 and {} m",
-                    fmt_num(d),
-                    fmt_num(l.span_length_m)
-                ),
-            ));
-        }
-        let k = d / h;
-        if (k - k.round()).abs() > 1e-6 * k.max(1.0) {
-            return Err(err(
-                field,
-                format!(
-                    "{} m is not on a node of the {} m mesh: choose an element length that divides every dropper position",
-                    fmt_num(d),
-                    fmt_num(h)
-                ),
-            ));
-        }
-        let node = k.round() as usize;
-        if node < 1 || node + 1 > per_span {
-            return Err(err(
-                field,
-                format!(
-                    "{} m is not allowed: a dropper must sit on an interior node at least one element ({} m) from both supports, in [{}, {}] m",
-                    fmt_num(d),
-                    fmt_num(h),
-                    fmt_num(h),
-                    fmt_num(l.span_length_m - h)
-                ),
-            ));
-        }
-        if let Some((p, pn)) = prev
-            && node <= pn
-        {
-            return Err(err(
-                field,
-                format!(
-                    "{} m is not allowed: dropper positions must increase, each on its own node (previous {} m)",
-                    fmt_num(d),
-                    fmt_num(p)
-                ),
-            ));
-        }
-        prev = Some((d, node));
-    }
-    Ok(())
 }
 
 fn wire(name: &str, w: &Wire) -> Result<()> {

@@ -15,7 +15,8 @@ use crate::{Error, Result};
 /// both anchored ends.
 pub(super) struct Mesh {
     pub h: f64,
-    pub per_span: usize,
+    /// Node of every support, the anchors included (`spans + 1`, from node 0).
+    pub support_nodes: Vec<usize>,
     pub n_el: usize,
     pub node_x_m: Vec<f64>,
     /// Full DOF (4 per node) → free DOF, or `FIXED`.
@@ -32,21 +33,28 @@ impl Mesh {
                 "line.element_length_m = {h} m: the mesh needs a finite, positive element length"
             )));
         }
-        let per_span = case.elements_per_span();
-        if l.spans < 1 || per_span < 2 {
+        let span_elements = case.span_elements();
+        let fewest = span_elements.iter().copied().min().unwrap_or(0);
+        if span_elements.is_empty() || fewest < 2 {
             return Err(Error::Statics(format!(
-                "{} span(s) of {} elements: the mesh needs at least one span of at least two elements (line.spans, line.span_length_m / line.element_length_m)",
-                l.spans, per_span
+                "{} span(s), the shortest of {fewest} elements: the mesh needs at least one span of at least two elements (line.spans, the span lengths / line.element_length_m)",
+                span_elements.len()
             )));
         }
-        let n_el = per_span.checked_mul(l.spans);
+        let mut support_nodes = Vec::with_capacity(span_elements.len() + 1);
+        support_nodes.push(0usize);
+        let mut n_el = Some(0usize);
+        for &e in &span_elements {
+            n_el = n_el.and_then(|n| n.checked_add(e));
+            support_nodes.push(n_el.unwrap_or(0));
+        }
         let n_nodes = n_el.and_then(|n| n.checked_add(1));
         let (n_el, n_nodes) = match (n_el, n_nodes) {
             (Some(e), Some(n)) if n.checked_mul(4).is_some_and(|d| d < FIXED as usize) => (e, n),
             _ => {
                 return Err(Error::Statics(format!(
-                    "{} spans of {per_span} elements: too many DOFs to number (line.spans, line.element_length_m)",
-                    l.spans
+                    "{} spans: too many DOFs to number (line.spans, line.element_length_m)",
+                    span_elements.len()
                 )));
             }
         };
@@ -66,7 +74,7 @@ impl Mesh {
         }
         Ok(Mesh {
             h,
-            per_span,
+            support_nodes,
             n_el,
             node_x_m,
             dof_map,
@@ -97,19 +105,26 @@ impl Mesh {
 }
 
 /// Supports at the span ends (the first and last are the anchors); reactions filled later.
-pub(super) fn supports(case: &Case, mesh: &Mesh) -> Vec<Support> {
-    (0..=case.line.spans)
-        .map(|s| {
-            let node = s * mesh.per_span;
-            Support {
-                node,
-                x_m: mesh.node_x_m[node],
-                cw_dof: mesh.dof(node, CW_W),
-                messenger_reaction_n: 0.0,
-                contact_reaction_n: 0.0,
-            }
+pub(super) fn supports(mesh: &Mesh) -> Vec<Support> {
+    mesh.support_nodes
+        .iter()
+        .map(|&node| Support {
+            node,
+            x_m: mesh.node_x_m[node],
+            cw_dof: mesh.dof(node, CW_W),
+            messenger_reaction_n: 0.0,
+            contact_reaction_n: 0.0,
         })
         .collect()
+}
+
+/// The field holding a span's dropper positions, for a message.
+fn dropper_field(case: &Case, span: usize) -> String {
+    if case.spans_listed() {
+        format!("line.span[{span}].dropper_positions_m")
+    } else {
+        "line.dropper_positions_m".into()
+    }
 }
 
 /// Droppers in every span at the nearest node to each case position, and the target
@@ -118,34 +133,41 @@ pub(super) fn supports(case: &Case, mesh: &Mesh) -> Vec<Support> {
 pub(super) fn droppers(case: &Case, mesh: &Mesh) -> Result<(Vec<Dropper>, Vec<f64>)> {
     let l = &case.line;
     let h = mesh.h;
-    let mut local_nodes = Vec::with_capacity(l.dropper_positions_m.len());
-    for (j, &d) in l.dropper_positions_m.iter().enumerate() {
-        let r = (d / h).round();
-        if !(r >= 1.0 && r <= (mesh.per_span - 1) as f64) {
-            return Err(Error::Statics(format!(
-                "line.dropper_positions_m[{j}] = {d} m is not allowed: a dropper must lie inside its span ({} m), at least one element ({h} m) from either support, so that it hangs between two free wire stations",
-                l.span_length_m
-            )));
-        }
-        local_nodes.push((r as usize, j));
-    }
-    let mut sorted = local_nodes.clone();
-    sorted.sort_unstable();
-    for w in sorted.windows(2) {
-        if w[0].0 == w[1].0 {
-            let (a, b) = (w[0].1.min(w[1].1), w[0].1.max(w[1].1));
-            return Err(Error::Statics(format!(
-                "line.dropper_positions_m[{a}] = {} m and [{b}] = {} m fall on the same mesh node (elements of {h} m): one station cannot hang from two droppers",
-                l.dropper_positions_m[a], l.dropper_positions_m[b]
-            )));
-        }
-    }
-    let n = l.spans * local_nodes.len();
+    let layout = case.span_layout();
+    let n: usize = layout.iter().map(|s| s.dropper_positions_m.len()).sum();
     let mut droppers = Vec::with_capacity(n);
     let mut targets = Vec::with_capacity(n);
-    for s in 0..l.spans {
+    for (s, span) in layout.iter().enumerate() {
+        let first = mesh.support_nodes[s];
+        let per_span = mesh.support_nodes[s + 1] - first;
+        let positions = &span.dropper_positions_m;
+        let mut local_nodes = Vec::with_capacity(positions.len());
+        for (j, &d) in positions.iter().enumerate() {
+            let r = (d / h).round();
+            if !(r >= 1.0 && r <= (per_span - 1) as f64) {
+                return Err(Error::Statics(format!(
+                    "{}[{j}] = {d} m is not allowed: a dropper must lie inside its span ({} m), at least one element ({h} m) from either support, so that it hangs between two free wire stations",
+                    dropper_field(case, s),
+                    span.length_m
+                )));
+            }
+            local_nodes.push((r as usize, j));
+        }
+        let mut sorted = local_nodes.clone();
+        sorted.sort_unstable();
+        for w in sorted.windows(2) {
+            if w[0].0 == w[1].0 {
+                let (a, b) = (w[0].1.min(w[1].1), w[0].1.max(w[1].1));
+                return Err(Error::Statics(format!(
+                    "{f}[{a}] = {} m and [{b}] = {} m fall on the same mesh node (elements of {h} m): one station cannot hang from two droppers",
+                    positions[a],
+                    positions[b],
+                    f = dropper_field(case, s)
+                )));
+            }
+        }
         for &(r, j) in &local_nodes {
-            let node = s * mesh.per_span + r;
+            let node = first + r;
             let (cw_dof, mw_dof) = mesh.interior(node)?;
             droppers.push(Dropper {
                 node,
@@ -156,7 +178,7 @@ pub(super) fn droppers(case: &Case, mesh: &Mesh) -> Result<(Vec<Dropper>, Vec<f6
                 static_force_n: 0.0,
                 length_m: l.encumbrance_m,
             });
-            targets.push(-l.presag_m.get(j).copied().unwrap_or(0.0));
+            targets.push(-span.presag_m.get(j).copied().unwrap_or(0.0));
         }
     }
     // a real line's irregularity moves the targets (none: as designed, bit for bit)

@@ -69,6 +69,9 @@ impl Profile {
         if !ir.profile_m.is_empty() {
             return Profile::Points(ir.profile_m.clone());
         }
+        if !ir.profile_file_points.is_empty() {
+            return Profile::Points(ir.profile_file_points.clone());
+        }
         let (lo, hi) = band_indices(length_m, ir.wavelength_min_m, ir.wavelength_max_m);
         if ir.rms_m == 0.0 || lo > hi {
             return Profile::None;
@@ -155,6 +158,8 @@ mod tests {
             wavelength_min_m: 2.0,
             wavelength_max_m: 50.0,
             profile_m: Vec::new(),
+            profile_file: None,
+            profile_file_points: Vec::new(),
             dropper_length_rms_m: 0.0,
         }
     }

@@ -171,7 +171,7 @@ impl Catenary {
     /// mass and damping. Memory and time are linear in the number of elements.
     pub fn build(case: &Case) -> Result<Catenary> {
         let mesh = Mesh::new(case)?;
-        let mut supports = assembly::supports(case, &mesh);
+        let mut supports = assembly::supports(&mesh);
         let (mut droppers, dropper_target) = assembly::droppers(case, &mesh)?;
         let asm = assembly::assemble(case, &mesh, &supports, &droppers)?;
         let state = statics::find_shape(
@@ -224,6 +224,29 @@ impl Catenary {
             })
             .collect();
         (cw, mw)
+    }
+
+    /// Index of the support nearest to `x` (the later one at a midpoint).
+    pub fn nearest_support(&self, x: f64) -> usize {
+        let s = &self.supports;
+        let i = s.partition_point(|p| p.x_m <= x);
+        if i == 0 {
+            0
+        } else if i == s.len() {
+            s.len() - 1
+        } else if x - s[i - 1].x_m < s[i].x_m - x {
+            i - 1
+        } else {
+            i
+        }
+    }
+
+    /// Span of each element: the support before it (`0 ..= spans − 1`).
+    pub fn span_of_element(&self, e: usize) -> usize {
+        let s = &self.supports;
+        s.partition_point(|p| p.node <= e)
+            .clamp(1, s.len().max(2) - 1)
+            - 1
     }
 
     /// Sum of all static support and anchor reactions (N), to balance the total weight.

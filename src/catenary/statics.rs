@@ -474,7 +474,7 @@ mod tests {
             case.line.spans = 3;
             case.run.end_m = None;
             let mesh = Mesh::new(&case).unwrap();
-            let supports = assembly::supports(&case, &mesh);
+            let supports = assembly::supports(&mesh);
             let (droppers, heights) = assembly::droppers(&case, &mesh).unwrap();
             let asm = assembly::assemble(&case, &mesh, &supports, &droppers).unwrap();
             let n = mesh.n_free;

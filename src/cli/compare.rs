@@ -68,19 +68,11 @@ fn parse_window(s: &str) -> Result<[f64; 2]> {
 /// Spans and droppers of the model, for the spectra and the plot.
 fn line_of(model: &Model) -> Line {
     let case = &model.case;
-    let mut d = case.line.dropper_positions_m.clone();
-    d.sort_by(f64::total_cmp);
-    let gaps: Vec<f64> = d.windows(2).map(|w| w[1] - w[0]).collect();
-    let spacing = if gaps.is_empty() {
-        case.line.span_length_m
-    } else {
-        gaps.iter().sum::<f64>() / gaps.len() as f64
-    };
     Line {
         supports_m: model.catenary.supports.iter().map(|s| s.x_m).collect(),
         droppers_m: model.catenary.droppers.iter().map(|d| d.x_m).collect(),
-        span_length_m: case.line.span_length_m,
-        dropper_spacing_m: spacing,
+        span_length_m: case.mean_span_length_m(),
+        dropper_spacing_m: case.mean_dropper_spacing_m(),
     }
 }
 
@@ -163,7 +155,7 @@ pub fn compare(args: CompareArgs) -> Result<()> {
         },
         speed_mps: case.speed_mps(),
         x0_m: start + case.max_offset_m() - case.pantographs[0].offset_m,
-        min_length_m: case.line.span_length_m,
+        min_length_m: case.mean_span_length_m(),
     };
     let measured = compare::measured::read_file(&args.measured, &opts)?;
     let outputs = plan_outputs(&args)?;

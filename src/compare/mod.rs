@@ -38,7 +38,7 @@ pub struct Line {
     pub supports_m: Vec<f64>,
     /// Dropper positions (m).
     pub droppers_m: Vec<f64>,
-    /// Span length (m).
+    /// Span length (m); the mean span length of a line with spans of different lengths.
     pub span_length_m: f64,
     /// Mean distance between neighbouring droppers within a span (m).
     pub dropper_spacing_m: f64,

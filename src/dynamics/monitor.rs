@@ -133,7 +133,8 @@ pub struct Monitor {
     extremes: Extremes,
     /// Contact wire, messenger.
     wires: [WireTrack; 2],
-    per_span: usize,
+    /// Span (0-based) of each contact-wire element.
+    span_of_element: Vec<usize>,
     spans: usize,
     /// Elements either side of a head whose stress is checked every step.
     stress_reach: usize,
@@ -143,9 +144,15 @@ pub struct Monitor {
 impl Monitor {
     /// Extremes at the static state (the run's initial state).
     pub fn new(case: &Case, cat: &Catenary) -> Self {
-        let spans = case.line.spans;
-        let per_span = case.elements_per_span();
-        let elements = (per_span * spans).min(cat.n_nodes().saturating_sub(1));
+        let spans = cat.supports.len().saturating_sub(1);
+        let elements = cat.n_nodes().saturating_sub(1);
+        // the longest span's elements (a regular line's elements per span)
+        let per_span = cat
+            .supports
+            .windows(2)
+            .map(|w| w[1].node - w[0].node)
+            .max()
+            .unwrap_or(0);
         let nd = cat.droppers.len();
         let track = |w: usize, t: usize, wire: &Wire| {
             let section = WireStress::of(wire);
@@ -178,7 +185,7 @@ impl Monitor {
                 track(CW_W, CW_T, &case.contact_wire),
                 track(MW_W, MW_T, &case.messenger_wire),
             ],
-            per_span,
+            span_of_element: (0..elements).map(|e| cat.span_of_element(e)).collect(),
             spans,
             stress_reach: per_span,
             curvature: Curvature::of(cat.element_length_m),
@@ -224,14 +231,14 @@ impl Monitor {
     /// The extremes of the run, with the per-element stresses gathered per span.
     pub fn finish(mut self) -> Extremes {
         let spans = self.spans;
-        let per_span = self.per_span.max(1);
+        let span_of = &self.span_of_element;
         let gather = |wt: &WireTrack| {
             let mut max = vec![f64::NEG_INFINITY; spans];
             let mut min = vec![f64::INFINITY; spans];
             let mut range = vec![0.0f64; spans];
             let mut stat = vec![f64::NEG_INFINITY; spans];
-            for e in 0..wt.static_pa.len() {
-                let s = (e / per_span).min(spans - 1);
+            for (e, &span) in span_of.iter().enumerate().take(wt.static_pa.len()) {
+                let s = span.min(spans - 1);
                 max[s] = max[s].max(wt.max_pa[e]);
                 min[s] = min[s].min(wt.min_pa[e]);
                 range[s] = range[s].max(wt.max_pa[e] - wt.min_pa[e]);

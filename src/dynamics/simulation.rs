@@ -502,8 +502,7 @@ impl<'m> Lane<'m> {
             for s in 0..n.min(MAX_STAGES) {
                 st.stage_displacement_m[s] = y[s];
             }
-            let span = cat.supports[1].x_m - cat.supports[0].x_m;
-            let si = ((x / span).round() as usize).min(cat.supports.len() - 1);
+            let si = cat.nearest_support(x);
             st.nearest_support = si;
             st.nearest_support_uplift_m = cat.supports[si].cw_dof.map_or(0.0, |d| u[d]);
             self.frame.pantographs[i] = st;

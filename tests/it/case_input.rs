@@ -635,3 +635,163 @@ fn a_case_path_must_be_a_small_regular_file() {
     let e = case::load("no-such-case", None, &[]).unwrap_err();
     assert!(e.to_string().contains("neither a built-in case"), "{e}");
 }
+
+/// en50318's text with its regular spans replaced by a `[[line.span]]` list of
+/// `(length, dropper positions)` (no presag, as en50318), written to a scratch file.
+fn listed_en50318(name: &str, spans: &[(f64, Vec<f64>)]) -> std::path::PathBuf {
+    let mut text: String = common::en50318_text()
+        .lines()
+        .filter(|l| {
+            ![
+                "spans =",
+                "span_length_m =",
+                "dropper_positions_m =",
+                "presag_m =",
+            ]
+            .iter()
+            .any(|k| l.starts_with(k))
+        })
+        .map(|l| format!("{l}\n"))
+        .collect();
+    for (length, droppers) in spans {
+        let d: Vec<String> = droppers.iter().map(|v| format!("{v:?}")).collect();
+        text.push_str(&format!(
+            "\n[[line.span]]\nlength_m = {length:?}\ndropper_positions_m = [{}]\n",
+            d.join(", ")
+        ));
+    }
+    let path = common::tmp_path(name);
+    std::fs::write(&path, text).unwrap();
+    path
+}
+
+const EN_DROPPERS: [f64; 9] = [5.0, 10.5, 17.0, 23.5, 30.0, 36.5, 43.0, 49.5, 55.0];
+
+/// The listed form is checked span by span: each message names the span's own field.
+#[test]
+fn listed_spans_are_checked_span_by_span() {
+    let spans = vec![
+        (60.0, EN_DROPPERS.to_vec()),
+        (48.0, vec![4.5, 14.25, 24.0, 33.75, 43.5]),
+        (60.0, EN_DROPPERS.to_vec()),
+    ];
+    let path = listed_en50318("listed-3.toml", &spans);
+    let p = path.to_str().unwrap();
+    let l = load(p, &[]).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(l.case.span_count(), 3);
+    assert_eq!(l.case.support_positions_m(), vec![0.0, 60.0, 108.0, 168.0]);
+    assert_eq!(l.case.line_length_m(), 168.0);
+    ok(p, &["line.span[1].dropper_positions_m[0]=0.25"]);
+    ok(p, &["line.span[1].dropper_positions_m[4]=47.75"]);
+    bad(
+        p,
+        &["line.span[1].length_m=4.5"],
+        "line.span[1].length_m",
+        "4.5",
+    );
+    bad(
+        p,
+        &["line.span[2].length_m=151"],
+        "line.span[2].length_m",
+        "151",
+    );
+    for (v, shown) in [("0.0", "0"), ("48.0", "48"), ("60", "60"), ("-1", "-1")] {
+        let msg = bad(
+            p,
+            &[&format!("line.span[1].dropper_positions_m[4]={v}")],
+            "line.span[1].dropper_positions_m[4]",
+            shown,
+        );
+        assert!(
+            msg.contains("between 0 and 48") || msg.contains("increase"),
+            "{msg}"
+        );
+    }
+    let msg = bad(
+        p,
+        &["line.span[2].dropper_positions_m[1]=4.0"],
+        "line.span[2].dropper_positions_m[1]",
+        "4",
+    );
+    assert!(msg.contains("increase"), "{msg}");
+    bad(
+        p,
+        &["line.span[0].dropper_positions_m[3]=23.6"],
+        "line.span[0].dropper_positions_m[3]",
+        "23.6",
+    );
+    bad(
+        p,
+        &["line.span[0].dropper_positions_m=[]"],
+        "line.span[0].dropper_positions_m",
+        "empty",
+    );
+    let msg = bad(
+        p,
+        &["line.span[1].length_m=48.1"],
+        "line.element_length_m",
+        "48.1",
+    );
+    assert!(msg.contains("span 2"), "{msg}");
+    bad(
+        p,
+        &["line.span[1].presag_m=[0.01]"],
+        "line.span[1].presag_m",
+        "1 values",
+    );
+    bad(
+        p,
+        &["line.span[1].presag_m=[0, 0.01, 0.9, 0.01, 0]"],
+        "line.span[1].presag_m[2]",
+        "0.9",
+    );
+    for (set, field) in [
+        ("line.spans=3", "line.spans"),
+        ("line.span_length_m=60", "line.span_length_m"),
+        ("line.dropper_positions_m=[5.0]", "line.dropper_positions_m"),
+    ] {
+        let msg = bad(p, &[set], field, "[[line.span]]");
+        assert!(msg.contains("not both"), "{msg}");
+    }
+    // the regular form without its spans says how to give them
+    bad("en50318", &["line.spans=0"], "line.spans", "0");
+    // and `show` refuses like `run`, exit 2 naming the field
+    let out = common::pantocat(&["show", p, "--set", "line.span[1].length_m=4.5"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("line.span[1].length_m"), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+    let _ = std::fs::remove_file(path);
+}
+
+/// A list that repeats the regular span is the regular line: the same static state, the same
+/// force history and the same summary, bit for bit (en50318 at 300 km/h).
+#[test]
+fn a_list_of_equal_spans_is_the_regular_line_bit_for_bit() {
+    let path = listed_en50318("listed-10.toml", &vec![(60.0, EN_DROPPERS.to_vec()); 10]);
+    let listed = case::load(path.to_str().unwrap(), Some(300.0), &[])
+        .unwrap()
+        .case;
+    let regular = case::load("en50318", Some(300.0), &[]).unwrap().case;
+    assert!(listed.spans_listed() && !regular.spans_listed());
+    assert_eq!(listed.support_positions_m(), regular.support_positions_m());
+    assert_eq!(listed.analysis_window_m(), regular.analysis_window_m());
+    assert_eq!(listed.run_range_m(), regular.run_range_m());
+    let (ma, ra) = common::run_case(&regular);
+    let (mb, rb) = common::run_case(&listed);
+    assert_eq!(ma.catenary.static_u, mb.catenary.static_u);
+    for (a, b) in ra.pantographs.iter().zip(&rb.pantographs) {
+        assert_eq!(a.x_m, b.x_m);
+        assert_eq!(a.contact_force_n, b.contact_force_n);
+    }
+    let mut sa = pantocat::report::analyse(&ma, &ra).summary;
+    let mut sb = pantocat::report::analyse(&mb, &rb).summary;
+    // everything but the wall time
+    sa.wall_time_s = 0.0;
+    sb.wall_time_s = 0.0;
+    assert_eq!(
+        serde_json::to_string(&sa).unwrap(),
+        serde_json::to_string(&sb).unwrap()
+    );
+    let _ = std::fs::remove_file(path);
+}

@@ -1,10 +1,11 @@
 //! Statics of the built-in catenaries: reactions balance the weight (recomputed here from the
 //! case data), the contact wire sits at its design heights, droppers are in tension, and the
-//! static state satisfies the equilibrium of wire elements assembled independently here.
+//! static state satisfies the equilibrium of wire elements assembled independently here; the
+//! same for a line of spans of two lengths given as a `[[line.span]]` list.
 
 use crate::common;
 
-use pantocat::case::{Case, GRAVITY};
+use pantocat::case::{Case, GRAVITY, Span};
 use pantocat::catenary::{CW_T, CW_W, Catenary, MW_T, MW_W};
 use pantocat::fem::beam_stiffness;
 use pantocat::simulation::Model;
@@ -106,8 +107,14 @@ fn contact_wire_at_design_heights_and_droppers_in_tension() {
 #[test]
 fn static_state_satisfies_nodal_equilibrium() {
     for name in CASES {
-        let case = common::builtin(name);
-        let cat = Catenary::build(&case).unwrap_or_else(|e| panic!("{name}: {e}"));
+        nodal_equilibrium(name, &common::builtin(name));
+    }
+    nodal_equilibrium("two span lengths", &two_span_lengths());
+}
+
+fn nodal_equilibrium(name: &str, case: &Case) {
+    {
+        let cat = Catenary::build(case).unwrap_or_else(|e| panic!("{name}: {e}"));
         let nn = cat.n_nodes();
         let h = cat.element_length_m;
         let u = |node: usize, local: usize| cat.value(&cat.static_u, node, local);
@@ -192,4 +199,112 @@ fn impossible_presag_is_an_error() {
             assert!(e.to_string().contains("compression"), "{e}");
         }
     }
+}
+
+/// benchmark-55m with its spans alternately 55 m (its own droppers and presag) and 45 m
+/// (seven droppers 6 m apart, a parabolic presag of 37 mm at mid-span), given as a list.
+fn two_span_lengths() -> Case {
+    let mut c = common::builtin("benchmark-55m");
+    let long = Span {
+        length_m: 55.0,
+        dropper_positions_m: c.line.dropper_positions_m.clone(),
+        presag_m: c.line.presag_m.clone(),
+    };
+    let positions: Vec<f64> = (0..7).map(|i| 4.5 + 6.0 * i as f64).collect();
+    let presag = positions
+        .iter()
+        .map(|&x| {
+            let xi = (x - 4.5) / 36.0;
+            4.0 * 0.037 * xi * (1.0 - xi)
+        })
+        .collect();
+    let short = Span {
+        length_m: 45.0,
+        dropper_positions_m: positions,
+        presag_m: presag,
+    };
+    c.line.spans = 0;
+    c.line.span_length_m = 0.0;
+    c.line.dropper_positions_m.clear();
+    c.line.presag_m.clear();
+    c.line.span_list = (0..6)
+        .map(|i| {
+            if i % 2 == 0 {
+                long.clone()
+            } else {
+                short.clone()
+            }
+        })
+        .collect();
+    c.run.end_m = None;
+    c.run.analysis_window_m = None;
+    c.validate()
+        .unwrap_or_else(|e| panic!("two span lengths: {e}"));
+    c
+}
+
+/// Spans of 55 and 45 m: supports where the span lengths put them, the contact wire at its
+/// designed height under every dropper (each span's own presag) and at the support height at
+/// every support, droppers in tension, and the reactions equal to the weight counted here
+/// from the case data (wires over the summed span lengths, droppers from the static heights,
+/// clamps, supports).
+#[test]
+fn spans_of_two_lengths_pass_the_statics_checks() {
+    let case = two_span_lengths();
+    let model = Model::build(&case).unwrap();
+    let cat = &model.catenary;
+    let (cw, mw) = cat.static_heights();
+    let h0 = case.line.contact_wire_height_m;
+    let mut start = 0.0;
+    let mut i = 0;
+    let mut worst: f64 = 0.0;
+    for (s, span) in case.line.span_list.iter().enumerate() {
+        assert!((cat.supports[s].x_m - start).abs() < 1e-9, "support {s}");
+        for (j, &p) in span.dropper_positions_m.iter().enumerate() {
+            let d = &cat.droppers[i];
+            assert!(
+                (d.x_m - (start + p)).abs() < 1e-9,
+                "dropper {i} at {} m",
+                d.x_m
+            );
+            worst = worst.max((cw[d.node] - (h0 - span.presag_m[j])).abs());
+            assert!(d.static_force_n > 0.0, "dropper {i} pushes");
+            i += 1;
+        }
+        start += span.length_m;
+    }
+    assert_eq!(i, cat.droppers.len());
+    assert_eq!(cat.supports.len(), 7);
+    assert!((cat.supports[6].x_m - 300.0).abs() < 1e-9);
+    for s in &cat.supports {
+        worst = worst.max((cw[s.node] - h0).abs());
+        worst = worst.max((mw[s.node] - h0 - case.line.encumbrance_m).abs());
+    }
+    // the weight from the case data, independently of the model's own sum
+    let d = &case.droppers;
+    let geo = model.geometry();
+    let dropper_wire: f64 = geo
+        .dropper_node
+        .iter()
+        .map(|&n| d.linear_density_kg_per_m * (geo.messenger_z_m[n] - geo.contact_wire_z_m[n]))
+        .sum();
+    let wires = (3.0 * 55.0 + 3.0 * 45.0)
+        * (case.contact_wire.linear_density_kg_per_m + case.messenger_wire.linear_density_kg_per_m);
+    let clamps = (3 * 9 + 3 * 7) as f64 * (d.messenger_clamp_mass_kg + d.contact_clamp_mass_kg);
+    let supports = 5.0 * (case.supports.steady_arm_mass_kg + case.supports.messenger_mass_kg);
+    let weight = GRAVITY * (wires + clamps + dropper_wire + supports);
+    let reaction = cat.total_reaction_n();
+    println!(
+        "two span lengths: worst height error {worst:.2e} m, reactions {reaction:.6} N, weight {weight:.6} N ({:.1e})",
+        common::rel(reaction, weight)
+    );
+    assert!(worst < 1e-9, "height error {worst} m");
+    assert!(
+        common::rel(reaction, weight) < 1e-9,
+        "{reaction} N vs {weight} N"
+    );
+    // the default run ends at the last support before the far anchor, the window is the
+    // central two spans (supports 2 and 4)
+    assert_eq!(case.run_range_m()[1], 255.0);
+    assert_eq!(case.analysis_window_m(), [100.0, 200.0]);
 }

@@ -69,6 +69,20 @@ pub(super) fn irregularity(c: &Case) -> Result<()> {
             ));
         }
     }
+    if ir.profile_file.is_some() {
+        if ir.rms_m > 0.0 {
+            return Err(err(
+                "irregularity.profile_file",
+                "give either a random profile (rms_m > 0) or a profile_file, not both",
+            ));
+        }
+        if ir.profile_file_points.is_empty() {
+            return Err(err(
+                "irregularity.profile_file",
+                "was not read: a case naming a profile file must be loaded from its file (case::load)",
+            ));
+        }
+    }
     if ir.profile_m.len() > MAX_PROFILE_POINTS {
         return Err(err(
             "irregularity.profile_m",
