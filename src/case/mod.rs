@@ -33,6 +33,10 @@ pub const BUILTIN: &[(&str, &str)] = &[
         "benchmark-55m",
         include_str!("../../assets/cases/benchmark-55m.toml"),
     ),
+    (
+        "cn-simple-irregular",
+        include_str!("../../assets/cases/cn-simple-irregular.toml"),
+    ),
 ];
 
 /// Standard gravity (m/s²).

@@ -228,7 +228,12 @@ fn cases_lists_the_builtins() {
         .collect();
     assert_eq!(
         names,
-        ["en50318", "zhou-zhang-2011", "benchmark-55m"],
+        [
+            "en50318",
+            "zhou-zhang-2011",
+            "benchmark-55m",
+            "cn-simple-irregular"
+        ],
         "{stdout}"
     );
     for name in names {
