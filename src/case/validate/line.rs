@@ -22,9 +22,11 @@ struct Fields {
     presag: String,
 }
 
-pub(super) fn line(c: &Case) -> Result<()> {
+/// The spans to check and their field names: each listed span, or the regular span once
+/// (every span is the same).
+fn spans_and_fields(c: &Case) -> Result<(Vec<Span>, Vec<Fields>)> {
     let l = &c.line;
-    let (spans, names) = if c.spans_listed() {
+    Ok(if c.spans_listed() {
         listed_only(c)?;
         if l.span_list.len() > MAX_SPANS {
             return Err(err(
@@ -60,7 +62,12 @@ pub(super) fn line(c: &Case) -> Result<()> {
         };
         // the regular span is checked once: every span is the same
         (c.span_layout()[..1].to_vec(), vec![one])
-    };
+    })
+}
+
+pub(super) fn line(c: &Case) -> Result<()> {
+    let l = &c.line;
+    let (spans, names) = spans_and_fields(c)?;
     for (s, f) in spans.iter().zip(&names) {
         range(
             &f.length,
