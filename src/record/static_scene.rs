@@ -28,12 +28,21 @@ pub(super) fn log_static_scene(
     o: &RecordOptions,
     errors: &mut u64,
 ) {
+    log_static_world(rec, s, errors);
+    log_snapshot_styles(rec, s, errors);
+    log_pantograph_styles(rec, s, errors);
+    log_static_profile(rec, s, errors);
+    log_plot_styles(rec, s, errors);
+    log_case_document(rec, s, o, errors);
+}
+
+/// The view coordinates of the 3-D views, and the line as built: undeformed wires and
+/// droppers, masts, track and analysis window.
+fn log_static_world(rec: &RecordingStream, s: &Scene, e: &mut u64) {
     let g = &s.g;
-    let k = fmt_k(s.k);
     let n = g.node_x_m.len();
     let all = 0..n;
     let faint = Color::from_unmultiplied_rgba(150, 150, 150, 110);
-    let e = errors;
 
     let np = s.pantograph_count();
     let mut origins = vec!["world".to_owned()];
@@ -111,8 +120,14 @@ pub(super) fn log_static_scene(
         "analysis window",
         e,
     );
+}
 
-    // Styling of the per-snapshot entities (static; per snapshot only the strips change).
+/// Styling of the per-snapshot entities (static; per snapshot only the strips change), in the
+/// 3-D line and in every close-up.
+fn log_snapshot_styles(rec: &RecordingStream, s: &Scene, e: &mut u64) {
+    let k = fmt_k(s.k);
+    let faint = Color::from_unmultiplied_rgba(150, 150, 150, 110);
+    let np = s.pantograph_count();
     let mut prefixes = vec![("world".to_owned(), true)];
     prefixes.extend((0..np).map(|i| (format!("closeup/{}", pan_path(i)), false)));
     for (prefix, label) in &prefixes {
@@ -172,8 +187,13 @@ pub(super) fn log_static_scene(
             e,
         );
     }
+}
 
-    // Pantographs: sizes, colours and labels are static; per step only the centres change.
+/// Pantographs: sizes, colours and labels are static; per step only the centres change. And
+/// the contact-loss markers' style.
+fn log_pantograph_styles(rec: &RecordingStream, s: &Scene, e: &mut u64) {
+    let g = &s.g;
+    let np = s.pantograph_count();
     for i in 0..np {
         let stages = g.pantograph_stages.get(i).copied().unwrap_or(1).max(1);
         let names: Vec<String> = (1..stages)
@@ -266,9 +286,11 @@ pub(super) fn log_static_scene(
         "contact-loss marker style",
         e,
     );
-    log_static_profile(rec, s, e);
-    log_plot_styles(rec, s, e);
+}
 
+/// The `case` document: display scales, timelines, then the case with its provenance.
+fn log_case_document(rec: &RecordingStream, s: &Scene, o: &RecordOptions, e: &mut u64) {
+    let k = fmt_k(s.k);
     let mut md = String::new();
     md.push_str(&format!("# {}\n\n", o.recording_name));
     md.push_str(&format!(
