@@ -205,7 +205,13 @@ pub fn run(args: RunArgs) -> Result<()> {
             args.record.serve,
         ));
     }
-    written?;
+    let interrupted = result.stopped_early.is_some() && !result.diverged;
+    match written {
+        // a stop asked for by a signal exits 130 whatever else failed (a viewer that stalled
+        // is often why the user pressed Ctrl-C); the failure is still reported
+        Err(e) if interrupted => eprintln!("error: {e}"),
+        other => other?,
+    }
     match &result.stopped_early {
         Some(msg) if result.diverged => Err(Error::Run(format!(
             "{msg}; the results above cover what was computed"

@@ -125,8 +125,8 @@ fn ctrl_c_works_while_the_viewer_stalls() {
     common::send_signal(&child, "INT");
     let out = wait(child, Duration::from_secs(120));
     let err = String::from_utf8_lossy(&out.stderr);
-    // Interrupted (130), or the abandoned viewer reported (1): never a hang.
-    assert!(matches!(out.status.code(), Some(1 | 130)), "{err}");
+    // interrupted: 130, even though the viewer was abandoned too (and never a hang)
+    assert_eq!(out.status.code(), Some(130), "{err}");
 }
 
 #[test]
