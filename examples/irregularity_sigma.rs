@@ -65,6 +65,91 @@ fn mean_sd(v: &[f64]) -> (f64, f64) {
     (m, sd)
 }
 
+/// What every seed's run is compared with: the regular line and its geometry.
+struct Setup {
+    base: Case,
+    regular: Run,
+    x_nodes: Vec<f64>,
+    /// Nodes inside the analysis window.
+    in_window: Vec<usize>,
+    /// Samples of the regular run inside the analysis window.
+    samples: Vec<usize>,
+    dropper_x: Vec<f64>,
+    spacing_m: f64,
+}
+
+/// One seed's row at one level: σ of the profile and of its mirror, and the static
+/// departure over the line; None (printed) if the statics refuse either.
+fn one_seed(st: &Setup, level: f64, seed: u64) -> Option<(f64, f64, f64)> {
+    let ir = Irregularity {
+        seed,
+        rms_m: level * 1e-3,
+        wavelength_min_m: 2.0,
+        wavelength_max_m: 50.0,
+        profile_m: Vec::new(),
+        profile_file: None,
+        profile_file_points: Vec::new(),
+        dropper_length_rms_m: 0.0,
+    };
+    let profile = Profile::of(&ir, st.base.line_length_m());
+    // the part of the profile with wavelengths of at least two dropper spacings
+    let long = match &profile {
+        Profile::Random {
+            length_m,
+            first,
+            amplitude_m,
+            phases,
+        } => {
+            let n_long = (0..phases.len() as u64)
+                .filter(|i| length_m / (first + i) as f64 >= 2.0 * st.spacing_m)
+                .count();
+            amplitude_m * (n_long as f64 / 2.0).sqrt()
+        }
+        _ => 0.0,
+    };
+    let at_droppers = rms(st.dropper_x.iter().map(|&x| profile.at(x)));
+    let mut case = st.base.clone();
+    case.irregularity = Some(ir.clone());
+    let mut mirror = st.base.clone();
+    mirror.irregularity = Some(Irregularity {
+        rms_m: 0.0,
+        profile_m: st.x_nodes.iter().map(|&x| [x, -profile.at(x)]).collect(),
+        ..ir
+    });
+    let (a, b) = match (run(&case), run(&mirror)) {
+        (Ok(a), Ok(b)) => (a, b),
+        (a, b) => {
+            println!(
+                "{level:>6} {seed:>4}  refused: {}",
+                a.err().or(b.err()).unwrap_or_default()
+            );
+            return None;
+        }
+    };
+    let regular = &st.regular;
+    let departure = rms(st
+        .samples
+        .iter()
+        .map(|&i| a.filtered[i] - regular.filtered[i]));
+    let dev = |set: &mut dyn Iterator<Item = usize>| {
+        rms(set.map(|i| a.static_cw[i] - regular.static_cw[i]))
+    };
+    let dl = dev(&mut (0..st.x_nodes.len()));
+    let dw = dev(&mut st.in_window.iter().copied());
+    println!(
+        "{level:>6} {seed:>4} {:>7.2} {:>7.2} {:>14.2} {:>12.2} {:>18.3} {:>19.3} {:>21.3} {:>13.3}",
+        a.mean_n,
+        a.std_n,
+        b.std_n,
+        departure,
+        at_droppers * 1e3,
+        dl * 1e3,
+        dw * 1e3,
+        long * 1e3
+    );
+    Some((a.std_n, b.std_n, dl))
+}
+
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let seeds: u64 = args.first().and_then(|s| s.parse().ok()).unwrap_or(8);
@@ -82,97 +167,35 @@ fn main() {
     let cat = &model.catenary;
     let x_nodes = cat.node_x_m.clone();
     let [wa, wb] = base.analysis_window_m();
-    let in_window: Vec<usize> = (0..x_nodes.len())
-        .filter(|&i| x_nodes[i] >= wa && x_nodes[i] <= wb)
-        .collect();
-    let dropper_x: Vec<f64> = cat.droppers.iter().map(|d| d.x_m).collect();
-    let spacing = base.mean_dropper_spacing_m();
+    let st = Setup {
+        in_window: (0..x_nodes.len())
+            .filter(|&i| x_nodes[i] >= wa && x_nodes[i] <= wb)
+            .collect(),
+        samples: (0..regular.x_m.len())
+            .filter(|&i| regular.x_m[i] >= wa && regular.x_m[i] <= wb)
+            .collect(),
+        dropper_x: cat.droppers.iter().map(|d| d.x_m).collect(),
+        spacing_m: base.mean_dropper_spacing_m(),
+        x_nodes,
+        regular,
+        base,
+    };
     println!(
-        "{name} at {speed} km/h, band 2-50 m, {seeds} seeds; regular line: Fm {:.2} N, sigma {:.2} N; mean dropper spacing {spacing:.2} m",
-        regular.mean_n, regular.std_n
+        "{name} at {speed} km/h, band 2-50 m, {seeds} seeds; regular line: Fm {:.2} N, sigma {:.2} N; mean dropper spacing {:.2} m",
+        st.regular.mean_n, st.regular.std_n, st.spacing_m
     );
     println!(
         "rms_mm seed   Fm_N  sigma_N  sigma_mirror_N  departure_N  dz_at_droppers_mm  static_dev_line_mm  static_dev_window_mm  long_part_mm"
     );
-    let length = base.line_length_m();
     for &level in &levels {
-        let mut sig = Vec::new();
-        let mut sig2 = Vec::new();
-        let mut pair = Vec::new();
-        let mut dev_line = Vec::new();
-        let mut refused = 0;
-        for seed in 1..=seeds {
-            let ir = Irregularity {
-                seed,
-                rms_m: level * 1e-3,
-                wavelength_min_m: 2.0,
-                wavelength_max_m: 50.0,
-                profile_m: Vec::new(),
-                profile_file: None,
-                profile_file_points: Vec::new(),
-                dropper_length_rms_m: 0.0,
-            };
-            let profile = Profile::of(&ir, length);
-            // the part of the profile with wavelengths of at least two dropper spacings
-            let long = match &profile {
-                Profile::Random {
-                    length_m,
-                    first,
-                    amplitude_m,
-                    phases,
-                } => {
-                    let n_long = (0..phases.len() as u64)
-                        .filter(|i| length_m / (first + i) as f64 >= 2.0 * spacing)
-                        .count();
-                    amplitude_m * (n_long as f64 / 2.0).sqrt()
-                }
-                _ => 0.0,
-            };
-            let at_droppers = rms(dropper_x.iter().map(|&x| profile.at(x)));
-            let mut case = base.clone();
-            case.irregularity = Some(ir.clone());
-            let mut mirror = base.clone();
-            mirror.irregularity = Some(Irregularity {
-                rms_m: 0.0,
-                profile_m: x_nodes.iter().map(|&x| [x, -profile.at(x)]).collect(),
-                ..ir
-            });
-            let (a, b) = match (run(&case), run(&mirror)) {
-                (Ok(a), Ok(b)) => (a, b),
-                (a, b) => {
-                    refused += 1;
-                    println!(
-                        "{level:>6} {seed:>4}  refused: {}",
-                        a.err().or(b.err()).unwrap_or_default()
-                    );
-                    continue;
-                }
-            };
-            let idx: Vec<usize> = (0..regular.x_m.len())
-                .filter(|&i| regular.x_m[i] >= wa && regular.x_m[i] <= wb)
-                .collect();
-            let departure = rms(idx.iter().map(|&i| a.filtered[i] - regular.filtered[i]));
-            let dev = |set: &mut dyn Iterator<Item = usize>| {
-                rms(set.map(|i| a.static_cw[i] - regular.static_cw[i]))
-            };
-            let dl = dev(&mut (0..x_nodes.len()));
-            let dw = dev(&mut in_window.iter().copied());
-            println!(
-                "{level:>6} {seed:>4} {:>7.2} {:>7.2} {:>14.2} {:>12.2} {:>18.3} {:>19.3} {:>21.3} {:>13.3}",
-                a.mean_n,
-                a.std_n,
-                b.std_n,
-                departure,
-                at_droppers * 1e3,
-                dl * 1e3,
-                dw * 1e3,
-                long * 1e3
-            );
-            sig.push(a.std_n);
-            sig2.push(a.std_n * a.std_n);
-            pair.push(0.5 * (a.std_n * a.std_n + b.std_n * b.std_n));
-            dev_line.push(dl);
-        }
+        let rows: Vec<(f64, f64, f64)> = (1..=seeds)
+            .filter_map(|seed| one_seed(&st, level, seed))
+            .collect();
+        let refused = seeds as usize - rows.len();
+        let sig: Vec<f64> = rows.iter().map(|r| r.0).collect();
+        let sig2: Vec<f64> = rows.iter().map(|r| r.0 * r.0).collect();
+        let pair: Vec<f64> = rows.iter().map(|r| 0.5 * (r.0 * r.0 + r.1 * r.1)).collect();
+        let dev_line: Vec<f64> = rows.iter().map(|r| r.2).collect();
         let (m, sd) = mean_sd(&sig);
         let (m2, _) = mean_sd(&sig2);
         let (mp, _) = mean_sd(&pair);
@@ -184,7 +207,7 @@ fn main() {
             sig.iter().copied().fold(f64::NEG_INFINITY, f64::max),
             m2.sqrt(),
             mp.sqrt(),
-            regular.std_n,
+            st.regular.std_n,
             md * 1e3
         );
     }
