@@ -20,6 +20,7 @@ pub mod plot;
 pub mod record;
 pub mod report;
 pub mod study;
+pub mod text_table;
 
 pub use dynamics::{newmark as integrator, simulation};
 pub use error::{Error, Result};

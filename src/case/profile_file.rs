@@ -1,7 +1,8 @@
 //! `irregularity.profile_file`: a contact-wire height profile read from a CSV file, e.g. a
 //! surveyed line. The file has a header naming the columns `x_m` and `dz_m` (or `x` and
 //! `dz`), in metres, dz upwards; other columns are ignored, `#` starts a comment line, blank
-//! lines are skipped, the separator is `,`, `;` or a tab (guessed from the header).
+//! lines are skipped, the separator is `,`, `;` or a tab (guessed from the header), or blanks
+//! (`crate::text_table`, shared with the measured records of `compare`).
 //!
 //! Every bad file is an input error (exit 2) naming the file, the line and the column: a
 //! missing column, a cell that is no number or not finite, positions that do not increase,
@@ -68,35 +69,15 @@ pub(super) fn read_into(case: &mut Case, dir: &Path) -> Result<()> {
 
 /// The points of a profile file's text; the message of a bad file names line and column.
 pub fn parse(text: &str) -> std::result::Result<Vec<[f64; 2]>, String> {
-    let header_line = text
-        .lines()
+    text.lines()
         .map(str::trim)
         .find(|l| !l.is_empty() && !l.starts_with('#'))
         .ok_or("is empty: it needs a header line naming the columns x_m and dz_m")?;
-    let sep = [b',', b';', b'\t']
-        .into_iter()
-        .find(|&c| header_line.as_bytes().contains(&c))
-        .unwrap_or(b',');
-    let mut r = csv::ReaderBuilder::new()
-        .delimiter(sep)
-        .has_headers(false)
-        .flexible(true)
-        .comment(Some(b'#'))
-        .trim(csv::Trim::All)
-        .from_reader(text.as_bytes());
     let mut header: Option<(u64, Vec<String>, usize, usize)> = None;
     let mut points: Vec<[f64; 2]> = Vec::new();
-    for rec in r.records() {
-        let rec = rec.map_err(|e| {
-            let line = e.position().map(|p| p.line()).unwrap_or(0);
-            format!("line {line}: not readable as CSV: {e}")
-        })?;
-        if rec.iter().all(str::is_empty) {
-            continue;
-        }
-        let line = rec.position().map(|p| p.line()).unwrap_or(0);
+    for (line, rec) in crate::text_table::rows(text)?.unwrap_or_default() {
         let Some((_, names, ix, iz)) = &header else {
-            let names: Vec<String> = rec.iter().map(str::to_string).collect();
+            let names = rec;
             let col = |want: &[&str]| names.iter().position(|n| want.contains(&n.as_str()));
             let (Some(ix), Some(iz)) = (col(&["x_m", "x"]), col(&["dz_m", "dz"])) else {
                 return Err(format!(

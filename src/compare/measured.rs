@@ -165,59 +165,6 @@ pub fn read_file(path: &Path, opts: &ReadOptions) -> Result<Measured> {
     })
 }
 
-/// The separator of a record, guessed from its header line: `,` `;` or tab for CSV, else
-/// runs of blanks.
-fn separator(header: &str) -> Option<u8> {
-    [b',', b';', b'\t']
-        .into_iter()
-        .find(|&c| header.as_bytes().contains(&c))
-}
-
-/// The rows of a record as (line number, cells); `#` starts a comment line, blank lines are
-/// skipped. CSV goes through the `csv` crate (quoted cells), whitespace text is split.
-fn rows(text: &str) -> Result<Vec<(u64, Vec<String>)>> {
-    let first = text
-        .lines()
-        .map(str::trim)
-        .find(|l| !l.is_empty() && !l.starts_with('#'))
-        .ok_or_else(|| Error::input("", "the measured file is empty (no header line)"))?;
-    match separator(first) {
-        Some(sep) => {
-            let mut r = csv::ReaderBuilder::new()
-                .delimiter(sep)
-                .has_headers(false)
-                .flexible(true)
-                .comment(Some(b'#'))
-                .trim(csv::Trim::All)
-                .from_reader(text.as_bytes());
-            let mut out = Vec::new();
-            for rec in r.records() {
-                let rec = rec.map_err(|e| {
-                    let line = e.position().map(|p| p.line()).unwrap_or(0);
-                    Error::input("", format!("line {line}: not readable as CSV: {e}"))
-                })?;
-                let line = rec.position().map(|p| p.line()).unwrap_or(0);
-                if rec.iter().all(str::is_empty) {
-                    continue;
-                }
-                out.push((line, rec.iter().map(str::to_string).collect()));
-            }
-            Ok(out)
-        }
-        None => Ok(text
-            .lines()
-            .enumerate()
-            .filter(|(_, l)| !l.trim().is_empty() && !l.trim_start().starts_with('#'))
-            .map(|(i, l)| {
-                (
-                    i as u64 + 1,
-                    l.split_whitespace().map(str::to_string).collect(),
-                )
-            })
-            .collect()),
-    }
-}
-
 /// The index of a column, by the name asked for or the first default found.
 fn find(header: &[String], asked: Option<&str>, defaults: &[&str]) -> Option<(usize, String)> {
     let names: Vec<&str> = match asked {
@@ -234,7 +181,9 @@ fn find(header: &[String], asked: Option<&str>, defaults: &[&str]) -> Option<(us
 
 /// Parses a record's text (see the module docs).
 pub fn parse(text: &str, opts: &ReadOptions) -> Result<Measured> {
-    let rows = rows(text)?;
+    let rows = crate::text_table::rows(text)
+        .map_err(|m| Error::input("", m))?
+        .ok_or_else(|| Error::input("", "the measured file is empty (no header line)"))?;
     let Some(((header_line, header), data)) = rows.split_first() else {
         return Err(Error::input("", "the measured file is empty"));
     };
