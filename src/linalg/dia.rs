@@ -70,16 +70,43 @@ impl Dia {
         self.mul_portable(x, y)
     }
 
+    /// Every entry of y gets, in this order: 0, then for each stored diagonal d (in offset
+    /// order) its upper term a_d[i]·x[i+o] (if i < n − o) and its mirrored term
+    /// a_d[i−o]·x[i−o] (if o > 0 and i ≥ o); then the remainder entries. Rows far enough from
+    /// both ends to have every term (`interior`) are summed in registers, eight rows at a time
+    /// (one store per row instead of a load and store per diagonal); the rows near the ends
+    /// run diagonal by diagonal. Both give the same IEEE operations in the same order.
     #[inline(always)]
     fn mul_portable(&self, x: &[f64], y: &mut [f64]) {
         let n = self.n;
         assert!(x.len() == n && y.len() == n);
-        y.iter_mut().for_each(|v| *v = 0.0);
+        let max_off = self.max_offset();
+        // interior rows: max_off ≤ i < n − max_off, a whole number of 4-row groups
+        let groups = n.saturating_sub(2 * max_off) / 8;
+        if groups == 0 {
+            self.mul_diagonals_by_diagonal(x, y, 0..n);
+        } else {
+            let (lo, hi) = (max_off, max_off + groups * 8);
+            self.mul_diagonals_by_diagonal(x, y, 0..lo);
+            self.mul_diagonals_interior(x, y, lo..hi);
+            self.mul_diagonals_by_diagonal(x, y, hi..n);
+        }
+        for &(i, j, a) in &self.rest {
+            y[i as usize] += a * x[j as usize];
+            y[j as usize] += a * x[i as usize];
+        }
+    }
+
+    /// The diagonals' terms of the rows in `rows`, diagonal by diagonal (any rows).
+    #[inline(always)]
+    fn mul_diagonals_by_diagonal(&self, x: &[f64], y: &mut [f64], rows: std::ops::Range<usize>) {
+        let n = self.n;
+        y[rows.clone()].iter_mut().for_each(|v| *v = 0.0);
         // Blocks of rows, so that the block of y stays in L1 while every diagonal passes.
         const BLOCK: usize = 512;
-        let mut lo = 0;
-        while lo < n {
-            let hi = (lo + BLOCK).min(n);
+        let mut lo = rows.start;
+        while lo < rows.end {
+            let hi = (lo + BLOCK).min(rows.end);
             for (d, &off) in self.offsets.iter().enumerate() {
                 let a = &self.diag[d];
                 let m = n - off;
@@ -110,9 +137,54 @@ impl Dia {
             }
             lo = hi;
         }
-        for &(i, j, a) in &self.rest {
-            y[i as usize] += a * x[j as usize];
-            y[j as usize] += a * x[i as usize];
+    }
+
+    /// The diagonals' terms of interior rows (every term present: max offset ≤ i and
+    /// i < n − max offset), `G` rows per group summed in registers; the number of stored
+    /// diagonals is a constant (`D`, the catenary's 5), so the loop over them unrolls.
+    #[inline(always)]
+    fn mul_diagonals_interior(&self, x: &[f64], y: &mut [f64], rows: std::ops::Range<usize>) {
+        match self.offsets.len() {
+            5 => self.interior_d::<5>(x, y, rows),
+            4 => self.interior_d::<4>(x, y, rows),
+            3 => self.interior_d::<3>(x, y, rows),
+            _ => self.mul_diagonals_by_diagonal(x, y, rows),
+        }
+    }
+
+    #[inline(always)]
+    #[allow(clippy::needless_range_loop)]
+    fn interior_d<const D: usize>(&self, x: &[f64], y: &mut [f64], rows: std::ops::Range<usize>) {
+        const G: usize = 8;
+        let (lo, hi) = (rows.start, rows.end);
+        let max_off = self.max_offset();
+        assert!(self.offsets.len() == D && lo >= max_off && hi + max_off <= self.n);
+        assert!((hi - lo) % G == 0);
+        // per diagonal, the slices of its upper and mirrored terms over `rows`
+        let up_a: [&[f64]; D] = std::array::from_fn(|d| &self.diag[d][lo..hi]);
+        let up_x: [&[f64]; D] =
+            std::array::from_fn(|d| &x[lo + self.offsets[d]..hi + self.offsets[d]]);
+        let dn_a: [&[f64]; D] =
+            std::array::from_fn(|d| &self.diag[d][lo - self.offsets[d]..hi - self.offsets[d]]);
+        let dn_x: [&[f64]; D] =
+            std::array::from_fn(|d| &x[lo - self.offsets[d]..hi - self.offsets[d]]);
+        let mirrored: [bool; D] = std::array::from_fn(|d| self.offsets[d] > 0);
+        for (g, out) in y[lo..hi].as_chunks_mut::<G>().0.iter_mut().enumerate() {
+            let at = g * G;
+            let mut acc = [0.0f64; G];
+            for d in 0..D {
+                let (a, xv) = (&up_a[d][at..at + G], &up_x[d][at..at + G]);
+                for l in 0..G {
+                    acc[l] += a[l] * xv[l];
+                }
+                if mirrored[d] {
+                    let (a, xv) = (&dn_a[d][at..at + G], &dn_x[d][at..at + G]);
+                    for l in 0..G {
+                        acc[l] += a[l] * xv[l];
+                    }
+                }
+            }
+            *out = acc;
         }
     }
 

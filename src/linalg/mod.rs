@@ -181,6 +181,32 @@ mod tests {
         }
     }
 
+    /// The single-vector product (interior rows summed in registers, the ends diagonal by
+    /// diagonal) gives the bits of the row-major product of the batch (which sums every row
+    /// in the same order), and matches the triplets to round-off; n around the group size
+    /// and the end zones.
+    #[test]
+    fn dia_product_is_bitwise_the_row_major_product() {
+        for n in [9, 12, 13, 14, 15, 16, 57, 403, 404] {
+            let mut a = catenary_like(n);
+            if n > 30 {
+                a.add_sym(2, 29, 0.125);
+            }
+            let d = Dia::new(&a);
+            let x: Vec<f64> = (0..n).map(|i| (i as f64 * 0.37).sin() + 0.1).collect();
+            let mut y = vec![f64::NAN; n];
+            d.mul(&x, &mut y);
+            let mut yr = vec![f64::NAN; n];
+            d.mul_rows(&x, 1, &mut yr, 1, 1);
+            let mut yt = vec![0.0; n];
+            a.mul(&x, &mut yt);
+            for i in 0..n {
+                assert_eq!(y[i].to_bits(), yr[i].to_bits(), "n {n} row {i}");
+                assert!((y[i] - yt[i]).abs() < 1e-12, "n {n} row {i}");
+            }
+        }
+    }
+
     #[test]
     fn dia_product_matches_triplets() {
         let n = 40;
@@ -210,7 +236,7 @@ mod tests {
     /// and so does the packed column-major solve of 2 and 3 columns (a single run's block).
     #[test]
     fn twisted_row_major_solve_is_bitwise_the_single_column_solve() {
-        for n in [57, 58, 403, 404] {
+        for n in [57, 58, 403, 404, 9601, 9602] {
             let a = combine_upper(&[(1.0, &catenary_like(n))]);
             let tw = TwistedLdlt::new(&a).unwrap();
             for w in [1, 2, 5, 9, 16] {
@@ -239,17 +265,19 @@ mod tests {
                         );
                     }
                 }
-                // the packed column-major kernel of 2 and 3 columns: the same bits again
-                for k in [2, 3].into_iter().filter(|&k| k <= w) {
+                // the packed column-major kernels of 1 to 3 columns (the AVX2 one where the
+                // CPU has it, and the portable one): the same bits again
+                for k in [1, 2, 3].into_iter().filter(|&k| k <= w) {
                     let mut block: Vec<f64> = cols[..k].concat();
+                    let mut portable = block.clone();
                     tw.solve_in_place(&mut block, k);
+                    tw.solve_in_place_portable(&mut portable, k);
                     for c in 0..k {
                         for i in 0..n {
-                            assert_eq!(
-                                rows[i * w + c].to_bits(),
-                                block[c * n + i].to_bits(),
-                                "n {n} k {k} c {c} i {i}"
-                            );
+                            let want = rows[i * w + c].to_bits();
+                            let at = c * n + i;
+                            assert_eq!(want, block[at].to_bits(), "n {n} k {k} c {c} i {i}");
+                            assert_eq!(want, portable[at].to_bits(), "portable, n {n} k {k}");
                         }
                     }
                 }

@@ -4,6 +4,9 @@ use super::NotPositiveDefinite;
 use super::band::{BandLdlt, band_ldlt_rows, lower_band};
 use faer::sparse::SparseColMat;
 
+#[cfg(target_arch = "x86_64")]
+mod avx2;
+
 /// "Twisted" LDLᵀ of a symmetric positive-definite band matrix: the rows above a separator
 /// of `b` rows in the middle are eliminated downwards, the rows below it upwards, and the
 /// separator last. In that order the two halves never couple, so the forward and backward
@@ -37,6 +40,9 @@ pub struct TwistedLdlt {
     inv_dt: Vec<f64>,
     lb: Vec<f64>,
     inv_db: Vec<f64>,
+    /// The chain rows interleaved for the AVX2 kernel (half-bandwidth 5 only).
+    #[cfg(target_arch = "x86_64")]
+    pairs: avx2::Pairs,
 }
 
 impl TwistedLdlt {
@@ -91,7 +97,8 @@ impl TwistedLdlt {
                 at(i, j)
             }
         })?;
-        Ok(TwistedLdlt {
+        #[allow(unused_mut)]
+        let mut f = TwistedLdlt {
             n,
             b,
             p,
@@ -100,7 +107,14 @@ impl TwistedLdlt {
             inv_dt: dt.iter().map(|d| 1.0 / d).collect(),
             lb,
             inv_db: db.iter().map(|d| 1.0 / d).collect(),
-        })
+            #[cfg(target_arch = "x86_64")]
+            pairs: avx2::Pairs::empty(),
+        };
+        #[cfg(target_arch = "x86_64")]
+        {
+            f.pairs = avx2::Pairs::of(&f);
+        }
+        Ok(f)
     }
 
     /// Non-zeros of the factor (band storage).
@@ -115,8 +129,8 @@ impl TwistedLdlt {
             (5, 1..=3) => {
                 #[cfg(target_arch = "x86_64")]
                 if std::is_x86_feature_detected!("avx2") {
-                    // SAFETY: the CPU supports AVX2 (checked above).
-                    return unsafe { self.solve_packed_avx2(x, k) };
+                    // SAFETY: the CPU supports AVX2 (checked above) and b = 5.
+                    return unsafe { avx2::solve_packed(self, x, k) };
                 }
                 self.solve_packed_portable(x, k)
             }
@@ -188,17 +202,36 @@ impl TwistedLdlt {
     /// their neighbours. The critical path is one multiply and one subtraction per row pair.
     ///
     /// Every entry gets the IEEE operations of the reference order (separate multiplies and
-    /// adds, no fused multiply–add; the far terms k = B … 2 summed from 0 in increasing k,
+    /// adds, no fused multiply–add; the far terms summed from 0 in decreasing k = B … 2,
     /// then the right-hand side minus them, minus the nearest term), which is also the order
-    /// of [`TwistedLdlt::solve_rows`]: a column solved here equals it bit for bit.
+    /// of [`TwistedLdlt::solve_rows`] and of the AVX2 kernel (`avx2`): a column solved here
+    /// equals it bit for bit.
+    ///
+    /// Stages: the short first rows of both chains, the chains forward, the separator (and
+    /// the bottom chain's extra row), the chains backward, the bottom chain's last rows. The
+    /// chain stages are the long ones; the AVX2 kernel replaces just those two.
     #[inline(always)]
-    #[allow(clippy::needless_range_loop)]
     fn solve_packed<const B: usize, const K: usize, const L: usize>(&self, x: &mut [f64]) {
+        self.check_packed::<B, K>(x);
+        self.forward_short_rows::<B, K>(x);
+        self.forward_chains::<B, K, L>(x);
+        self.separator::<B, K>(x);
+        self.backward_chains::<B, K, L>(x);
+        self.backward_last_rows::<B, K>(x);
+    }
+
+    /// The shape the packed stages rely on (so their unchecked accesses stay in bounds).
+    #[inline(always)]
+    fn check_packed<const B: usize, const K: usize>(&self, x: &[f64]) {
         let (n, p, nb) = (self.n, self.p, self.nb);
-        assert!(L == 2 * K && x.len() == n * K && self.b == B && p > B && nb >= p);
+        assert!(x.len() == n * K && self.b == B && p > B && nb >= p && nb <= p + 1);
         assert!(self.lt.len() == (p + B) * B && self.lb.len() == (nb + B) * B);
-        let (lt, lb) = (&self.lt[..], &self.lb[..]);
-        // forward, first B rows of each side (short rows)
+    }
+
+    /// Forward, the first B rows of each side (short rows).
+    #[inline(always)]
+    fn forward_short_rows<const B: usize, const K: usize>(&self, x: &mut [f64]) {
+        let (n, lt, lb) = (self.n, &self.lt[..], &self.lb[..]);
         for c in 0..K {
             let col = &mut x[c * n..(c + 1) * n];
             for i in 1..B {
@@ -212,6 +245,15 @@ impl TwistedLdlt {
                 col[n - 1 - i] = sb;
             }
         }
+    }
+
+    /// Forward, both chains: top row i and bottom row n − 1 − i, for i = B … p − 1.
+    #[inline(always)]
+    #[allow(clippy::needless_range_loop)]
+    fn forward_chains<const B: usize, const K: usize, const L: usize>(&self, x: &mut [f64]) {
+        let (n, p) = (self.n, self.p);
+        assert!(L == 2 * K);
+        let (lt, lb) = (&self.lt[..], &self.lb[..]);
         let xp = x.as_mut_ptr();
         // the window: win[k − 1] holds every lane's value k rows back along its chain
         let mut win = [[0.0f64; L]; B];
@@ -221,7 +263,6 @@ impl TwistedLdlt {
                 win[k - 1][2 * c + 1] = x[c * n + n - 1 - (B - k)];
             }
         }
-        // forward, both chains: top row i and bottom row n − 1 − i
         for i in B..p {
             let r = n - 1 - i;
             let mut f = [[0.0f64; L]; B];
@@ -233,7 +274,7 @@ impl TwistedLdlt {
                 }
             }
             let mut far = [0.0f64; L];
-            for k in 2..=B {
+            for k in (2..=B).rev() {
                 for l in 0..L {
                     far[l] += f[k - 1][l] * win[k - 1][l];
                 }
@@ -261,7 +302,15 @@ impl TwistedLdlt {
             }
             win[0] = v;
         }
-        // the bottom chain's extra row (nb = p + 1 when n − B is odd)
+    }
+
+    /// The bottom chain's extra forward row (nb = p + 1 when n − B is odd), the separator
+    /// rows forward, the diagonal of the separator and its backward rows: short, on the
+    /// reference formulas.
+    #[inline(always)]
+    fn separator<const B: usize, const K: usize>(&self, x: &mut [f64]) {
+        let (n, p, nb) = (self.n, self.p, self.nb);
+        let (lt, lb) = (&self.lt[..], &self.lb[..]);
         for c in 0..K {
             let col = &mut x[c * n..(c + 1) * n];
             for i in p..nb {
@@ -273,7 +322,6 @@ impl TwistedLdlt {
                 col[r] = s;
             }
         }
-        // separator and the diagonal: short, on the reference formulas
         let b = B;
         for c in 0..K {
             let x = &mut x[c * n..(c + 1) * n];
@@ -300,10 +348,19 @@ impl TwistedLdlt {
                 }
             }
         }
-        // backward, both chains from the separator outwards: pair j has top row p − 1 − j
-        // and bottom row nb − 1 − j (reversed index), the pairs of the reference order
+    }
+
+    /// Backward, both chains from the separator outwards: pair j has top row p − 1 − j and
+    /// bottom row nb − 1 − j (reversed index), the pairs of the reference order.
+    #[inline(always)]
+    #[allow(clippy::needless_range_loop)]
+    fn backward_chains<const B: usize, const K: usize, const L: usize>(&self, x: &mut [f64]) {
+        let (n, p, nb) = (self.n, self.p, self.nb);
+        let (lt, lb) = (&self.lt[..], &self.lb[..]);
+        let xp = x.as_mut_ptr();
         let (inv_dt, inv_db) = (&self.inv_dt[..p], &self.inv_db[..nb]);
         let r0 = n - nb;
+        let mut win = [[0.0f64; L]; B];
         for k in 1..=B {
             for c in 0..K {
                 win[k - 1][2 * c] = x[c * n + p - 1 + k];
@@ -323,7 +380,7 @@ impl TwistedLdlt {
                 }
             }
             let mut far = [0.0f64; L];
-            for k in 2..=B {
+            for k in (2..=B).rev() {
                 for l in 0..L {
                     far[l] += f[k - 1][l] * win[k - 1][l];
                 }
@@ -352,13 +409,19 @@ impl TwistedLdlt {
             }
             win[0] = v;
         }
-        // the bottom chain's last rows (reversed index nb − p − 1 down to 0)
+    }
+
+    /// The bottom chain's last backward rows (reversed index nb − p − 1 down to 0).
+    #[inline(always)]
+    fn backward_last_rows<const B: usize, const K: usize>(&self, x: &mut [f64]) {
+        let (n, p, nb, lb) = (self.n, self.p, self.nb, &self.lb[..]);
+        let inv_db = &self.inv_db[..nb];
         for c in 0..K {
             let col = &mut x[c * n..(c + 1) * n];
             for ip in (0..nb - p).rev() {
                 let r = n - 1 - ip;
                 let mut far = 0.0;
-                for k in 2..=B {
+                for k in (2..=B).rev() {
                     far += lb[(ip + k) * B + k - 1] * col[r - k];
                 }
                 col[r] = (col[r] * inv_db[ip] - far) - lb[(ip + 1) * B] * col[r - 1];
@@ -366,11 +429,10 @@ impl TwistedLdlt {
         }
     }
 
-    /// The packed kernel for 1–3 columns, compiled for AVX2 (the same IEEE operations in the
-    /// same order as the portable build, so the same bits).
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    unsafe fn solve_packed_avx2(&self, x: &mut [f64], k: usize) {
+    /// The portable packed kernel (1–3 columns, half-bandwidth 5), whatever the CPU: the
+    /// oracle of the AVX2 kernel in the tests.
+    pub fn solve_in_place_portable(&self, x: &mut [f64], k: usize) {
+        assert!(self.b == 5 && (1..=3).contains(&k) && x.len() == self.n * k);
         self.solve_packed_portable(x, k)
     }
 
@@ -465,7 +527,7 @@ impl TwistedLdlt {
             let rb = &lb[i * B..i * B + B];
             let r = n - 1 - i;
             let (mut ft, mut fb) = ([0.0; W], [0.0; W]);
-            for k in 2..=B {
+            for k in (2..=B).rev() {
                 let (a, b) = (rows[i - k], rows[r + k]);
                 for c in 0..W {
                     ft[c] += rt[k - 1] * a[c];
@@ -548,7 +610,7 @@ impl TwistedLdlt {
             if i > 0 {
                 i -= 1;
                 let mut far = [0.0; W];
-                for k in 2..=B {
+                for k in (2..=B).rev() {
                     let (l, a) = (lt[(i + k) * B + k - 1], rows[i + k]);
                     for c in 0..W {
                         far[c] += l * a[c];
@@ -565,7 +627,7 @@ impl TwistedLdlt {
                 ip -= 1;
                 let r = n - 1 - ip;
                 let mut far = [0.0; W];
-                for k in 2..=B {
+                for k in (2..=B).rev() {
                     let (l, a) = (lb[(ip + k) * B + k - 1], rows[r - k]);
                     for c in 0..W {
                         far[c] += l * a[c];
