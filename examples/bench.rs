@@ -109,6 +109,27 @@ fn main() {
         x4.copy_from_slice(&rhs3);
         twisted.solve_in_place(&mut x4, 3);
     });
+    let mut x1 = rhs[..n].to_vec();
+    let t_twisted1 = best_of(5, 200, || {
+        x1.copy_from_slice(&rhs[..n]);
+        twisted.solve_in_place(&mut x1, 1);
+    });
+    // a contact load (the Hermite weights of a point in an element) a quarter along the line
+    let _ftz = pantocat::dynamics::newmark::flush_denormals();
+    let d0 = (n / 4) & !3;
+    let load = [(d0, 0.4), (d0 + 1, 0.01), (d0 + 4, 0.6), (d0 + 5, -0.01)];
+    let mut z = vec![0.0; n];
+    let mut rows = 0;
+    let t_local = best_of(5, 200, || {
+        z.iter_mut().for_each(|v| *v = 0.0);
+        for &(d, v) in &load {
+            z[d] = v;
+        }
+        let (lo, hi) = twisted
+            .solve_local(&mut z, d0, d0 + 5)
+            .expect("inside a chain");
+        rows = hi - lo;
+    });
     let mut x2 = rhs.clone();
     let t_faer = best_of(5, 200, || {
         x2.copy_from_slice(&rhs);
@@ -137,6 +158,14 @@ fn main() {
     println!(
         "| 3-column solve, twisted band LDLᵀ (two pantographs) | {:.1} |",
         t_twisted3 * 1e6
+    );
+    println!(
+        "| 1-column solve, twisted band LDLᵀ (x₀ alone) | {:.1} |",
+        t_twisted1 * 1e6
+    );
+    println!(
+        "| contact column over its non-zero rows ({rows} of {n}; includes zeroing the column) | {:.1} |",
+        t_local * 1e6
     );
     println!(
         "| 2-column solve, one-sided band LDLᵀ (half-bandwidth {}) | {:.1} |",

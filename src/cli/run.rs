@@ -205,7 +205,11 @@ pub fn run(args: RunArgs) -> Result<()> {
             args.record.serve,
         ));
     }
-    let interrupted = result.stopped_early.is_some() && !result.diverged;
+    // a signal that came after the last step (while the outputs were written, or while a
+    // stalled viewer was waited for) still means the user interrupted: 130, like one during
+    // the run, whose message said the results were being written
+    let signalled_after = result.stopped_early.is_none() && signals::stopped();
+    let interrupted = (result.stopped_early.is_some() && !result.diverged) || signalled_after;
     match written {
         // a stop asked for by a signal exits 130 whatever else failed (a viewer that stalled
         // is often why the user pressed Ctrl-C); the failure is still reported
@@ -220,6 +224,9 @@ pub fn run(args: RunArgs) -> Result<()> {
             "{}; the results above cover what was computed",
             msg.strip_prefix("interrupted ").unwrap_or(msg)
         ))),
+        None if signalled_after => Err(Error::Interrupted(
+            "after the last step; the results above and the outputs are complete".into(),
+        )),
         None => Ok(()),
     }
 }

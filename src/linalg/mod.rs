@@ -181,6 +181,68 @@ mod tests {
         }
     }
 
+    /// A load's column solved over its non-zero rows only equals the full solve bit for
+    /// bit (flush-to-zero on, as in a run), everywhere; it gives up near the separator and
+    /// the ends, where the full solve's other formulas apply.
+    #[test]
+    fn local_column_solve_is_bitwise_the_full_solve() {
+        std::thread::spawn(|| {
+            let _ftz = crate::dynamics::newmark::flush_denormals();
+            let n = 4001;
+            let mut t = catenary_like(n);
+            for i in 0..n {
+                // mass-dominated, as K_eff at a run's time step: columns decay fast
+                t.add_sym(i, i, 2000.0);
+            }
+            let tw = TwistedLdlt::new(&combine_upper(&[(1.0, &t)])).unwrap();
+            let mut solved = 0;
+            for first in [
+                0, 3, 5, 6, 40, 700, 1500, 1900, 1990, 2000, 2010, 2100, 3300, 3990, 3996,
+            ] {
+                let dofs = [first, first + 1, first + 3, first + 4];
+                let mut full = vec![0.0; n];
+                for (m, &d) in dofs.iter().enumerate() {
+                    full[d] += [0.3, -0.02, 0.7, 0.05][m];
+                }
+                let mut local = full.clone();
+                tw.solve_in_place(&mut full, 1);
+                // the separator is rows 1998..2003; a column decays to +0 within ≈ 460 rows
+                let far_inside = first >= 5 && first + 4 <= n - 6;
+                let far_from_middle = first + 4 + 500 < 1998 || first > 2003 + 500;
+                let Some((lo, hi)) = tw.solve_local(&mut local, first, first + 4) else {
+                    assert!(
+                        !(far_inside && far_from_middle),
+                        "load at {first} not solved"
+                    );
+                    continue;
+                };
+                assert!(far_inside, "load at {first} needs the short rows");
+                solved += 1;
+                assert!(
+                    lo <= first && hi > first + 4 && hi - lo < n / 2,
+                    "{first}: {lo}..{hi}"
+                );
+                for i in 0..n {
+                    assert_eq!(
+                        full[i].to_bits(),
+                        local[i].to_bits(),
+                        "load at {first}, row {i}"
+                    );
+                }
+            }
+            assert!(solved >= 7, "{solved} loads solved locally");
+            // next to the separator (rows near n/2) and the ends: the full solve is needed
+            let mut x = vec![0.0; n];
+            x[1999] = 1.0;
+            assert!(tw.solve_local(&mut x, 1999, 1999).is_none());
+            let mut x = vec![0.0; n];
+            x[2] = 1.0;
+            assert!(tw.solve_local(&mut x, 2, 2).is_none());
+        })
+        .join()
+        .unwrap();
+    }
+
     /// The single-vector product (interior rows summed in registers, the ends diagonal by
     /// diagonal) gives the bits of the row-major product of the batch (which sums every row
     /// in the same order), and matches the triplets to round-off; n around the group size

@@ -6,6 +6,7 @@ use faer::sparse::SparseColMat;
 
 #[cfg(target_arch = "x86_64")]
 mod avx2;
+mod local;
 
 /// "Twisted" LDLᵀ of a symmetric positive-definite band matrix: the rows above a separator
 /// of `b` rows in the middle are eliminated downwards, the rows below it upwards, and the

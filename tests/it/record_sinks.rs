@@ -114,8 +114,10 @@ fn a_stalled_viewer_times_out_and_the_outputs_are_written() {
 #[test]
 fn ctrl_c_works_while_the_viewer_stalls() {
     let port = stalled_listener();
+    // a quarter of the step: long enough (about 5 s alone) that the signal lands in the run
     let child = Command::new(bin())
-        .args(["run", "en50318", "-q", "--connect"])
+        .args(["run", "en50318", "-q", "--set", "integration.dt_s=0.000125"])
+        .arg("--connect")
         .arg(format!("rerun+http://127.0.0.1:{port}/proxy"))
         .stdout(Stdio::null())
         .stderr(Stdio::piped())
@@ -127,6 +129,34 @@ fn ctrl_c_works_while_the_viewer_stalls() {
     let err = String::from_utf8_lossy(&out.stderr);
     // interrupted: 130, even though the viewer was abandoned too (and never a hang)
     assert_eq!(out.status.code(), Some(130), "{err}");
+}
+
+/// A signal after the last step, while the end of the run waits for a stalled viewer: still
+/// 130 (the user interrupted), and the outputs are complete.
+#[test]
+fn ctrl_c_after_the_last_step_exits_130() {
+    use std::io::BufRead;
+    let d = dir("signal-after");
+    let port = stalled_listener();
+    let json = d.join("run.json");
+    let mut child = short_run(&["--connect", &format!("rerun+http://127.0.0.1:{port}/proxy")])
+        .arg("--json")
+        .arg(&json)
+        .spawn()
+        .unwrap();
+    // the report is printed once the last step is done, before the recording is ended
+    let stdout = child.stdout.take().unwrap();
+    let mut lines = std::io::BufReader::new(stdout).lines();
+    assert!(
+        lines.any(|l| l.unwrap().starts_with("catenary")),
+        "the report is printed"
+    );
+    common::send_signal(&child, "INT");
+    let out = wait(child, Duration::from_secs(120));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(130), "{err}");
+    assert!(err.contains("after the last step"), "{err}");
+    assert!(json.exists(), "the outputs are written");
 }
 
 #[test]
