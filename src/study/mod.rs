@@ -11,8 +11,10 @@
 //!
 //! Runs that differ only in pantograph fields (same line, mesh, integration, speed; see
 //! [`batch::lockstep_compatible`]) are stepped together in lock-step batches on one factor
-//! ([`plan_batches`], `dynamics::batch`): the same outcomes, bit for bit on the band factor.
-//! [`Study::batch`] (default 8, or `PANTOCAT_BATCH`) caps the lanes; 1 turns it off.
+//! ([`plan_batches`], `dynamics::batch`) when [`Study::batch`] (or `PANTOCAT_BATCH`) allows
+//! more than one lane: the same outcomes, bit for bit on the band factor. The default is 1
+//! (off): since the single run's solve became a packed AVX2 kernel, 8 separate runs do at
+//! least the work of a lock-step batch of 8 per CPU second (`examples/batch_bench.rs`).
 //!
 //! - [`variant`]: [`Variant`] and the values of case fields by path;
 //! - [`jobs`]: the study as a list of independent jobs for a batch system (`pantocat plan`,
@@ -95,7 +97,7 @@ pub struct Study {
     pub jobs: usize,
     /// Most runs stepped together in one lock-step batch when they differ only in
     /// pantograph fields ([`batch::lockstep_compatible`]); 1 runs each on its own (the A/B
-    /// switch). Default [`default_batch`].
+    /// switch). Default [`default_batch`] (1 unless `PANTOCAT_BATCH` says otherwise).
     pub batch: usize,
 }
 
@@ -201,8 +203,8 @@ impl Study {
     }
 }
 
-/// Lanes per lock-step batch when nothing says otherwise: 8, or the environment variable
-/// `PANTOCAT_BATCH` (1 = no batching), capped at [`batch::MAX_LANES`].
+/// Lanes per lock-step batch when nothing says otherwise: 1 (no batching), or the
+/// environment variable `PANTOCAT_BATCH` (e.g. 8), capped at [`batch::MAX_LANES`].
 pub fn default_batch() -> usize {
     std::env::var("PANTOCAT_BATCH")
         .ok()
@@ -211,8 +213,10 @@ pub fn default_batch() -> usize {
         .clamp(1, batch::MAX_LANES)
 }
 
-/// Lanes per batch by default (measured: `examples/batch_bench.rs`).
-const DEFAULT_BATCH: usize = 8;
+/// Lanes per batch by default: 1. Measured (`examples/batch_bench.rs`, one thread): 8
+/// separate runs 116 µs per variant-step, the same 8 in lock-step 124 µs (0.93×); `pantocat
+/// influence en50318 --speeds 300` on 2 threads 17.3 s unbatched, 24–27 s batched by 8.
+const DEFAULT_BATCH: usize = 1;
 
 /// Groups of run indices to step together: runs that are [`batch::lockstep_compatible`]
 /// with each other, in order of first appearance; a class of m runs is cut into
@@ -252,9 +256,9 @@ pub fn plan_batches(runs: &[Planned], workers: usize, batch: usize) -> Vec<Vec<u
 /// are in the order of `runs`. A stop (the flag set) ends the runs in progress at their next
 /// step and skips those not started: their outcome is [`Error::Interrupted`].
 ///
-/// Runs that differ only in pantograph fields are stepped together in lock-step batches of
-/// up to [`default_batch`] runs ([`plan_batches`], `dynamics::batch`): the same outcomes to
-/// round-off, several times the throughput.
+/// With `PANTOCAT_BATCH` above 1 ([`default_batch`]), runs that differ only in pantograph
+/// fields are stepped together in lock-step batches of up to that many runs
+/// ([`plan_batches`], `dynamics::batch`): the same outcomes to round-off.
 pub fn run_planned(
     runs: &[Planned],
     jobs: usize,
