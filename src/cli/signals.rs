@@ -14,6 +14,7 @@ static MESSAGE: RwLock<&str> = RwLock::new(
 
 /// Sets what the first signal prints, for a command whose stop is not a run's (the server).
 /// The handler runs on its own thread (`ctrlc`), not in signal context, so a lock is safe.
+#[cfg(feature = "web")]
 pub fn on_first_signal(message: &'static str) {
     *MESSAGE.write().unwrap_or_else(|e| e.into_inner()) = message;
 }
