@@ -223,11 +223,8 @@ pub struct Stepper {
     pbar: Vec<f64>,
     qbar: Vec<f64>,
     s: Vec<f64>,
-    /// Column 0: x₀ (then u₁); columns 1..: the load columns K_eff⁻¹ sᵢ, load i in column
-    /// `slot[i]`.
+    /// Column 0: x₀ (then u₁); columns 1..: K_eff⁻¹ sᵢ.
     cols: Vec<f64>,
-    /// Column of each load's K_eff⁻¹ sᵢ (see `solve_loads`).
-    slot: Vec<usize>,
     /// Per column, the rows that may be non-zero (the rest are +0).
     dirty: Vec<(usize, usize)>,
 }
@@ -301,7 +298,6 @@ impl Stepper {
             qbar: vec![0.0; n],
             s: vec![0.0; n],
             cols: vec![0.0; n * (max_columns + 1)],
-            slot: (1..=max_columns).collect(),
             dirty: vec![(0, 0); max_columns + 1],
         })
     }
@@ -378,9 +374,8 @@ impl Stepper {
     /// its non-zero rows only (`TwistedLdlt::solve_local`: ≈ 1 800 of 9 600 rows on en50318,
     /// bit for bit the full solve), which makes a second pantograph cost ≈ 7 µs per step
     /// instead of the ≈ 15 µs of a third packed column. A load whose column would reach the
-    /// middle separator or the ends joins the packed solve; its column moves next to x₀
-    /// (`slot` says where each load's column is). Only the rows a column last held
-    /// (`dirty`) are cleared.
+    /// middle separator or the ends is solved in full on its own (the same bits). Only the
+    /// rows a column last held (`dirty`) are cleared.
     fn solve_loads(&mut self, loads: &[Load4], k: usize) {
         let n = self.n;
         for c in 1..k {
@@ -389,48 +384,37 @@ impl Stepper {
                 .iter_mut()
                 .for_each(|v| *v = 0.0);
         }
-        let place = |cols: &mut [f64], c: usize, l: &Load4| {
+        let place = |col: &mut [f64], l: &Load4| {
             for m in 0..4 {
-                cols[c * n + l.dofs[m]] += l.vals[m];
+                col[l.dofs[m]] += l.vals[m];
             }
         };
         for (j, l) in loads.iter().enumerate() {
-            self.slot[j] = j + 1;
-            place(&mut self.cols, j + 1, l);
+            place(&mut self.cols[(j + 1) * n..(j + 2) * n], l);
         }
-        // columns 0..packed go to the packed solve
-        let mut packed = k.min(2);
-        if let Solver::Twisted(f) = &self.factor {
-            for (j, l) in loads.iter().enumerate().skip(1) {
-                let c = self.slot[j];
-                let (first, last) = (l.dofs.iter().min(), l.dofs.iter().max());
-                let (first, last) = (*first.expect("4 dofs"), *last.expect("4 dofs"));
-                let col = &mut self.cols[c * n..(c + 1) * n];
-                if let Some(rows) = f.solve_local(col, first, last) {
-                    self.dirty[c] = rows;
-                    continue;
+        let Solver::Twisted(f) = &self.factor else {
+            self.factor.solve_in_place(&mut self.cols[..n * k], k);
+            self.dirty[1..k].iter_mut().for_each(|d| *d = (0, n));
+            return;
+        };
+        let packed = k.min(2);
+        f.solve_in_place(&mut self.cols[..n * packed], packed);
+        self.dirty[1..packed].iter_mut().for_each(|d| *d = (0, n));
+        for (j, l) in loads.iter().enumerate().skip(1) {
+            let c = j + 1;
+            let first = l.dofs.iter().copied().min().unwrap_or(0);
+            let last = l.dofs.iter().copied().max().unwrap_or(0);
+            let col = &mut self.cols[c * n..(c + 1) * n];
+            self.dirty[c] = match f.solve_local(col, first, last) {
+                Some(rows) => rows,
+                None => {
+                    // partly solved: start again from the load, in full
+                    col.iter_mut().for_each(|v| *v = 0.0);
+                    place(col, l);
+                    f.solve_in_place(col, 1);
+                    (0, n)
                 }
-                // in full: load j's column goes to column `packed`, whose load (solved
-                // locally, or later in the loop) takes column c
-                col.iter_mut().for_each(|v| *v = 0.0);
-                if c != packed {
-                    let (head, tail) = self.cols.split_at_mut(c * n);
-                    head[packed * n..(packed + 1) * n].swap_with_slice(&mut tail[..n]);
-                    let other = self.slot.iter().position(|&s| s == packed).expect("a load");
-                    self.slot[other] = c;
-                    self.dirty[c] = self.dirty[packed];
-                    self.slot[j] = packed;
-                }
-                place(&mut self.cols, packed, l);
-                packed += 1;
-            }
-        } else {
-            packed = k;
-        }
-        self.factor
-            .solve_in_place(&mut self.cols[..n * packed], packed);
-        for c in 1..packed {
-            self.dirty[c] = (0, n);
+            };
         }
     }
 
@@ -441,8 +425,7 @@ impl Stepper {
 
     /// Column zᵢ of load i (0-based) of the last `predict`.
     pub fn column(&self, i: usize) -> &[f64] {
-        let c = self.slot[i];
-        &self.cols[c * self.n..(c + 1) * self.n]
+        &self.cols[(i + 1) * self.n..(i + 2) * self.n]
     }
 
     /// K_eff⁻¹·s into `out` (for cached influence columns).
@@ -525,8 +508,7 @@ impl Stepper {
             let hi = (lo + BLOCK).min(n);
             let x = &mut x_all[lo..hi];
             for &(lambda, i) in columns {
-                let c = self.slot[i] - 1;
-                for (x, z) in x.iter_mut().zip(&rest[c * n + lo..c * n + hi]) {
+                for (x, z) in x.iter_mut().zip(&rest[i * n + lo..i * n + hi]) {
                     *x += lambda * z;
                 }
             }

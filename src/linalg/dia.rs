@@ -16,6 +16,10 @@ pub struct Dia {
     rest: Vec<(u32, u32, f64)>,
 }
 
+/// Interior rows summed together in registers by `Dia::mul` (eight: two AVX2 vectors of
+/// accumulators).
+const INTERIOR_GROUP: usize = 8;
+
 impl Dia {
     /// Builds from full symmetric triplets (duplicates summed).
     pub fn new(a: &Triplets) -> Dia {
@@ -81,12 +85,12 @@ impl Dia {
         let n = self.n;
         assert!(x.len() == n && y.len() == n);
         let max_off = self.max_offset();
-        // interior rows: max_off ≤ i < n − max_off, a whole number of 4-row groups
-        let groups = n.saturating_sub(2 * max_off) / 8;
+        // interior rows: max_off ≤ i < n − max_off, a whole number of groups
+        let groups = n.saturating_sub(2 * max_off) / INTERIOR_GROUP;
         if groups == 0 {
             self.mul_diagonals_by_diagonal(x, y, 0..n);
         } else {
-            let (lo, hi) = (max_off, max_off + groups * 8);
+            let (lo, hi) = (max_off, max_off + groups * INTERIOR_GROUP);
             self.mul_diagonals_by_diagonal(x, y, 0..lo);
             self.mul_diagonals_interior(x, y, lo..hi);
             self.mul_diagonals_by_diagonal(x, y, hi..n);
@@ -155,7 +159,7 @@ impl Dia {
     #[inline(always)]
     #[allow(clippy::needless_range_loop)]
     fn interior_d<const D: usize>(&self, x: &[f64], y: &mut [f64], rows: std::ops::Range<usize>) {
-        const G: usize = 8;
+        const G: usize = INTERIOR_GROUP;
         let (lo, hi) = (rows.start, rows.end);
         let max_off = self.max_offset();
         assert!(self.offsets.len() == D && lo >= max_off && hi + max_off <= self.n);

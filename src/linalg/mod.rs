@@ -230,7 +230,12 @@ mod tests {
                     );
                 }
             }
-            assert!(solved >= 7, "{solved} loads solved locally");
+            // the loop asserted those far from the separator and the ends; count them again
+            // so that a loop that skipped everything fails too
+            assert!(
+                solved >= 6,
+                "{solved} loads solved locally (5, 6, 40, 700, 3300, 3990 must be)"
+            );
             // next to the separator (rows near n/2) and the ends: the full solve is needed
             let mut x = vec![0.0; n];
             x[1999] = 1.0;

@@ -166,6 +166,25 @@ unsafe fn store<const K: usize>(x: *mut f64, n: usize, i: usize, r: usize, v: La
     }
 }
 
+/// The B coefficient vectors of one row, from B consecutive pairs at `c`.
+///
+/// # Safety
+/// `c` points to B readable pairs.
+#[inline]
+#[target_feature(enable = "avx2")]
+unsafe fn coefficients(c: *const Pair) -> [Lanes; B] {
+    // SAFETY: c..c + B are readable pairs (the caller's contract).
+    unsafe {
+        [
+            coefficient(c),
+            coefficient(c.add(1)),
+            coefficient(c.add(2)),
+            coefficient(c.add(3)),
+            coefficient(c.add(4)),
+        ]
+    }
+}
+
 /// The coefficient pair `c` as lanes: [a, b, a, b] and [a, b].
 ///
 /// # Safety
@@ -225,13 +244,7 @@ unsafe fn forward<const K: usize>(t: &TwistedLdlt, x: *mut f64) {
         for i in B..p {
             let r = n - 1 - i;
             let c = fwd.add(i * B);
-            let f = [
-                coefficient(c),
-                coefficient(c.add(1)),
-                coefficient(c.add(2)),
-                coefficient(c.add(3)),
-                coefficient(c.add(4)),
-            ];
+            let f = coefficients(c);
             let v = step::<K>(load::<K>(x, n, i, r), &f, &w);
             store::<K>(x, n, i, r, v);
             w = [v, w[0], w[1], w[2], w[3]];
@@ -257,13 +270,7 @@ unsafe fn backward<const K: usize>(t: &TwistedLdlt, x: *mut f64) {
         for j in 0..p {
             let (i, r) = (p - 1 - j, r0 + j);
             let c = bwd.add(j * (B + 1));
-            let f = [
-                coefficient(c),
-                coefficient(c.add(1)),
-                coefficient(c.add(2)),
-                coefficient(c.add(3)),
-                coefficient(c.add(4)),
-            ];
+            let f = coefficients(c);
             let d = coefficient(c.add(B));
             let mut v = load::<K>(x, n, i, r);
             if K >= 2 {

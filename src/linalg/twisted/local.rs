@@ -18,6 +18,9 @@
 
 use super::TwistedLdlt;
 
+/// The half-bandwidth the local solve handles (the catenary's).
+const B: usize = 5;
+
 /// One chain of the factor, indexed along it: the top chain in natural row order, the
 /// bottom chain (`BOTTOM`) in reversed order (`row = n − 1 − t`).
 struct Chain<'a, const BOTTOM: bool> {
@@ -38,7 +41,6 @@ impl<const BOTTOM: bool> Chain<'_, BOTTOM> {
     /// forwarding delay on every row's critical path).
     #[inline(always)]
     fn solve(&self, x: &mut [f64], t0: usize, t1: usize, p: usize) -> Option<(usize, usize)> {
-        const B: usize = 5;
         let l = self.l;
         assert!(t0 >= B && l.len() >= (p + B) * B && self.inv_d.len() >= p && x.len() == self.n);
         // forward from t0: y_t = (b_t − Σ_{k=B..2} L[t][t−k]·y_{t−k}) − L[t][t−1]·y_{t−1}
@@ -99,7 +101,6 @@ impl TwistedLdlt {
     /// the sweeps would leave the chains' main rows: `x` is then partly solved, and the
     /// caller re-places the load and solves it in full.
     pub fn solve_local(&self, x: &mut [f64], first: usize, last: usize) -> Option<(usize, usize)> {
-        const B: usize = 5;
         let (n, p, nb) = (self.n, self.p, self.nb);
         if self.b != B || x.len() != n || first > last || last >= n || nb < p {
             return None;
