@@ -77,6 +77,14 @@ fn main() {
         base.integration.dt_s * 1e3
     );
 
+    if args.iter().any(|a| a == "--peak") {
+        // the core's arithmetic ceiling for the kernels' kind of work (separate multiplies and
+        // adds on 4-wide vectors), to set the measured steps against
+        for _ in 0..3 {
+            println!("{}", peak_line());
+        }
+        return;
+    }
     if args.iter().any(|a| a == "--only-two") {
         // for a profiler: the two-pantograph run alone
         let mut two = base.clone();
@@ -191,4 +199,58 @@ fn main() {
         sim_per_step / t2
     );
     println!("two pantographs / one = {:.2}×", t2 / t1);
+}
+
+/// One line with the measured peak of this core: 6 independent chains of 4-wide multiplies
+/// and 6 of 4-wide adds (the latency of each hidden by the others), no fused multiply–add
+/// (the kernels use none, so that every kernel keeps one order of IEEE operations).
+fn peak_line() -> String {
+    let iterations: u64 = 100_000_000;
+    let (t, c) = (Instant::now(), cpu_s());
+    let check = peak_kernel(iterations);
+    let (wall, cpu) = (t.elapsed().as_secs_f64(), cpu_s() - c);
+    let flops = iterations as f64 * 6.0 * 2.0 * 4.0;
+    format!(
+        "peak of one core (4-wide mul + add, no FMA): {:.1} Gflop/s (CPU time; {:.1} wall) [{check:.3}]",
+        flops / cpu / 1e9,
+        flops / wall / 1e9
+    )
+}
+
+#[cfg(target_arch = "x86_64")]
+fn peak_kernel(iterations: u64) -> f64 {
+    if !std::is_x86_feature_detected!("avx") {
+        return f64::NAN;
+    }
+    // SAFETY: the CPU supports AVX (checked above).
+    unsafe { peak_avx(iterations) }
+}
+
+#[cfg(not(target_arch = "x86_64"))]
+fn peak_kernel(_iterations: u64) -> f64 {
+    f64::NAN
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+unsafe fn peak_avx(iterations: u64) -> f64 {
+    use std::arch::x86_64::*;
+    let f = _mm256_set1_pd(std::hint::black_box(0.999_999_9));
+    let g = _mm256_set1_pd(std::hint::black_box(1e-9));
+    let mut m = [_mm256_set1_pd(1.0); 6];
+    let mut a = [_mm256_set1_pd(2.0); 6];
+    for _ in 0..iterations {
+        for i in 0..6 {
+            m[i] = _mm256_mul_pd(m[i], f);
+            a[i] = _mm256_add_pd(a[i], g);
+        }
+    }
+    let mut out = [0.0; 4];
+    let mut s = _mm256_setzero_pd();
+    for i in 0..6 {
+        s = _mm256_add_pd(s, _mm256_add_pd(m[i], a[i]));
+    }
+    // SAFETY: `out` holds 4 f64, the width of the store.
+    unsafe { _mm256_storeu_pd(out.as_mut_ptr(), s) };
+    out[0]
 }

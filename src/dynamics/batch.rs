@@ -8,14 +8,19 @@
 //! DOF i of lane l), so that per step
 //! - the predictor pass and the mass product M·p̄ run once over the block (one pass over the
 //!   diagonals for all lanes, each row a vector operation over the lanes);
-//! - ONE multi-column solve on the shared factor gives every lane's free response x₀ and the
-//!   contact columns z_p = K_eff⁻¹N_p, which are the same for every lane (same positions), so
-//!   they are solved once;
+//! - ONE multi-column solve on the shared factor gives every lane's free response x₀; the
+//!   contact columns z_p = K_eff⁻¹N_p are the same for every lane (same positions), so they
+//!   are solved once, apart, over their non-zero rows;
 //! - each lane solves its own constraints (contacts, slack droppers: `contact`), on the shared
 //!   z_p and the shared cache of dropper columns K_eff⁻¹(e_c − e_m) (they depend on the factor
 //!   only);
 //! - one pass adds each lane's constraint terms and makes the Newmark update of all lanes;
-//! - each lane's monitor reads its column of the row-major state in place (no copy).
+//! - each lane's monitor reads its column of the row-major state in place (no copy), except
+//!   the wire stresses near the heads, updated for all lanes in one pass over the rows.
+//!
+//! The row loops walk the block with a stride the compiler is not told is K: told, it
+//! vectorised them across rows (each vector gathered from K-strided scalars) instead of over
+//! the lanes of a row, which made the batch slower than separate runs.
 //!
 //! The lane loops of a row read the state into local arrays and write the results back whole:
 //! with the block's stores interleaved with the state's loads the compiler could not prove
@@ -32,6 +37,7 @@
 
 use crate::case::Case;
 use crate::dynamics::contact::{ColumnCache, Predictor, Terms};
+use crate::dynamics::monitor::LaneStresses;
 use crate::dynamics::newmark::{Load4, Solver, Stepper, flush_denormals};
 use crate::dynamics::simulation::{Lane, Model, RunResult, StepStatus, stepper_for};
 use crate::frames::MAX_PANTOGRAPHS;
@@ -39,7 +45,8 @@ use crate::linalg::TwistedLdlt;
 use crate::pantograph::Pantograph;
 use crate::{Error, Result};
 
-/// Most lanes in one batch (the solve block holds lanes + contact columns ≤ 16 columns).
+/// Most lanes in one batch (the lanes' loops are compiled for 1 to 12 lanes; the row-major
+/// solve would take 16).
 pub const MAX_LANES: usize = TwistedLdlt::MAX_ROW_WIDTH - MAX_PANTOGRAPHS;
 
 /// Whether two cases differ at most in pantograph-only fields (stage masses, stiffnesses,
@@ -60,70 +67,64 @@ pub fn lockstep_compatible(a: &Case, b: &Case) -> bool {
     b2 == *a
 }
 
-/// The state of K lanes, row-major, and the block of the multi-column solve.
+/// The state of K lanes, row-major, the block of the multi-column solve and the shared
+/// contact columns.
 struct LaneBlock {
     n: usize,
     /// Lanes.
     k: usize,
-    /// Columns of the solve block: the lanes' x₀, then one per contact point.
-    w: usize,
     u: Vec<f64>,
     v: Vec<f64>,
     a: Vec<f64>,
     pbar: Vec<f64>,
-    /// n × w, row-major: after the solve, K_eff⁻¹(M p̄ + …) of each lane (x₀ − s, s = r/c_K
-    /// recomputed from u, v, a where needed, see `Shift`) and the contact columns.
+    /// The predictor shift s = r/c_K of every entry (row-major like u): stored by the
+    /// predictor pass, added where x₀ is read (`LaneView`) and in `update` (recomputing it
+    /// there, 17 operations an entry, made the batch ≈ 15 % slower than storing it).
+    s: Vec<f64>,
+    /// n × k, row-major: after the solve, K_eff⁻¹(M p̄ + …) of each lane (x₀ − s).
     x: Vec<f64>,
-    /// Rows whose mass product has remainder entries (finished after them).
-    rest_row: Vec<bool>,
+    /// The contact columns z_p = K_eff⁻¹N_p, one after the other (n each), the same for
+    /// every lane: solved apart from the lanes' block, over their non-zero rows only
+    /// (`TwistedLdlt::solve_local`), so that the block's rows are exactly the lanes (8 lanes:
+    /// two AVX2 vectors a row, where a ninth column cost a third more solve).
+    z: Vec<f64>,
+    /// Per contact column, the rows that may be non-zero (the rest are +0).
+    z_rows: Vec<(usize, usize)>,
+    /// Rows with undamped lumped mass (S·E ≠ 0), ascending: those whose mass product has
+    /// remainder entries (finished after them), and the others.
+    se_rows_rest: Vec<usize>,
+    se_rows: Vec<usize>,
+    /// The dropper terms of a step as passes over all lanes (see `plan_dropper_passes`).
+    dropper_passes: Vec<(usize, [f64; MAX_LANES])>,
     scratch: Vec<f64>,
 }
 
 impl LaneBlock {
     fn new(st: &Stepper, k: usize, contacts: usize) -> Self {
         let n = st.n();
-        let w = k + contacts;
         let mut rest_row = vec![false; n];
         for i in st.mass.rest_rows() {
             rest_row[i] = true;
         }
+        let (se_rows_rest, se_rows) = (0..n)
+            .filter(|&i| st.scale_undamped[i] != 0.0)
+            .partition(|&i| rest_row[i]);
         LaneBlock {
             n,
             k,
-            w,
             u: vec![0.0; n * k],
             v: vec![0.0; n * k],
             a: vec![0.0; n * k],
             pbar: vec![0.0; n * k],
-            x: vec![0.0; n * w],
-            rest_row,
+            s: vec![0.0; n * k],
+            x: vec![0.0; n * k],
+            z: vec![0.0; n * contacts],
+            z_rows: vec![(0, n); contacts],
+            se_rows_rest,
+            se_rows,
+            dropper_passes: Vec::new(),
             scratch: vec![0.0; n],
         }
-    }
-}
-
-/// The predictor shift s = r/c_K of one entry, recomputed from the state (the arithmetic of
-/// `Stepper::predict`, so it equals the stored one of a single run bit for bit).
-#[derive(Clone, Copy)]
-struct Shift {
-    c: crate::dynamics::newmark::Coefficients,
-    beta_r: f64,
-    inv_ck: f64,
-}
-
-impl Shift {
-    fn of(st: &Stepper) -> Self {
-        Shift {
-            c: st.coeffs,
-            beta_r: st.beta_r,
-            inv_ck: 1.0 / st.c_k,
-        }
-    }
-
-    #[inline(always)]
-    fn at(&self, u: f64, v: f64, a: f64) -> f64 {
-        let (_, _, r) = self.c.predictor(self.beta_r, u, v, a);
-        r * self.inv_ck
     }
 }
 
@@ -132,7 +133,6 @@ impl Shift {
 struct LaneView<'a> {
     b: &'a LaneBlock,
     lane: usize,
-    shift: Shift,
     factor: &'a mut Solver,
 }
 
@@ -141,11 +141,11 @@ impl Predictor for LaneView<'_> {
     fn x_at(&self, dof: usize) -> f64 {
         let b = self.b;
         let e = dof * b.k + self.lane;
-        b.x[dof * b.w + self.lane] + self.shift.at(b.u[e], b.v[e], b.a[e])
+        b.x[e] + b.s[e]
     }
     #[inline]
     fn contact_at(&self, i: usize, dof: usize) -> f64 {
-        self.b.x[dof * self.b.w + self.b.k + i]
+        self.b.z[i * self.b.n + dof]
     }
     fn solve_load(&mut self, load: &Load4, out: &mut [f64]) {
         // the arithmetic of Stepper::solve_load
@@ -214,38 +214,32 @@ fn lanes_of<const K: usize>(row: &mut [f64]) -> &mut [f64; K] {
 /// The arithmetic of `Stepper::predict`, entry by entry, over the lanes of each row, in one
 /// pass over row blocks: p̄ of a block, then the mass product of the rows whose neighbours
 /// are done (a lag of the largest diagonal offset) and their −S·E·q̄ term (q̄ recomputed);
-/// rows with remainder entries are finished after them. The shift s is not stored: it is
-/// added where x₀ is read (`LaneView`) and in `update`.
+/// rows with remainder entries are finished after them. The shift s is stored for
+/// `LaneView` and `update`.
 #[inline(always)]
 fn predict_k<const K: usize>(st: &mut Stepper, b: &mut LaneBlock, loads: &[Load4]) {
     const BLOCK: usize = 256;
-    let (n, k, w) = (b.n, K, b.w);
+    let (n, k) = (b.n, K);
     assert!(b.k == K);
-    assert!(loads.len() == w - k);
+    assert!(loads.len() == b.z_rows.len());
     let (a0, c_d, _) = st.coeffs.effective_weights(st.beta_r);
     let inv_ck = 1.0 / st.c_k;
     let c = st.coeffs;
     let beta_r = st.beta_r;
     let lag = st.mass.max_offset();
-    // the −S·E·q̄ term of the rows in `rows` (q̄ recomputed; rows with S·E = 0 skip the
-    // exact no-op x − 0·q̄), and the contact columns zeroed
+    // the −S·E·q̄ term of the rows of `se_rows` in `rows` (q̄ recomputed; the rows with
+    // S·E = 0 skip the exact no-op x − 0·q̄); rows with remainder entries are finished
+    // after those entries
     let finish = |x: &mut [f64],
                   u: &[f64],
                   v: &[f64],
                   a: &[f64],
                   rows: std::ops::Range<usize>,
-                  rest: bool| {
-        for i in rows {
-            if b.rest_row[i] != rest {
-                continue;
-            }
-            let row = &mut x[i * w..(i + 1) * w];
-            row[k..].iter_mut().for_each(|v| *v = 0.0);
+                  se_rows: &[usize]| {
+        let from = se_rows.partition_point(|&i| i < rows.start);
+        for &i in se_rows[from..].iter().take_while(|&&i| i < rows.end) {
             let se = st.scale_undamped[i];
-            if se == 0.0 {
-                continue;
-            }
-            let x = lanes_of::<K>(row);
+            let x = lanes_of::<K>(&mut x[i * k..(i + 1) * k]);
             for l in 0..K {
                 let e = i * K + l;
                 let (_, q, r) = c.predictor(beta_r, u[e], v[e], a[e]);
@@ -259,44 +253,85 @@ fn predict_k<const K: usize>(st: &mut Stepper, b: &mut LaneBlock, loads: &[Load4
     let mut lo = 0;
     while lo < n {
         let hi = (lo + BLOCK).min(n);
-        for ((((u, v), a), pb), &sc) in b.u[lo * k..hi * k]
-            .as_chunks::<K>()
-            .0
-            .iter()
-            .zip(b.v[lo * k..hi * k].as_chunks::<K>().0)
-            .zip(b.a[lo * k..hi * k].as_chunks::<K>().0)
-            .zip(b.pbar[lo * k..hi * k].as_chunks_mut::<K>().0)
+        // rows of a stride the compiler does not know (see `update_k`), each through local
+        // copies: the lane loop is then one vector operation (stores into the block cannot
+        // alias the loads of the state)
+        let stride = std::hint::black_box(k);
+        for (((((u, v), a), pb), sh), &sc) in b.u[lo * k..hi * k]
+            .chunks_exact(stride)
+            .zip(b.v[lo * k..hi * k].chunks_exact(stride))
+            .zip(b.a[lo * k..hi * k].chunks_exact(stride))
+            .zip(b.pbar[lo * k..hi * k].chunks_exact_mut(stride))
+            .zip(b.s[lo * k..hi * k].chunks_exact_mut(stride))
             .zip(&st.scale[lo..hi])
         {
-            // each row through local copies: the lane loop is then one vector operation
-            // (stores into the block cannot alias the loads of the state)
-            let (u, v, a) = (*u, *v, *a);
-            let mut out = [0.0; K];
+            // (x[..K], not x: a whole-chunk conversion would tell the compiler stride = K)
+            let row = |x: &[f64]| -> [f64; K] { x[..K].try_into().expect("a row holds the lanes") };
+            let (u, v, a) = (row(u), row(v), row(a));
+            let (pb, sh) = (lanes_of::<K>(pb), lanes_of::<K>(sh));
+            let (mut out, mut shift) = ([0.0; K], [0.0; K]);
             for l in 0..K {
                 let (p, q, r) = c.predictor(beta_r, u[l], v[l], a[l]);
                 let si = r * inv_ck;
                 let qbar = q - c_d * si;
                 out[l] = (p - a0 * si) + sc * qbar;
+                shift[l] = si;
             }
             *pb = out;
+            *sh = shift;
         }
         let upto = if hi == n { n } else { hi.saturating_sub(lag) };
         if upto > done {
             st.mass
-                .mul_rows_diagonals_k::<K>(b.pbar.as_chunks::<K>().0, &mut b.x, w, done..upto);
-            finish(&mut b.x, &b.u, &b.v, &b.a, done..upto, false);
+                .mul_rows_diagonals_k::<K>(b.pbar.as_chunks::<K>().0, &mut b.x, k, done..upto);
+            finish(&mut b.x, &b.u, &b.v, &b.a, done..upto, &b.se_rows);
             done = upto;
         }
         lo = hi;
     }
-    st.mass.mul_rows_rest(&b.pbar, k, &mut b.x, w, k);
-    finish(&mut b.x, &b.u, &b.v, &b.a, 0..n, true);
-    for (j, l) in loads.iter().enumerate() {
-        for m in 0..4 {
-            b.x[l.dofs[m] * w + k + j] += l.vals[m];
-        }
+    st.mass.mul_rows_rest(&b.pbar, k, &mut b.x, k, k);
+    for &i in &b.se_rows_rest {
+        finish(&mut b.x, &b.u, &b.v, &b.a, i..i + 1, &b.se_rows_rest);
     }
-    st.factor.solve_rows(&mut b.x, w, &mut b.scratch);
+    st.factor.solve_rows(&mut b.x, k, &mut b.scratch);
+    contact_columns(&mut st.factor, &mut b.z, &mut b.z_rows, loads);
+}
+
+/// The shared contact columns z_p = K_eff⁻¹N_p, each in its own n entries: over its
+/// non-zero rows only on the twisted band factor (`TwistedLdlt::solve_local`, bit for bit
+/// the full solve), in full where that cannot take it (a load near the separator or the
+/// ends) and on the other factors. Only the rows a column last held are cleared.
+fn contact_columns(
+    factor: &mut Solver,
+    z: &mut [f64],
+    rows: &mut [(usize, usize)],
+    loads: &[Load4],
+) {
+    let n = z.len() / rows.len().max(1);
+    for ((col, held), l) in z.chunks_exact_mut(n).zip(rows.iter_mut()).zip(loads) {
+        col[held.0..held.1].iter_mut().for_each(|v| *v = 0.0);
+        for m in 0..4 {
+            col[l.dofs[m]] += l.vals[m];
+        }
+        let first = l.dofs.iter().copied().min().unwrap_or(0);
+        let last = l.dofs.iter().copied().max().unwrap_or(0);
+        let local = match factor {
+            Solver::Twisted(f) => f.solve_local(col, first, last),
+            _ => None,
+        };
+        *held = match local {
+            Some(r) => r,
+            None => {
+                // partly solved, or another factor: start again from the load, in full
+                col.iter_mut().for_each(|v| *v = 0.0);
+                for m in 0..4 {
+                    col[l.dofs[m]] += l.vals[m];
+                }
+                factor.solve_in_place(col, 1);
+                (0, n)
+            }
+        };
+    }
 }
 
 /// Stage 4 for all lanes: each lane's constraint terms added to its x₀, then the Newmark
@@ -319,11 +354,15 @@ unsafe fn update_avx2(st: &Stepper, b: &mut LaneBlock, terms: &[Terms], store: &
 #[inline(always)]
 fn update_k<const K: usize>(st: &Stepper, b: &mut LaneBlock, terms: &[Terms], store: &[f64]) {
     const BLOCK: usize = 256;
-    let (n, k, w) = (b.n, K, b.w);
+    let (n, k) = (b.n, K);
     assert!(b.k == K);
     assert!(terms.len() == k);
+    let contacts = b.z_rows.len();
+    // the rows of x walked with a stride the compiler does not know: with the constant K it
+    // vectorised these loops across rows (stride-K gathers and shuffles, the update twice as
+    // slow) instead of over the lanes of each row
+    let stride = std::hint::black_box(k);
     let c = st.coeffs;
-    let shift = Shift::of(st);
     let mut lambdas = [[0.0; MAX_LANES]; MAX_PANTOGRAPHS];
     let sorted = terms
         .iter()
@@ -333,22 +372,22 @@ fn update_k<const K: usize>(st: &Stepper, b: &mut LaneBlock, terms: &[Terms], st
             lambdas[i][l] = lambda;
         }
     }
+    plan_dropper_passes(terms, &mut b.dropper_passes);
+    let passes = &b.dropper_passes;
     let mut lo = 0;
     while lo < n {
         let hi = (lo + BLOCK).min(n);
-        let x = &mut b.x[lo * w..hi * w];
+        let x = &mut b.x[lo * k..hi * k];
         // x₀ = solved + s
-        for (((row, u), v), a) in x
-            .chunks_exact_mut(w)
-            .zip(b.u[lo * k..hi * k].as_chunks::<K>().0)
-            .zip(b.v[lo * k..hi * k].as_chunks::<K>().0)
-            .zip(b.a[lo * k..hi * k].as_chunks::<K>().0)
+        for (row, sh) in x
+            .chunks_exact_mut(stride)
+            .zip(b.s[lo * k..hi * k].as_chunks::<K>().0)
         {
             let x = lanes_of::<K>(row);
-            let (u, v, a) = (*u, *v, *a);
+            let sh = *sh;
             let mut out = *x;
             for l in 0..K {
-                out[l] += shift.at(u[l], v[l], a[l]);
+                out[l] += sh[l];
             }
             *x = out;
         }
@@ -356,35 +395,42 @@ fn update_k<const K: usize>(st: &Stepper, b: &mut LaneBlock, terms: &[Terms], st
         // at once when every lane lists its contacts in index order (λ = 0 for a lane
         // without that contact: x + 0·z = x), else lane by lane
         if sorted {
-            for (i, lam) in lambdas[..w - k].iter().enumerate() {
-                let lam: &[f64; K] = lam[..K].try_into().expect("lanes");
-                for row in x.chunks_exact_mut(w) {
-                    let z = row[k + i];
+            for (i, lam) in lambdas[..contacts].iter().enumerate() {
+                let lam: [f64; K] = lam[..K].try_into().expect("lanes");
+                for (row, &z) in x.chunks_exact_mut(stride).zip(&b.z[i * n + lo..i * n + hi]) {
                     let x = lanes_of::<K>(row);
+                    let mut out = *x;
                     for l in 0..K {
-                        x[l] += lam[l] * z;
+                        out[l] += lam[l] * z;
+                    }
+                    *x = out;
+                }
+            }
+        } else {
+            for (l, (contact, _)) in terms.iter().enumerate() {
+                for &(lambda, i) in contact.iter() {
+                    for (row, &z) in x.chunks_exact_mut(stride).zip(&b.z[i * n + lo..i * n + hi]) {
+                        row[l] += lambda * z;
                     }
                 }
             }
         }
-        for (l, (contact, dropper)) in terms.iter().enumerate() {
-            if !sorted {
-                for &(lambda, i) in contact.iter() {
-                    for row in x.chunks_exact_mut(w) {
-                        row[l] += lambda * row[k + i];
-                    }
+        // then the dropper columns, pass by pass, every lane at once
+        for (s, lam) in passes.iter() {
+            let lam: [f64; K] = lam[..K].try_into().expect("lanes");
+            let z = &store[s * n + lo..s * n + hi];
+            for (row, &z) in x.chunks_exact_mut(stride).zip(z) {
+                let x = lanes_of::<K>(row);
+                let mut out = *x;
+                for l in 0..K {
+                    out[l] += lam[l] * z;
                 }
-            }
-            for &(lambda, s) in dropper.iter() {
-                let z = &store[s * n + lo..s * n + hi];
-                for (row, z) in x.chunks_exact_mut(w).zip(z) {
-                    row[l] += lambda * z;
-                }
+                *x = out;
             }
         }
         // the Newmark update of every lane
         for (((row, u), v), a) in x
-            .chunks_exact_mut(w)
+            .chunks_exact_mut(stride)
             .zip(b.u[lo * k..hi * k].as_chunks_mut::<K>().0)
             .zip(b.v[lo * k..hi * k].as_chunks_mut::<K>().0)
             .zip(b.a[lo * k..hi * k].as_chunks_mut::<K>().0)
@@ -403,6 +449,86 @@ fn update_k<const K: usize>(st: &Stepper, b: &mut LaneBlock, terms: &[Terms], st
     }
 }
 
+/// The lanes' dropper terms as passes `(column slot, λ of each lane)` that add λ_l·z to
+/// every lane l at once: pass r of a lane is its r-th term, so each lane's terms keep the
+/// order of its own active set (the order of a single run's update); the lanes whose r-th
+/// term is another column, or that have none, get λ = 0 there (x + 0·z = x). Lanes that
+/// slacken the same droppers in the same order (the usual case: the pantographs pass them in
+/// turn) share every pass, so the columns cost one pass each instead of one per lane.
+fn plan_dropper_passes(terms: &[Terms], passes: &mut Vec<(usize, [f64; MAX_LANES])>) {
+    passes.clear();
+    let rounds = terms.iter().map(|(_, d)| d.len()).max().unwrap_or(0);
+    for r in 0..rounds {
+        let first = passes.len();
+        for (l, (_, dropper)) in terms.iter().enumerate() {
+            let Some(&(lambda, slot)) = dropper.get(r) else {
+                continue;
+            };
+            let at = match passes[first..].iter().position(|p| p.0 == slot) {
+                Some(j) => first + j,
+                None => {
+                    passes.push((slot, [0.0; MAX_LANES]));
+                    passes.len() - 1
+                }
+            };
+            passes[at].1[l] = lambda;
+        }
+    }
+}
+
+/// The monitor's wire stresses near a head at `x_m` for all K lanes (`u` row-major).
+fn stresses_near(
+    k: usize,
+    monitor: &crate::dynamics::monitor::Monitor,
+    lanes: &mut LaneStresses,
+    cat: &crate::catenary::Catenary,
+    u: &[f64],
+    x_m: f64,
+) {
+    #[cfg(target_arch = "x86_64")]
+    if std::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU supports AVX2 (checked above).
+        return unsafe { stresses_near_avx2(k, monitor, lanes, cat, u, x_m) };
+    }
+    stresses_near_portable(k, monitor, lanes, cat, u, x_m)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn stresses_near_avx2(
+    k: usize,
+    monitor: &crate::dynamics::monitor::Monitor,
+    lanes: &mut LaneStresses,
+    cat: &crate::catenary::Catenary,
+    u: &[f64],
+    x_m: f64,
+) {
+    stresses_near_portable(k, monitor, lanes, cat, u, x_m)
+}
+
+#[inline(always)]
+fn stresses_near_portable(
+    k: usize,
+    monitor: &crate::dynamics::monitor::Monitor,
+    lanes: &mut LaneStresses,
+    cat: &crate::catenary::Catenary,
+    u: &[f64],
+    x_m: f64,
+) {
+    by_lanes!(k, stresses_near_k(monitor, lanes, cat, u, x_m))
+}
+
+#[inline(always)]
+fn stresses_near_k<const K: usize>(
+    monitor: &crate::dynamics::monitor::Monitor,
+    lanes: &mut LaneStresses,
+    cat: &crate::catenary::Catenary,
+    u: &[f64],
+    x_m: f64,
+) {
+    monitor.lane_stresses_near::<K>(lanes, cat, u.as_chunks::<K>().0, x_m)
+}
+
 /// K pantograph-only variants of one model, stepped together.
 pub struct Batch<'m> {
     lanes: Vec<Lane<'m>>,
@@ -411,6 +537,8 @@ pub struct Batch<'m> {
     stepper: Stepper,
     cache: ColumnCache,
     block: LaneBlock,
+    /// The lanes' wire-stress extremes, updated for all lanes at once.
+    stresses: LaneStresses,
     step: u64,
     steps: u64,
 }
@@ -449,8 +577,11 @@ impl<'m> Batch<'m> {
             lane.record(0.0, |d| block.u[d * k]);
             ls.push(lane);
         }
+        let monitors: Vec<_> = ls.iter().map(|l| l.monitor_state()).collect();
+        let stresses = LaneStresses::new(&monitors);
         Ok(Batch {
             steps: ls[0].steps(),
+            stresses,
             lanes: ls,
             failed: vec![None; k],
             stepper,
@@ -486,7 +617,6 @@ impl<'m> Batch<'m> {
             let mut view = LaneView {
                 b,
                 lane: l,
-                shift: Shift::of(&self.stepper),
                 factor: &mut self.stepper.factor,
             };
             lane.predict_pantographs(|d| view.x_at(d));
@@ -513,9 +643,21 @@ impl<'m> Batch<'m> {
             }
             lane.correct_chains();
             // lane l's new displacement: column l of the row-major state
-            lane.monitor(t, |d| u[d * k + l]);
+            lane.monitor_except_stresses(t, |d| u[d * k + l]);
+        }
+        // the stresses of every lane (a lane stopped earlier gets them too, unread)
+        let model = self.lanes[0].model;
+        for x_m in self.lanes[0].contact_positions() {
+            let monitor = self.lanes[0].monitor_state();
+            stresses_near(k, monitor, &mut self.stresses, &model.catenary, u, x_m);
+        }
+        for (l, lane) in self.lanes.iter_mut().enumerate() {
+            if self.failed[l].is_some() {
+                continue;
+            }
             if let StepStatus::Failed(why) = lane.status(t, solved[l]) {
                 self.failed[l] = Some(why);
+                self.stresses.give_back(l, lane.monitor_state_mut());
             }
         }
     }
@@ -524,10 +666,15 @@ impl<'m> Batch<'m> {
     /// still running.
     pub fn into_results(self, stopped: Option<String>, wall_time_s: f64) -> Vec<RunResult> {
         let nnz = self.stepper.factor_nnz();
+        let stresses = self.stresses;
         self.lanes
             .into_iter()
             .zip(self.failed)
-            .map(|(mut lane, failed)| {
+            .enumerate()
+            .map(|(l, (mut lane, failed))| {
+                if failed.is_none() {
+                    stresses.give_back(l, lane.monitor_state_mut());
+                }
                 lane.close_events();
                 let diverged = failed.is_some();
                 let why = failed.or_else(|| stopped.clone());

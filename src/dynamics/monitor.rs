@@ -85,6 +85,27 @@ impl WireStress {
         }
     }
 
+    /// [`WireStress::element_pa_with`] for K lanes (`ue[k][l]`: end value k of lane l), the
+    /// same operations per lane: each curvature a sum from −0 over k = 0..4 (the fold of
+    /// `Iterator::sum`).
+    #[inline(always)]
+    #[allow(clippy::needless_range_loop)]
+    pub fn element_pa_lanes<const K: usize>(&self, ue: &[[f64; K]; 4], c: &Curvature) -> [f64; K] {
+        let (b0, b1) = (&c.start, &c.end);
+        let (mut k0, mut k1) = ([-0.0; K], [-0.0; K]);
+        for k in 0..4 {
+            for l in 0..K {
+                k0[l] += b0[k] * ue[k][l];
+                k1[l] += b1[k] * ue[k][l];
+            }
+        }
+        let mut s = [0.0; K];
+        for l in 0..K {
+            s[l] = self.axial_pa + self.bending_pa_per_curvature * k0[l].abs().max(k1[l].abs());
+        }
+        s
+    }
+
     /// The larger stress at the two ends of a beam element of length h with end values
     /// (w₀, θ₀, w₁, θ₁): T/A + σ_b/κ·|κ|, κ from the Hermite curvature.
     pub fn element_pa(&self, ue: &[f64; 4], h: f64) -> f64 {
@@ -352,6 +373,123 @@ impl Monitor {
     }
 }
 
+/// The wire-stress extremes of the K lanes of a lock-step batch, lane-interleaved
+/// (`max_pa[w][e·K + l]`: element e of wire w, lane l), so that one pass over the elements
+/// near the heads updates every lane with vector operations over the lanes (the lanes share
+/// the catenary and the heads' positions; each lane's monitor reading its strided column
+/// alone took 11 % of a batch step). Taken from the lanes' monitors at the start, given back
+/// to each when it stops.
+pub(crate) struct LaneStresses {
+    k: usize,
+    max_pa: [Vec<f64>; 2],
+    min_pa: [Vec<f64>; 2],
+}
+
+impl LaneStresses {
+    /// The lanes' extremes so far (one monitor per lane, all on one catenary).
+    pub(crate) fn new(monitors: &[&Monitor]) -> Self {
+        let k = monitors.len();
+        let gather = |w: usize, max: bool| {
+            let pick = |t: &WireTrack| -> Vec<f64> {
+                if max {
+                    t.max_pa.clone()
+                } else {
+                    t.min_pa.clone()
+                }
+            };
+            let elements = monitors.first().map_or(0, |m| pick(&m.wires[w]).len());
+            let mut v = vec![0.0; elements * k];
+            for (l, m) in monitors.iter().enumerate() {
+                for (e, x) in pick(&m.wires[w]).into_iter().enumerate() {
+                    v[e * k + l] = x;
+                }
+            }
+            v
+        };
+        LaneStresses {
+            k,
+            max_pa: [gather(0, true), gather(1, true)],
+            min_pa: [gather(0, false), gather(1, false)],
+        }
+    }
+
+    /// Gives lane `lane`'s extremes back to its monitor.
+    pub(crate) fn give_back(&self, lane: usize, m: &mut Monitor) {
+        let k = self.k;
+        for (w, wt) in m.wires.iter_mut().enumerate() {
+            for (e, (mx, mn)) in wt.max_pa.iter_mut().zip(wt.min_pa.iter_mut()).enumerate() {
+                *mx = self.max_pa[w][e * k + lane];
+                *mn = self.min_pa[w][e * k + lane];
+            }
+        }
+    }
+}
+
+impl Monitor {
+    /// [`Monitor::stresses_near`] for every lane of a batch at once: `u` holds the lanes'
+    /// dynamic displacements row-major (`u[dof][l]`); the same arithmetic per lane, in the
+    /// same order, so each lane's extremes are those of its own run. `self` is any lane's
+    /// monitor (only its wires' layout and sections are read).
+    #[inline(always)]
+    #[allow(clippy::needless_range_loop)]
+    pub(crate) fn lane_stresses_near<const K: usize>(
+        &self,
+        lanes: &mut LaneStresses,
+        cat: &Catenary,
+        u: &[[f64; K]],
+        x_m: f64,
+    ) {
+        assert!(lanes.k == K);
+        let e = (x_m / cat.element_length_m).floor() as isize;
+        let reach = self.stress_reach as isize;
+        for (w, wt) in self.wires.iter().enumerate() {
+            let lo = (e - reach).max(0) as usize;
+            let hi = ((e + reach).max(0) as usize).min(wt.static_pa.len());
+            if lo >= hi {
+                continue;
+            }
+            let nodes = &wt.nodes;
+            let value = |nd: usize| -> [[f64; K]; 2] {
+                nodes[nd].map(|(d, st)| {
+                    if d == FIXED_NODE_DOF {
+                        [0.0; K]
+                    } else {
+                        let row = u[d as usize];
+                        let mut out = [0.0; K];
+                        for l in 0..K {
+                            out[l] = st + row[l];
+                        }
+                        out
+                    }
+                })
+            };
+            let (max_pa, min_pa) = (&mut lanes.max_pa[w], &mut lanes.min_pa[w]);
+            let mut left = value(lo);
+            for el in lo..hi {
+                let right = value(el + 1);
+                let s = wt
+                    .section
+                    .element_pa_lanes(&[left[0], left[1], right[0], right[1]], &self.curvature);
+                let mx: &mut [f64; K] =
+                    (&mut max_pa[el * K..el * K + K]).try_into().expect("lanes");
+                let mut m = *mx;
+                for l in 0..K {
+                    m[l] = m[l].max(s[l]);
+                }
+                *mx = m;
+                let mn: &mut [f64; K] =
+                    (&mut min_pa[el * K..el * K + K]).try_into().expect("lanes");
+                let mut m = *mn;
+                for l in 0..K {
+                    m[l] = m[l].min(s[l]);
+                }
+                *mn = m;
+                left = right;
+            }
+        }
+    }
+}
+
 /// Marks a fixed DOF in `WireTrack::nodes`.
 const FIXED_NODE_DOF: u32 = u32::MAX;
 
@@ -421,6 +559,59 @@ mod tests {
         let big_d = 2.0 * (a / pi).sqrt();
         let ratio = s.bending_pa_per_curvature / solid.bending_pa_per_curvature;
         assert!((ratio - d / big_d).abs() < 1e-12, "{ratio}");
+    }
+
+    /// The lanes' stresses updated at once (`lane_stresses_near`) and given back are, bit for
+    /// bit, what each lane's own `stresses_near` gives, over steps at several head positions
+    /// (the ends included) with displacements of both signs and a few exact zeros.
+    #[test]
+    fn lane_stresses_are_each_lanes_own() {
+        const K: usize = 3;
+        let (case, _) = Case::load("en50318").expect("case");
+        let model = crate::simulation::Model::build(&case).expect("model");
+        let cat = &model.catenary;
+        let n = cat.n_free;
+        let mut alone: Vec<Monitor> = (0..K).map(|_| Monitor::new(&case, cat)).collect();
+        let mut lanes = LaneStresses::new(&alone.iter().collect::<Vec<_>>());
+        let mut seed: u64 = 12345;
+        let mut u = vec![0.0; n * K];
+        let line = case.line_length_m();
+        for x_m in [0.0, 0.3 * line, 0.3 * line + 7.0, 0.71 * line, line] {
+            for v in u.iter_mut() {
+                seed = seed
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                let r = (seed >> 11) as f64 / (1u64 << 53) as f64;
+                *v = if r < 0.02 { 0.0 } else { 0.2 * (r - 0.5) };
+            }
+            for (l, m) in alone.iter_mut().enumerate() {
+                m.stresses_near(cat, |d| u[d * K + l], x_m);
+            }
+            let (rows, _) = u.as_chunks::<K>();
+            alone[0].lane_stresses_near::<K>(&mut lanes, cat, rows, x_m);
+        }
+        for (l, m) in alone.into_iter().enumerate() {
+            let mut given = Monitor::new(&case, cat);
+            lanes.give_back(l, &mut given);
+            let (a, b) = (m.finish(), given.finish());
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            for (x, y) in [
+                (&a.contact_wire_stress_max_pa, &b.contact_wire_stress_max_pa),
+                (&a.contact_wire_stress_min_pa, &b.contact_wire_stress_min_pa),
+                (&a.messenger_stress_max_pa, &b.messenger_stress_max_pa),
+                (&a.messenger_stress_min_pa, &b.messenger_stress_min_pa),
+            ] {
+                assert!(!x.is_empty());
+                assert_eq!(bits(x), bits(y), "lane {l}");
+            }
+            assert!(
+                a.contact_wire_stress_max_pa
+                    .iter()
+                    .zip(&a.contact_wire_stress_static_pa)
+                    .any(|(mx, st)| mx > st),
+                "the displacements moved some stress"
+            );
+        }
     }
 
     /// A solid round bar of diameter D: σ_b = E·κ·D/2, for either sign of κ.

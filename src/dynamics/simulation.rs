@@ -436,18 +436,38 @@ impl<'m> Lane<'m> {
     /// for the new catenary state `u` given by its entries (a slice of a single run, a column
     /// of a lock-step batch's row-major block).
     pub(crate) fn monitor(&mut self, t: f64, u: impl Fn(usize) -> f64 + Copy) {
+        let cat = &self.model.catenary;
+        for p in &self.pans {
+            self.monitor.stresses_near(cat, u, p.x_m);
+        }
+        self.monitor_except_stresses(t, u);
+    }
+
+    /// The monitor stage without the wire stresses near the heads (a lock-step batch
+    /// updates those for all its lanes at once: `Monitor::lane_stresses_near`).
+    pub(crate) fn monitor_except_stresses(&mut self, t: f64, u: impl Fn(usize) -> f64 + Copy) {
         self.record(t, u);
         let cat = &self.model.catenary;
         self.monitor
             .catenary(cat, u, self.constraints.dropper_lambda());
-        for p in &self.pans {
-            self.monitor.stresses_near(cat, u, p.x_m);
-        }
         for (p, c) in self.pans.iter_mut().zip(&self.contacts) {
             if let Some(ev) = p.loss.push(t, p.x_m, c.force_n) {
                 self.events.push(ev);
             }
         }
+    }
+
+    /// The contact points' positions at the current step (m).
+    pub(crate) fn contact_positions(&self) -> impl Iterator<Item = f64> + '_ {
+        self.pans.iter().map(|p| p.x_m)
+    }
+
+    pub(crate) fn monitor_state(&self) -> &Monitor {
+        &self.monitor
+    }
+
+    pub(crate) fn monitor_state_mut(&mut self) -> &mut Monitor {
+        &mut self.monitor
     }
 
     /// How the step at time t ended, after the monitor stage.

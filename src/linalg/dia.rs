@@ -264,8 +264,8 @@ impl Dia {
     ) {
         let n = self.n;
         assert!(K <= ys && x.len() == n && y.len() >= n * ys && rows.end <= n);
-        // Interior rows (every diagonal reaches both ways) four at a time: the sums of one
-        // row are a chain of dependent adds, so four rows side by side keep the adders busy.
+        // Interior rows (every diagonal reaches both ways) R at a time: the sums of one
+        // row are a chain of dependent adds, so R rows side by side keep the adders busy.
         // Each row still adds its terms in the order of the one-row loop below.
         const R: usize = 4;
         let far = self.max_offset();
@@ -273,28 +273,16 @@ impl Dia {
         let mut i = rows.start;
         while i < rows.end {
             if i >= lo && i + R <= hi {
-                let mut acc = [[0.0; K]; R];
-                for (d, &off) in self.offsets.iter().enumerate() {
-                    let a = &self.diag[d];
-                    for r in 0..R {
-                        let (ai, xr) = (a[i + r], &x[i + r + off]);
-                        for l in 0..K {
-                            acc[r][l] += ai * xr[l];
-                        }
-                    }
-                    if off > 0 {
-                        for r in 0..R {
-                            let (aj, xr) = (a[i + r - off], &x[i + r - off]);
-                            for l in 0..K {
-                                acc[r][l] += aj * xr[l];
-                            }
-                        }
-                    }
+                // the whole run of interior groups at once
+                let groups = (hi - i) / R;
+                let end = i + groups * R;
+                match self.offsets.len() {
+                    5 => self.interior_rows_d::<5, K>(x, y, ys, i..end),
+                    4 => self.interior_rows_d::<4, K>(x, y, ys, i..end),
+                    3 => self.interior_rows_d::<3, K>(x, y, ys, i..end),
+                    _ => self.interior_rows_any::<R, K>(x, y, ys, i..end),
                 }
-                for r in 0..R {
-                    y[(i + r) * ys..(i + r) * ys + K].copy_from_slice(&acc[r]);
-                }
-                i += R;
+                i = end;
                 continue;
             }
             let mut acc = [0.0; K];
@@ -315,6 +303,91 @@ impl Dia {
             }
             y[i * ys..i * ys + K].copy_from_slice(&acc);
             i += 1;
+        }
+    }
+
+    /// Interior rows of `mul_rows_diagonals_k` in groups of 4 (`rows` a whole number of
+    /// groups, every diagonal reaching both ways), with `D` stored diagonals: each
+    /// diagonal's four slices are taken once per group (one bounds check each, not one per
+    /// term), in the order of the one-row loop.
+    #[inline(always)]
+    #[allow(clippy::needless_range_loop)]
+    fn interior_rows_d<const D: usize, const K: usize>(
+        &self,
+        x: &[[f64; K]],
+        y: &mut [f64],
+        ys: usize,
+        rows: std::ops::Range<usize>,
+    ) {
+        const R: usize = 4;
+        let far = self.max_offset();
+        assert!(self.offsets.len() == D && rows.start >= far && rows.end + far <= self.n);
+        assert!((rows.end - rows.start).is_multiple_of(R) && y.len() >= rows.end * ys && K <= ys);
+        let offsets: [usize; D] = std::array::from_fn(|d| self.offsets[d]);
+        let diag: [&[f64]; D] = std::array::from_fn(|d| &self.diag[d][..]);
+        for i in rows.step_by(R) {
+            let mut acc = [[0.0; K]; R];
+            for d in 0..D {
+                let off = offsets[d];
+                let (a_up, x_up): (&[f64; R], &[[f64; K]; R]) = (
+                    diag[d][i..i + R].try_into().expect("interior"),
+                    x[i + off..i + off + R].try_into().expect("interior"),
+                );
+                for r in 0..R {
+                    for l in 0..K {
+                        acc[r][l] += a_up[r] * x_up[r][l];
+                    }
+                }
+                if off > 0 {
+                    let (a_dn, x_dn): (&[f64; R], &[[f64; K]; R]) = (
+                        diag[d][i - off..i - off + R].try_into().expect("interior"),
+                        x[i - off..i - off + R].try_into().expect("interior"),
+                    );
+                    for r in 0..R {
+                        for l in 0..K {
+                            acc[r][l] += a_dn[r] * x_dn[r][l];
+                        }
+                    }
+                }
+            }
+            for r in 0..R {
+                y[(i + r) * ys..(i + r) * ys + K].copy_from_slice(&acc[r]);
+            }
+        }
+    }
+
+    /// As `interior_rows_d` for any number of diagonals (groups of `R` rows).
+    #[inline(always)]
+    #[allow(clippy::needless_range_loop)]
+    fn interior_rows_any<const R: usize, const K: usize>(
+        &self,
+        x: &[[f64; K]],
+        y: &mut [f64],
+        ys: usize,
+        rows: std::ops::Range<usize>,
+    ) {
+        for i in rows.step_by(R) {
+            let mut acc = [[0.0; K]; R];
+            for (d, &off) in self.offsets.iter().enumerate() {
+                let a = &self.diag[d];
+                for r in 0..R {
+                    let (ai, xr) = (a[i + r], &x[i + r + off]);
+                    for l in 0..K {
+                        acc[r][l] += ai * xr[l];
+                    }
+                }
+                if off > 0 {
+                    for r in 0..R {
+                        let (aj, xr) = (a[i + r - off], &x[i + r - off]);
+                        for l in 0..K {
+                            acc[r][l] += aj * xr[l];
+                        }
+                    }
+                }
+            }
+            for r in 0..R {
+                y[(i + r) * ys..(i + r) * ys + K].copy_from_slice(&acc[r]);
+            }
         }
     }
 

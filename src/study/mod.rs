@@ -12,9 +12,8 @@
 //! Runs that differ only in pantograph fields (same line, mesh, integration, speed; see
 //! [`batch::lockstep_compatible`]) are stepped together in lock-step batches on one factor
 //! ([`plan_batches`], `dynamics::batch`) when [`Study::batch`] (or `PANTOCAT_BATCH`) allows
-//! more than one lane: the same outcomes, bit for bit on the band factor. The default is 1
-//! (off): since the single run's solve became a packed AVX2 kernel, 8 separate runs do at
-//! least the work of a lock-step batch of 8 per CPU second (`examples/batch_bench.rs`).
+//! more than one lane: the same outcomes, bit for bit on the band factor. The default is 8
+//! lanes ([`DEFAULT_BATCH`]; `PANTOCAT_BATCH=1` runs each variant on its own).
 //!
 //! - [`variant`]: [`Variant`] and the values of case fields by path;
 //! - [`jobs`]: the study as a list of independent jobs for a batch system (`pantocat plan`,
@@ -97,7 +96,7 @@ pub struct Study {
     pub jobs: usize,
     /// Most runs stepped together in one lock-step batch when they differ only in
     /// pantograph fields ([`batch::lockstep_compatible`]); 1 runs each on its own (the A/B
-    /// switch). Default [`default_batch`] (1 unless `PANTOCAT_BATCH` says otherwise).
+    /// switch). Default [`default_batch`] (8 unless `PANTOCAT_BATCH` says otherwise).
     pub batch: usize,
 }
 
@@ -203,8 +202,8 @@ impl Study {
     }
 }
 
-/// Lanes per lock-step batch when nothing says otherwise: 1 (no batching), or the
-/// environment variable `PANTOCAT_BATCH` (e.g. 8), capped at [`batch::MAX_LANES`].
+/// Lanes per lock-step batch when nothing says otherwise: [`DEFAULT_BATCH`], or the
+/// environment variable `PANTOCAT_BATCH` (1: no batching), capped at [`batch::MAX_LANES`].
 pub fn default_batch() -> usize {
     std::env::var("PANTOCAT_BATCH")
         .ok()
@@ -213,10 +212,11 @@ pub fn default_batch() -> usize {
         .clamp(1, batch::MAX_LANES)
 }
 
-/// Lanes per batch by default: 1. Measured (`examples/batch_bench.rs`, one thread): 8
-/// separate runs 116 µs per variant-step, the same 8 in lock-step 124 µs (0.93×); `pantocat
-/// influence en50318 --speeds 300` on 2 threads 17.3 s unbatched, 24–27 s batched by 8.
-const DEFAULT_BATCH: usize = 1;
+/// Lanes per batch by default: 8. Measured (`examples/batch_bench.rs`, one thread): the same
+/// 8 variants in lock-step 1.37–1.49× the throughput of 8 separate runs; on 2 threads
+/// `pantocat influence en50318 --speeds 300` 14.0–14.9 s batched against 17.3 s unbatched, the
+/// README's optimisation example 22.1 s against 31.2 s (outputs identical).
+pub const DEFAULT_BATCH: usize = 8;
 
 /// Groups of run indices to step together: runs that are [`batch::lockstep_compatible`]
 /// with each other, in order of first appearance; a class of m runs is cut into
@@ -256,9 +256,9 @@ pub fn plan_batches(runs: &[Planned], workers: usize, batch: usize) -> Vec<Vec<u
 /// are in the order of `runs`. A stop (the flag set) ends the runs in progress at their next
 /// step and skips those not started: their outcome is [`Error::Interrupted`].
 ///
-/// With `PANTOCAT_BATCH` above 1 ([`default_batch`]), runs that differ only in pantograph
-/// fields are stepped together in lock-step batches of up to that many runs
-/// ([`plan_batches`], `dynamics::batch`): the same outcomes to round-off.
+/// Runs that differ only in pantograph fields are stepped together in lock-step batches of
+/// up to [`default_batch`] runs ([`plan_batches`], `dynamics::batch`; `PANTOCAT_BATCH=1`
+/// turns it off): the same outcomes, bit for bit.
 pub fn run_planned(
     runs: &[Planned],
     jobs: usize,
@@ -281,32 +281,50 @@ pub fn run_planned_batched(
         .thread_name(|i| format!("study-{i}"))
         .build()
         .map_err(|e| Error::Run(format!("cannot start the worker threads: {e}")))?;
-    let groups = plan_batches(runs, pool.current_num_threads(), batch);
+    let mut groups = plan_batches(runs, pool.current_num_threads(), batch);
+    // the largest groups first, each worker taking the next group when it is free (longest
+    // processing time first): a batch of 8 costs about 5 runs, and one started last would
+    // leave the other workers idle while it finishes
+    groups.sort_by_key(|g| std::cmp::Reverse(g.len()));
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let workers = pool.current_num_threads().min(groups.len()).max(1);
     let summaries: Vec<Vec<(usize, Result<Summary>)>> = pool.install(|| {
         use rayon::prelude::*;
-        groups
-            .par_iter()
-            .map(|g| {
-                let cases: Vec<&Case> = g.iter().map(|&i| &runs[i].case).collect();
-                let summaries = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-                    if cases.len() == 1 {
-                        vec![run_one(cases[0], stop)]
-                    } else {
-                        run_batch(&cases, stop)
-                    }
-                }))
-                .unwrap_or_else(|p| {
-                    let e = Error::Run(format!(
-                        "internal error (a bug, please report it): {}",
-                        panic_message(p.as_ref())
-                    ));
-                    vec![Err(e); cases.len()]
-                });
-                for &i in g {
-                    done(i);
+        let run_group = |g: &Vec<usize>| -> Vec<(usize, Result<Summary>)> {
+            let cases: Vec<&Case> = g.iter().map(|&i| &runs[i].case).collect();
+            let summaries = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                if cases.len() == 1 {
+                    vec![run_one(cases[0], stop)]
+                } else {
+                    run_batch(&cases, stop)
                 }
-                g.iter().copied().zip(summaries).collect()
-            })
+            }))
+            .unwrap_or_else(|p| {
+                let e = Error::Run(format!(
+                    "internal error (a bug, please report it): {}",
+                    panic_message(p.as_ref())
+                ));
+                vec![Err(e); cases.len()]
+            });
+            for &i in g {
+                done(i);
+            }
+            g.iter().copied().zip(summaries).collect()
+        };
+        let take = |_| {
+            let mut mine = Vec::new();
+            loop {
+                let at = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                let Some(g) = groups.get(at) else {
+                    return mine;
+                };
+                mine.push(run_group(g));
+            }
+        };
+        (0..workers)
+            .into_par_iter()
+            .with_max_len(1)
+            .flat_map_iter(take)
             .collect()
     });
     let mut by_run: Vec<Option<Result<Summary>>> = (0..runs.len()).map(|_| None).collect();

@@ -80,6 +80,33 @@ fn compare(label: &str, model: &Model, lane: &RunResult, alone: &RunResult) {
     );
     assert!(rel_diff(&ex.1.dropper_force_min_n, &ex.0.dropper_force_min_n) <= 1e-9);
     assert!(rel_diff(&ex.1.support_uplift_max_m, &ex.0.support_uplift_max_m) <= 1e-9);
+    // the wire stresses (a batch updates them for all lanes at once): the same bits
+    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    for (name, a, b) in [
+        (
+            "contact-wire stress max",
+            &ex.0.contact_wire_stress_max_pa,
+            &ex.1.contact_wire_stress_max_pa,
+        ),
+        (
+            "contact-wire stress min",
+            &ex.0.contact_wire_stress_min_pa,
+            &ex.1.contact_wire_stress_min_pa,
+        ),
+        (
+            "messenger stress max",
+            &ex.0.messenger_stress_max_pa,
+            &ex.1.messenger_stress_max_pa,
+        ),
+        (
+            "messenger stress min",
+            &ex.0.messenger_stress_min_pa,
+            &ex.1.messenger_stress_min_pa,
+        ),
+    ] {
+        assert!(!a.is_empty(), "{label}: {name} tracked");
+        assert_eq!(bits(a), bits(b), "{label}: {name}");
+    }
     assert_eq!(
         lane.events.len(),
         alone.events.len(),
