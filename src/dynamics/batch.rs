@@ -36,8 +36,9 @@
 #![allow(clippy::needless_range_loop)]
 
 use crate::case::Case;
+use crate::catenary::Catenary;
 use crate::dynamics::contact::{ColumnCache, Predictor, Terms};
-use crate::dynamics::monitor::LaneStresses;
+use crate::dynamics::monitor::{LaneStresses, Monitor};
 use crate::dynamics::newmark::{Load4, Solver, Stepper, flush_denormals};
 use crate::dynamics::simulation::{Lane, Model, RunResult, StepStatus, stepper_for};
 use crate::frames::MAX_PANTOGRAPHS;
@@ -476,57 +477,40 @@ fn plan_dropper_passes(terms: &[Terms], passes: &mut Vec<(usize, [f64; MAX_LANES
     }
 }
 
-/// The monitor's wire stresses near a head at `x_m` for all K lanes (`u` row-major).
-fn stresses_near(
-    k: usize,
-    monitor: &crate::dynamics::monitor::Monitor,
-    lanes: &mut LaneStresses,
-    cat: &crate::catenary::Catenary,
-    u: &[f64],
+/// One pass of the monitor's wire stresses: the elements near a head at `x_m`, for all lanes
+/// (`u` the row-major state; `monitor` any lane's, for the wires' layout).
+struct StressPass<'a> {
+    monitor: &'a Monitor,
+    cat: &'a Catenary,
+    u: &'a [f64],
     x_m: f64,
-) {
+}
+
+fn stresses_near(k: usize, pass: &StressPass, lanes: &mut LaneStresses) {
     #[cfg(target_arch = "x86_64")]
     if std::is_x86_feature_detected!("avx2") {
         // SAFETY: the CPU supports AVX2 (checked above).
-        return unsafe { stresses_near_avx2(k, monitor, lanes, cat, u, x_m) };
+        return unsafe { stresses_near_avx2(k, pass, lanes) };
     }
-    stresses_near_portable(k, monitor, lanes, cat, u, x_m)
+    stresses_near_portable(k, pass, lanes)
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-unsafe fn stresses_near_avx2(
-    k: usize,
-    monitor: &crate::dynamics::monitor::Monitor,
-    lanes: &mut LaneStresses,
-    cat: &crate::catenary::Catenary,
-    u: &[f64],
-    x_m: f64,
-) {
-    stresses_near_portable(k, monitor, lanes, cat, u, x_m)
+unsafe fn stresses_near_avx2(k: usize, pass: &StressPass, lanes: &mut LaneStresses) {
+    stresses_near_portable(k, pass, lanes)
 }
 
 #[inline(always)]
-fn stresses_near_portable(
-    k: usize,
-    monitor: &crate::dynamics::monitor::Monitor,
-    lanes: &mut LaneStresses,
-    cat: &crate::catenary::Catenary,
-    u: &[f64],
-    x_m: f64,
-) {
-    by_lanes!(k, stresses_near_k(monitor, lanes, cat, u, x_m))
+fn stresses_near_portable(k: usize, pass: &StressPass, lanes: &mut LaneStresses) {
+    by_lanes!(k, stresses_near_k(pass, lanes))
 }
 
 #[inline(always)]
-fn stresses_near_k<const K: usize>(
-    monitor: &crate::dynamics::monitor::Monitor,
-    lanes: &mut LaneStresses,
-    cat: &crate::catenary::Catenary,
-    u: &[f64],
-    x_m: f64,
-) {
-    monitor.lane_stresses_near::<K>(lanes, cat, u.as_chunks::<K>().0, x_m)
+fn stresses_near_k<const K: usize>(pass: &StressPass, lanes: &mut LaneStresses) {
+    let rows = pass.u.as_chunks::<K>().0;
+    pass.monitor
+        .lane_stresses_near::<K>(lanes, pass.cat, rows, pass.x_m)
 }
 
 /// K pantograph-only variants of one model, stepped together.
@@ -648,8 +632,13 @@ impl<'m> Batch<'m> {
         // the stresses of every lane (a lane stopped earlier gets them too, unread)
         let model = self.lanes[0].model;
         for x_m in self.lanes[0].contact_positions() {
-            let monitor = self.lanes[0].monitor_state();
-            stresses_near(k, monitor, &mut self.stresses, &model.catenary, u, x_m);
+            let pass = StressPass {
+                monitor: self.lanes[0].monitor_state(),
+                cat: &model.catenary,
+                u,
+                x_m,
+            };
+            stresses_near(k, &pass, &mut self.stresses);
         }
         for (l, lane) in self.lanes.iter_mut().enumerate() {
             if self.failed[l].is_some() {

@@ -272,15 +272,15 @@ impl Dia {
         let (lo, hi) = (rows.start.max(far), rows.end.min(n.saturating_sub(far)));
         let mut i = rows.start;
         while i < rows.end {
-            if i >= lo && i + R <= hi {
-                // the whole run of interior groups at once
-                let groups = (hi - i) / R;
-                let end = i + groups * R;
+            // the whole run of interior groups at once (for 3 to 5 stored diagonals, the
+            // catenary's 5; other matrices take the one-row loop below, the same sums)
+            let grouped = (3..=5).contains(&self.offsets.len());
+            if grouped && i >= lo && i + R <= hi {
+                let end = i + (hi - i) / R * R;
                 match self.offsets.len() {
                     5 => self.interior_rows_d::<5, K>(x, y, ys, i..end),
                     4 => self.interior_rows_d::<4, K>(x, y, ys, i..end),
-                    3 => self.interior_rows_d::<3, K>(x, y, ys, i..end),
-                    _ => self.interior_rows_any::<R, K>(x, y, ys, i..end),
+                    _ => self.interior_rows_d::<3, K>(x, y, ys, i..end),
                 }
                 i = end;
                 continue;
@@ -346,41 +346,6 @@ impl Dia {
                     for r in 0..R {
                         for l in 0..K {
                             acc[r][l] += a_dn[r] * x_dn[r][l];
-                        }
-                    }
-                }
-            }
-            for r in 0..R {
-                y[(i + r) * ys..(i + r) * ys + K].copy_from_slice(&acc[r]);
-            }
-        }
-    }
-
-    /// As `interior_rows_d` for any number of diagonals (groups of `R` rows).
-    #[inline(always)]
-    #[allow(clippy::needless_range_loop)]
-    fn interior_rows_any<const R: usize, const K: usize>(
-        &self,
-        x: &[[f64; K]],
-        y: &mut [f64],
-        ys: usize,
-        rows: std::ops::Range<usize>,
-    ) {
-        for i in rows.step_by(R) {
-            let mut acc = [[0.0; K]; R];
-            for (d, &off) in self.offsets.iter().enumerate() {
-                let a = &self.diag[d];
-                for r in 0..R {
-                    let (ai, xr) = (a[i + r], &x[i + r + off]);
-                    for l in 0..K {
-                        acc[r][l] += ai * xr[l];
-                    }
-                }
-                if off > 0 {
-                    for r in 0..R {
-                        let (aj, xr) = (a[i + r - off], &x[i + r - off]);
-                        for l in 0..K {
-                            acc[r][l] += aj * xr[l];
                         }
                     }
                 }
