@@ -158,20 +158,31 @@ impl Predictor for LaneView<'_> {
     }
 }
 
-/// Stage 1 for all lanes: predictor pass, mass product, contact columns, one solve.
-fn predict(st: &mut Stepper, b: &mut LaneBlock, loads: &[Load4]) {
-    #[cfg(target_arch = "x86_64")]
-    if std::is_x86_feature_detected!("avx2") {
-        // SAFETY: the CPU supports AVX2 (checked above).
-        return unsafe { predict_avx2(st, b, loads) };
-    }
-    predict_portable(st, b, loads)
+/// Defines `$name`, which calls `$portable` compiled for AVX2 where the CPU has it (the same
+/// IEEE operations in the same order, so the same bits), as it is elsewhere.
+macro_rules! avx2_or_portable {
+    ($(#[$meta:meta])* fn $name:ident($($arg:ident: $ty:ty),* $(,)?) => $portable:ident) => {
+        $(#[$meta])*
+        fn $name($($arg: $ty),*) {
+            #[cfg(target_arch = "x86_64")]
+            {
+                #[target_feature(enable = "avx2")]
+                unsafe fn avx2($($arg: $ty),*) {
+                    $portable($($arg),*)
+                }
+                if std::is_x86_feature_detected!("avx2") {
+                    // SAFETY: the CPU supports AVX2 (checked above).
+                    return unsafe { avx2($($arg),*) };
+                }
+            }
+            $portable($($arg),*)
+        }
+    };
 }
 
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn predict_avx2(st: &mut Stepper, b: &mut LaneBlock, loads: &[Load4]) {
-    predict_portable(st, b, loads)
+avx2_or_portable! {
+    /// Stage 1 for all lanes: predictor pass, mass product, contact columns, one solve.
+    fn predict(st: &mut Stepper, b: &mut LaneBlock, loads: &[Load4]) => predict_portable
 }
 
 /// Calls `$f::<K>($args)` for the batch's lane count K (a constant, so that the loops over
@@ -298,10 +309,8 @@ fn predict_k<const K: usize>(st: &mut Stepper, b: &mut LaneBlock, loads: &[Load4
     contact_columns(&mut st.factor, &mut b.z, &mut b.z_rows, loads);
 }
 
-/// The shared contact columns z_p = K_eff⁻¹N_p, each in its own n entries: over its
-/// non-zero rows only on the twisted band factor (`TwistedLdlt::solve_local`, bit for bit
-/// the full solve), in full where that cannot take it (a load near the separator or the
-/// ends) and on the other factors. Only the rows a column last held are cleared.
+/// The shared contact columns z_p = K_eff⁻¹N_p, each in its own n entries, over their
+/// non-zero rows ([`Solver::solve_load_column`]).
 fn contact_columns(
     factor: &mut Solver,
     z: &mut [f64],
@@ -310,46 +319,14 @@ fn contact_columns(
 ) {
     let n = z.len() / rows.len().max(1);
     for ((col, held), l) in z.chunks_exact_mut(n).zip(rows.iter_mut()).zip(loads) {
-        col[held.0..held.1].iter_mut().for_each(|v| *v = 0.0);
-        for m in 0..4 {
-            col[l.dofs[m]] += l.vals[m];
-        }
-        let first = l.dofs.iter().copied().min().unwrap_or(0);
-        let last = l.dofs.iter().copied().max().unwrap_or(0);
-        let local = match factor {
-            Solver::Twisted(f) => f.solve_local(col, first, last),
-            _ => None,
-        };
-        *held = match local {
-            Some(r) => r,
-            None => {
-                // partly solved, or another factor: start again from the load, in full
-                col.iter_mut().for_each(|v| *v = 0.0);
-                for m in 0..4 {
-                    col[l.dofs[m]] += l.vals[m];
-                }
-                factor.solve_in_place(col, 1);
-                (0, n)
-            }
-        };
+        *held = factor.solve_load_column(col, *held, l);
     }
 }
 
-/// Stage 4 for all lanes: each lane's constraint terms added to its x₀, then the Newmark
-/// update of every lane (the arithmetic of `Stepper::update_with_store`), in row blocks.
-fn update(st: &Stepper, b: &mut LaneBlock, terms: &[Terms], store: &[f64]) {
-    #[cfg(target_arch = "x86_64")]
-    if std::is_x86_feature_detected!("avx2") {
-        // SAFETY: the CPU supports AVX2 (checked above).
-        return unsafe { update_avx2(st, b, terms, store) };
-    }
-    update_portable(st, b, terms, store)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn update_avx2(st: &Stepper, b: &mut LaneBlock, terms: &[Terms], store: &[f64]) {
-    update_portable(st, b, terms, store)
+avx2_or_portable! {
+    /// Stage 4 for all lanes: each lane's constraint terms added to its x₀, then the Newmark
+    /// update of every lane (the arithmetic of `Stepper::update_with_store`), in row blocks.
+    fn update(st: &Stepper, b: &mut LaneBlock, terms: &[Terms], store: &[f64]) => update_portable
 }
 
 #[inline(always)]
@@ -486,19 +463,8 @@ struct StressPass<'a> {
     x_m: f64,
 }
 
-fn stresses_near(k: usize, pass: &StressPass, lanes: &mut LaneStresses) {
-    #[cfg(target_arch = "x86_64")]
-    if std::is_x86_feature_detected!("avx2") {
-        // SAFETY: the CPU supports AVX2 (checked above).
-        return unsafe { stresses_near_avx2(k, pass, lanes) };
-    }
-    stresses_near_portable(k, pass, lanes)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-unsafe fn stresses_near_avx2(k: usize, pass: &StressPass, lanes: &mut LaneStresses) {
-    stresses_near_portable(k, pass, lanes)
+avx2_or_portable! {
+    fn stresses_near(k: usize, pass: &StressPass, lanes: &mut LaneStresses) => stresses_near_portable
 }
 
 #[inline(always)]

@@ -149,6 +149,13 @@ struct WireTrack {
     min_pa: Vec<f64>,
 }
 
+impl WireTrack {
+    /// The largest (`max`) or smallest stress of every element so far.
+    fn extreme(&self, max: bool) -> &[f64] {
+        if max { &self.max_pa } else { &self.min_pa }
+    }
+}
+
 /// Force in a dropper (N): 0 while slack (its correction λ > 0 cancels the compression the
 /// linear spring would carry), else the linear spring force.
 pub fn dropper_force_n(d: &Dropper, u: &[f64], slack_lambda: f64) -> f64 {
@@ -387,20 +394,14 @@ pub(crate) struct LaneStresses {
 
 impl LaneStresses {
     /// The lanes' extremes so far (one monitor per lane, all on one catenary).
-    pub(crate) fn new(monitors: &[&Monitor]) -> Self {
+    pub(crate) fn new<'m>(monitors: &[&'m Monitor]) -> Self {
         let k = monitors.len();
         let gather = |w: usize, max: bool| {
-            let pick = |t: &WireTrack| -> Vec<f64> {
-                if max {
-                    t.max_pa.clone()
-                } else {
-                    t.min_pa.clone()
-                }
-            };
-            let elements = monitors.first().map_or(0, |m| pick(&m.wires[w]).len());
+            let pick = |m: &'m Monitor| m.wires[w].extreme(max);
+            let elements = monitors.first().map_or(0, |m| pick(m).len());
             let mut v = vec![0.0; elements * k];
             for (l, m) in monitors.iter().enumerate() {
-                for (e, x) in pick(&m.wires[w]).into_iter().enumerate() {
+                for (e, &x) in pick(m).iter().enumerate() {
                     v[e * k + l] = x;
                 }
             }

@@ -195,6 +195,39 @@ impl Solver {
         debug_assert!(x.len() == n * w);
     }
 
+    /// The column K_eff⁻¹·s of one load into `col` (n entries), which held non-zeros only in
+    /// `held` and is left holding them only in the returned rows: on the twisted band
+    /// factor over its non-zero rows only (`TwistedLdlt::solve_local`, bit for bit the full
+    /// solve), in full where that cannot take it (a load near the separator or the ends) and
+    /// on the other factors.
+    pub(crate) fn solve_load_column(
+        &mut self,
+        col: &mut [f64],
+        held: (usize, usize),
+        load: &Load4,
+    ) -> (usize, usize) {
+        let place = |col: &mut [f64]| {
+            for m in 0..4 {
+                col[load.dofs[m]] += load.vals[m];
+            }
+        };
+        col[held.0..held.1].iter_mut().for_each(|v| *v = 0.0);
+        place(col);
+        let first = load.dofs.iter().copied().min().unwrap_or(0);
+        let last = load.dofs.iter().copied().max().unwrap_or(0);
+        let local = match self {
+            Solver::Twisted(f) => f.solve_local(col, first, last),
+            _ => None,
+        };
+        local.unwrap_or_else(|| {
+            // partly solved, or another factor: start again from the load, in full
+            col.iter_mut().for_each(|v| *v = 0.0);
+            place(col);
+            self.solve_in_place(col, 1);
+            (0, col.len())
+        })
+    }
+
     fn factor_nnz(&self) -> usize {
         match self {
             Solver::Twisted(f) => f.factor_nnz(),
@@ -378,43 +411,39 @@ impl Stepper {
     /// rows a column last held (`dirty`) are cleared.
     fn solve_loads(&mut self, loads: &[Load4], k: usize) {
         let n = self.n;
-        for c in 1..k {
-            let (lo, hi) = self.dirty[c];
-            self.cols[c * n + lo..c * n + hi]
+        if !matches!(self.factor, Solver::Twisted(_)) {
+            for (j, l) in loads.iter().enumerate() {
+                let c = j + 1;
+                let col = &mut self.cols[c * n..(c + 1) * n];
+                col[self.dirty[c].0..self.dirty[c].1]
+                    .iter_mut()
+                    .for_each(|v| *v = 0.0);
+                for m in 0..4 {
+                    col[l.dofs[m]] += l.vals[m];
+                }
+                self.dirty[c] = (0, n);
+            }
+            self.factor.solve_in_place(&mut self.cols[..n * k], k);
+            return;
+        }
+        // x₀ and the first load's column in one packed solve
+        if let Some(l) = loads.first() {
+            let col = &mut self.cols[n..2 * n];
+            col[self.dirty[1].0..self.dirty[1].1]
                 .iter_mut()
                 .for_each(|v| *v = 0.0);
-        }
-        let place = |col: &mut [f64], l: &Load4| {
             for m in 0..4 {
                 col[l.dofs[m]] += l.vals[m];
             }
-        };
-        for (j, l) in loads.iter().enumerate() {
-            place(&mut self.cols[(j + 1) * n..(j + 2) * n], l);
+            self.dirty[1] = (0, n);
         }
-        let Solver::Twisted(f) = &self.factor else {
-            self.factor.solve_in_place(&mut self.cols[..n * k], k);
-            self.dirty[1..k].iter_mut().for_each(|d| *d = (0, n));
-            return;
-        };
         let packed = k.min(2);
-        f.solve_in_place(&mut self.cols[..n * packed], packed);
-        self.dirty[1..packed].iter_mut().for_each(|d| *d = (0, n));
+        self.factor
+            .solve_in_place(&mut self.cols[..n * packed], packed);
         for (j, l) in loads.iter().enumerate().skip(1) {
             let c = j + 1;
-            let first = l.dofs.iter().copied().min().unwrap_or(0);
-            let last = l.dofs.iter().copied().max().unwrap_or(0);
             let col = &mut self.cols[c * n..(c + 1) * n];
-            self.dirty[c] = match f.solve_local(col, first, last) {
-                Some(rows) => rows,
-                None => {
-                    // partly solved: start again from the load, in full
-                    col.iter_mut().for_each(|v| *v = 0.0);
-                    place(col, l);
-                    f.solve_in_place(col, 1);
-                    (0, n)
-                }
-            };
+            self.dirty[c] = self.factor.solve_load_column(col, self.dirty[c], l);
         }
     }
 
