@@ -139,6 +139,46 @@ impl Curvature {
     }
 }
 
+avx2_or_portable! {
+    /// Folds the stresses of consecutive elements into their extremes: element j has the
+    /// node values (w[j], t[j]) and (w[j+1], t[j+1]) at its ends. The arithmetic of
+    /// [`WireStress::element_pa_with`], element by element, in a loop over contiguous arrays
+    /// (vectorised over the elements).
+    fn element_extremes(
+        section: &WireStress,
+        c: &Curvature,
+        w: &[f64],
+        t: &[f64],
+        max: &mut [f64],
+        min: &mut [f64],
+    ) => element_extremes_portable
+}
+
+#[inline(always)]
+fn element_extremes_portable(
+    section: &WireStress,
+    c: &Curvature,
+    w: &[f64],
+    t: &[f64],
+    max: &mut [f64],
+    min: &mut [f64],
+) {
+    let m = max.len();
+    assert!(min.len() == m && w.len() == m + 1 && t.len() == m + 1);
+    for (((((w0, w1), t0), t1), mx), mn) in w
+        .iter()
+        .zip(&w[1..])
+        .zip(t)
+        .zip(&t[1..])
+        .zip(max.iter_mut())
+        .zip(min.iter_mut())
+    {
+        let s = section.element_pa_with(&[*w0, *t0, *w1, *t1], c);
+        *mx = mx.max(s);
+        *mn = mn.min(s);
+    }
+}
+
 /// Stress of every element of one wire: static, and extremes over the run.
 struct WireTrack {
     /// Per node, its (w, θ) DOF of this wire (`FIXED_NODE_DOF`: fixed) and static value.
@@ -182,6 +222,9 @@ pub struct Monitor {
     spans: usize,
     /// Elements either side of a head whose stress is checked every step.
     stress_reach: usize,
+    /// Scratch of `stresses_near`: the (w, θ) values of the nodes it reads.
+    node_w: Vec<f64>,
+    node_t: Vec<f64>,
     curvature: Curvature,
     /// (node, free vertical DOF) of every node not fixed: contact wire, messenger.
     vertical_dofs: [Vec<(usize, usize)>; 2],
@@ -242,6 +285,8 @@ impl Monitor {
             span_of_element: (0..elements).map(|e| cat.span_of_element(e)).collect(),
             spans,
             stress_reach: per_span,
+            node_w: vec![0.0; 2 * per_span + 2],
+            node_t: vec![0.0; 2 * per_span + 2],
             curvature: Curvature::of(cat.element_length_m),
         }
     }
@@ -312,36 +357,35 @@ impl Monitor {
 
     /// Wire stresses within a span either side of a head at `x_m`, for the dynamic
     /// displacement `u` (added to the static state).
+    ///
+    /// The values of `element_values` (static + dynamic, 0 at fixed DOFs) are gathered node
+    /// by node first (each node's pair read once, for the elements either side), then the
+    /// elements' stresses and extremes are one loop over contiguous arrays that the compiler
+    /// vectorises (`element_extremes`; one element after another, gathering through the DOF
+    /// numbers as it went, the loop was scalar and took ≈ 8 % of a single run).
     pub fn stresses_near(&mut self, cat: &Catenary, u: impl Fn(usize) -> f64 + Copy, x_m: f64) {
         let e = (x_m / cat.element_length_m).floor() as isize;
         let reach = self.stress_reach as isize;
+        let (node_w, node_t) = (&mut self.node_w, &mut self.node_t);
         for wt in self.wires.iter_mut() {
             let lo = (e - reach).max(0) as usize;
             let hi = ((e + reach).max(0) as usize).min(wt.static_pa.len());
             if lo >= hi {
                 continue;
             }
-            // the values of `element_values` (static + dynamic, 0 at fixed DOFs), node by
-            // node: each node's pair is read once and serves the elements either side
-            let nodes = &wt.nodes;
-            let value = |nd: usize| {
-                nodes[nd].map(|(d, st)| {
+            let nodes = &wt.nodes[lo..=hi];
+            let (w, t) = (&mut node_w[..nodes.len()], &mut node_t[..nodes.len()]);
+            for ((node, w), t) in nodes.iter().zip(w.iter_mut()).zip(t.iter_mut()) {
+                [*w, *t] = node.map(|(d, st)| {
                     if d == FIXED_NODE_DOF {
                         0.0
                     } else {
                         st + u(d as usize)
                     }
-                })
-            };
-            let mut left = value(lo);
-            for el in lo..hi {
-                let right = value(el + 1);
-                let ue = [left[0], left[1], right[0], right[1]];
-                let s = wt.section.element_pa_with(&ue, &self.curvature);
-                wt.max_pa[el] = wt.max_pa[el].max(s);
-                wt.min_pa[el] = wt.min_pa[el].min(s);
-                left = right;
+                });
             }
+            let (max, min) = (&mut wt.max_pa[lo..hi], &mut wt.min_pa[lo..hi]);
+            element_extremes(&wt.section, &self.curvature, w, t, max, min);
         }
     }
 
@@ -611,6 +655,70 @@ mod tests {
                     .zip(&a.contact_wire_stress_static_pa)
                     .any(|(mx, st)| mx > st),
                 "the displacements moved some stress"
+            );
+        }
+    }
+
+    /// `stresses_near` (node values gathered, then the vectorised element loop) leaves in
+    /// each element within a span of the head exactly the larger of its static stress and
+    /// the stress `element_pa` gives for its end values (static + dynamic, element by
+    /// element), and every other element at its static stress.
+    #[test]
+    fn stresses_near_are_the_elements_own() {
+        let (case, _) = Case::load("en50318").expect("case");
+        let model = crate::simulation::Model::build(&case).expect("model");
+        let cat = &model.catenary;
+        let mut seed: u64 = 777;
+        let u: Vec<f64> = (0..cat.n_free)
+            .map(|_| {
+                seed = seed
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                0.1 * ((seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5)
+            })
+            .collect();
+        let total: Vec<f64> = cat.static_u.iter().zip(&u).map(|(s, v)| s + v).collect();
+        let h = cat.element_length_m;
+        let line = case.line_length_m();
+        for x_m in [0.0, 0.37 * line, line] {
+            let mut m = Monitor::new(&case, cat);
+            m.stresses_near(cat, |d| u[d], x_m);
+            let reach = m.stress_reach as isize;
+            let e0 = (x_m / h).floor() as isize;
+            let (w, t) = ([CW_W, MW_W], [CW_T, MW_T]);
+            let sections = [
+                WireStress::of(&case.contact_wire),
+                WireStress::of(&case.messenger_wire),
+            ];
+            let (mut moved, mut kept) = (0, 0);
+            for (k, wt) in m.wires.iter().enumerate() {
+                for e in 0..wt.static_pa.len() {
+                    let st = wt.static_pa[e];
+                    let near = (e as isize) >= e0 - reach && (e as isize) < e0 + reach;
+                    let (want_max, want_min) = if near {
+                        let s =
+                            sections[k].element_pa(&element_values(cat, &total, e, w[k], t[k]), h);
+                        moved += usize::from(s != st);
+                        (st.max(s), st.min(s))
+                    } else {
+                        kept += 1;
+                        (st, st)
+                    };
+                    assert_eq!(
+                        wt.max_pa[e].to_bits(),
+                        want_max.to_bits(),
+                        "wire {k}, element {e}"
+                    );
+                    assert_eq!(
+                        wt.min_pa[e].to_bits(),
+                        want_min.to_bits(),
+                        "wire {k}, element {e}"
+                    );
+                }
+            }
+            assert!(
+                moved > 400 && kept > 0,
+                "x = {x_m}: {moved} moved, {kept} kept"
             );
         }
     }
