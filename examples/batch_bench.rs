@@ -6,7 +6,8 @@
 //! - A: K pantograph-only variants as K separate runs (`simulation::run`);
 //! - B: the same K variants in one lock-step batch (`batch::run_lockstep`);
 //! - the largest difference of their statistics (Fm, σ, max) relative to the separate runs;
-//! - one pantograph against two pantographs 200 m apart (cost per step and the ratio).
+//! - one pantograph against two pantographs 200 m apart (cost per step, the ratio of the best
+//!   times and the median ratio of the rounds' back-to-back pairs).
 //!
 //! Models are built outside the timings: only the time loops are measured. Times are the
 //! thread's CPU time (`/proc/thread-self/schedstat`), since on a loaded machine the wall time
@@ -178,12 +179,18 @@ fn main() {
     let one_m = &models[0];
     let two_m = Model::build(&two).expect("two pantographs");
     let (mut t1, mut t2) = (f64::INFINITY, f64::INFINITY);
+    // the ratio of each round's pair too (one, then two, back to back): a host whose speed
+    // drifts between rounds moves both of a pair alike, less so the best of each
+    let mut paired = Vec::new();
     for _ in 0..rounds.max(2) {
         let (r, _, cpu) = timed(|| simulation::run(one_m, &mut NoObserver));
-        t1 = t1.min(cpu / r.steps_done as f64);
+        let one = cpu / r.steps_done as f64;
         let (r, _, cpu) = timed(|| simulation::run(&two_m, &mut NoObserver));
-        t2 = t2.min(cpu / r.steps_done as f64);
+        let two = cpu / r.steps_done as f64;
+        (t1, t2) = (t1.min(one), t2.min(two));
+        paired.push(two / one);
     }
+    paired.sort_by(f64::total_cmp);
     let sim_per_step = base.integration.dt_s;
     println!();
     println!("| run (CPU time) | µs per step | real-time factor |");
@@ -198,7 +205,14 @@ fn main() {
         t2 * 1e6,
         sim_per_step / t2
     );
-    println!("two pantographs / one = {:.2}×", t2 / t1);
+    println!(
+        "two pantographs / one = {:.2}× (best of each); per round, back to back: median {:.2}×, {:.2}–{:.2}× over {} rounds",
+        t2 / t1,
+        paired[paired.len() / 2],
+        paired[0],
+        paired[paired.len() - 1],
+        paired.len()
+    );
 }
 
 /// One line with the measured peak of this core: 6 independent chains of 4-wide multiplies
