@@ -150,11 +150,7 @@ impl Predictor for LaneView<'_> {
     }
     fn solve_load(&mut self, load: &Load4, out: &mut [f64]) {
         // the arithmetic of Stepper::solve_load
-        out.iter_mut().for_each(|v| *v = 0.0);
-        for m in 0..4 {
-            out[load.dofs[m]] += load.vals[m];
-        }
-        self.factor.solve_in_place(out, 1);
+        self.factor.solve_load(load, out)
     }
 }
 

@@ -2,24 +2,35 @@
 //! `contact` solves the constraint forces (contacts and slack droppers) of a step, `monitor`
 //! keeps the extremes and watches for divergence, `simulation` runs the stages step by step, and `batch` runs pantograph-only variants in lock-step on one factor.
 
-/// Defines `$name`, which calls `$portable` compiled for AVX2 where the CPU has it (the same
-/// IEEE operations in the same order, so the same bits), as it is elsewhere.
+/// Defines `$name`, which calls `$portable` (or the body given instead) compiled for AVX2
+/// where the CPU has it (the same IEEE operations in the same order, so the same bits), as
+/// it is elsewhere.
 macro_rules! avx2_or_portable {
     ($(#[$meta:meta])* fn $name:ident($($arg:ident: $ty:ty),* $(,)?) => $portable:ident) => {
+        avx2_or_portable! {
+            $(#[$meta])*
+            fn $name($($arg: $ty),*) {
+                $portable($($arg),*)
+            }
+        }
+    };
+    ($(#[$meta:meta])* fn $name:ident($($arg:ident: $ty:ty),* $(,)?) $body:block) => {
         $(#[$meta])*
         fn $name($($arg: $ty),*) {
+            #[inline(always)]
+            fn portable($($arg: $ty),*) $body
             #[cfg(target_arch = "x86_64")]
             {
                 #[target_feature(enable = "avx2")]
                 unsafe fn avx2($($arg: $ty),*) {
-                    $portable($($arg),*)
+                    portable($($arg),*)
                 }
                 if std::is_x86_feature_detected!("avx2") {
                     // SAFETY: the CPU supports AVX2 (checked above).
                     return unsafe { avx2($($arg),*) };
                 }
             }
-            $portable($($arg),*)
+            portable($($arg),*)
         }
     };
 }

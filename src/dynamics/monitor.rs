@@ -151,31 +151,21 @@ avx2_or_portable! {
         t: &[f64],
         max: &mut [f64],
         min: &mut [f64],
-    ) => element_extremes_portable
-}
-
-#[inline(always)]
-fn element_extremes_portable(
-    section: &WireStress,
-    c: &Curvature,
-    w: &[f64],
-    t: &[f64],
-    max: &mut [f64],
-    min: &mut [f64],
-) {
-    let m = max.len();
-    assert!(min.len() == m && w.len() == m + 1 && t.len() == m + 1);
-    for (((((w0, w1), t0), t1), mx), mn) in w
-        .iter()
-        .zip(&w[1..])
-        .zip(t)
-        .zip(&t[1..])
-        .zip(max.iter_mut())
-        .zip(min.iter_mut())
-    {
-        let s = section.element_pa_with(&[*w0, *t0, *w1, *t1], c);
-        *mx = mx.max(s);
-        *mn = mn.min(s);
+    ) {
+        let m = max.len();
+        assert!(min.len() == m && w.len() == m + 1 && t.len() == m + 1);
+        for (((((w0, w1), t0), t1), mx), mn) in w
+            .iter()
+            .zip(&w[1..])
+            .zip(t)
+            .zip(&t[1..])
+            .zip(max.iter_mut())
+            .zip(min.iter_mut())
+        {
+            let s = section.element_pa_with(&[*w0, *t0, *w1, *t1], c);
+            *mx = mx.max(s);
+            *mn = mn.min(s);
+        }
     }
 }
 
@@ -364,15 +354,12 @@ impl Monitor {
     /// vectorises (`element_extremes`; one element after another, gathering through the DOF
     /// numbers as it went, the loop was scalar and took ≈ 8 % of a single run).
     pub fn stresses_near(&mut self, cat: &Catenary, u: impl Fn(usize) -> f64 + Copy, x_m: f64) {
-        let e = (x_m / cat.element_length_m).floor() as isize;
-        let reach = self.stress_reach as isize;
         let (node_w, node_t) = (&mut self.node_w, &mut self.node_t);
         for wt in self.wires.iter_mut() {
-            let lo = (e - reach).max(0) as usize;
-            let hi = ((e + reach).max(0) as usize).min(wt.static_pa.len());
-            if lo >= hi {
+            let Some((lo, hi)) = stress_window(cat, self.stress_reach, x_m, wt.static_pa.len())
+            else {
                 continue;
-            }
+            };
             let nodes = &wt.nodes[lo..=hi];
             let (w, t) = (&mut node_w[..nodes.len()], &mut node_t[..nodes.len()]);
             for ((node, w), t) in nodes.iter().zip(w.iter_mut()).zip(t.iter_mut()) {
@@ -485,14 +472,11 @@ impl Monitor {
         x_m: f64,
     ) {
         assert!(lanes.k == K);
-        let e = (x_m / cat.element_length_m).floor() as isize;
-        let reach = self.stress_reach as isize;
         for (w, wt) in self.wires.iter().enumerate() {
-            let lo = (e - reach).max(0) as usize;
-            let hi = ((e + reach).max(0) as usize).min(wt.static_pa.len());
-            if lo >= hi {
+            let Some((lo, hi)) = stress_window(cat, self.stress_reach, x_m, wt.static_pa.len())
+            else {
                 continue;
-            }
+            };
             let nodes = &wt.nodes;
             let value = |nd: usize| -> [[f64; K]; 2] {
                 nodes[nd].map(|(d, st)| {
@@ -533,6 +517,21 @@ impl Monitor {
             }
         }
     }
+}
+
+/// The elements `lo..hi` (of `elements`) within `reach` elements either side of the one under
+/// a head at `x_m`; None when none is.
+fn stress_window(
+    cat: &Catenary,
+    reach: usize,
+    x_m: f64,
+    elements: usize,
+) -> Option<(usize, usize)> {
+    let e = (x_m / cat.element_length_m).floor() as isize;
+    let reach = reach as isize;
+    let lo = (e - reach).max(0) as usize;
+    let hi = ((e + reach).max(0) as usize).min(elements);
+    (lo < hi).then_some((lo, hi))
 }
 
 /// Marks a fixed DOF in `WireTrack::nodes`.

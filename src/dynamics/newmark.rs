@@ -164,6 +164,18 @@ pub(crate) enum Solver {
     Sparse(Box<Factor>),
 }
 
+/// Clears rows `held` of a load column (+0 everywhere else) and places the load's entries;
+/// the load's first and last row.
+fn place_load(col: &mut [f64], held: (usize, usize), load: &Load4) -> (usize, usize) {
+    col[held.0..held.1].iter_mut().for_each(|v| *v = 0.0);
+    for m in 0..4 {
+        col[load.dofs[m]] += load.vals[m];
+    }
+    let first = load.dofs.iter().copied().min().unwrap_or(0);
+    let last = load.dofs.iter().copied().max().unwrap_or(0);
+    (first, last)
+}
+
 impl Solver {
     pub(crate) fn solve_in_place(&mut self, b: &mut [f64], k: usize) {
         match self {
@@ -206,26 +218,22 @@ impl Solver {
         held: (usize, usize),
         load: &Load4,
     ) -> (usize, usize) {
-        let place = |col: &mut [f64]| {
-            for m in 0..4 {
-                col[load.dofs[m]] += load.vals[m];
-            }
-        };
-        col[held.0..held.1].iter_mut().for_each(|v| *v = 0.0);
-        place(col);
-        let first = load.dofs.iter().copied().min().unwrap_or(0);
-        let last = load.dofs.iter().copied().max().unwrap_or(0);
+        let (first, last) = place_load(col, held, load);
         let local = match self {
             Solver::Twisted(f) => f.solve_local(col, first, last),
             _ => None,
         };
         local.unwrap_or_else(|| {
             // partly solved, or another factor: start again from the load, in full
-            col.iter_mut().for_each(|v| *v = 0.0);
-            place(col);
-            self.solve_in_place(col, 1);
+            self.solve_load(load, col);
             (0, col.len())
         })
+    }
+
+    /// K_eff⁻¹·s of one load into `out` (all n entries), by a full solve.
+    pub(crate) fn solve_load(&mut self, load: &Load4, out: &mut [f64]) {
+        place_load(out, (0, out.len()), load);
+        self.solve_in_place(out, 1);
     }
 
     fn factor_nnz(&self) -> usize {
@@ -414,13 +422,7 @@ impl Stepper {
         if !matches!(self.factor, Solver::Twisted(_)) {
             for (j, l) in loads.iter().enumerate() {
                 let c = j + 1;
-                let col = &mut self.cols[c * n..(c + 1) * n];
-                col[self.dirty[c].0..self.dirty[c].1]
-                    .iter_mut()
-                    .for_each(|v| *v = 0.0);
-                for m in 0..4 {
-                    col[l.dofs[m]] += l.vals[m];
-                }
+                place_load(&mut self.cols[c * n..(c + 1) * n], self.dirty[c], l);
                 self.dirty[c] = (0, n);
             }
             self.factor.solve_in_place(&mut self.cols[..n * k], k);
@@ -428,13 +430,7 @@ impl Stepper {
         }
         // x₀ and the first load's column in one packed solve
         if let Some(l) = loads.first() {
-            let col = &mut self.cols[n..2 * n];
-            col[self.dirty[1].0..self.dirty[1].1]
-                .iter_mut()
-                .for_each(|v| *v = 0.0);
-            for m in 0..4 {
-                col[l.dofs[m]] += l.vals[m];
-            }
+            place_load(&mut self.cols[n..2 * n], self.dirty[1], l);
             self.dirty[1] = (0, n);
         }
         let packed = k.min(2);
@@ -459,11 +455,7 @@ impl Stepper {
 
     /// K_eff⁻¹·s into `out` (for cached influence columns).
     pub fn solve_load(&mut self, load: &Load4, out: &mut [f64]) {
-        out.iter_mut().for_each(|v| *v = 0.0);
-        for m in 0..4 {
-            out[load.dofs[m]] += load.vals[m];
-        }
-        self.factor.solve_in_place(out, 1);
+        self.factor.solve_load(load, out)
     }
 
     /// Accepts x as u₁ and updates v, a (Newmark relations).
