@@ -39,7 +39,7 @@ pub trait Predictor {
 impl Predictor for Stepper {
     #[inline]
     fn x_at(&self, dof: usize) -> f64 {
-        self.x()[dof]
+        self.x0_at(dof)
     }
     #[inline]
     fn contact_at(&self, i: usize, dof: usize) -> f64 {

@@ -255,16 +255,22 @@ pub struct Stepper {
     /// S and S·E of the damping.
     pub(crate) scale: Vec<f64>,
     pub(crate) scale_undamped: Vec<f64>,
+    /// The rows with S·E ≠ 0 (undamped lumped mass), ascending: the only rows whose
+    /// −S·E·q̄ term is not a no-op (x − 0·q̄ = x, but for the sign of a zero x); none on
+    /// en50318, 54 of 5 120 on zhou-zhang-2011.
+    se_rows: Vec<usize>,
     n: usize,
     max_columns: usize,
     pub u: Vec<f64>,
     pub v: Vec<f64>,
     pub a: Vec<f64>,
-    /// Operands p − a₀s and q − c_D s of the M/D product.
+    /// Operand p − a₀s + S·(q − c_D s) of the M/D product (q − c_D s itself is recomputed
+    /// at the few rows of `se_rows`).
     pbar: Vec<f64>,
-    qbar: Vec<f64>,
+    /// The predictor's shift s = r/c_K: x₀ = column 0 + s, added where x₀ is read
+    /// ([`Stepper::x0_at`]) and in the update (a pass of its own cost ≈ 3 % of a run).
     s: Vec<f64>,
-    /// Column 0: x₀ (then u₁); columns 1..: K_eff⁻¹ sᵢ.
+    /// Column 0: x₀ − s after `predict` (then u₁ after the update); columns 1..: K_eff⁻¹ sᵢ.
     cols: Vec<f64>,
     /// Per column, the rows that may be non-zero (the rest are +0).
     dirty: Vec<(usize, usize)>,
@@ -317,6 +323,13 @@ impl Stepper {
         } else {
             Solver::Sparse(Box::new(Factor::new(&k_eff, max_columns + 1, false)?))
         };
+        let scale_undamped: Vec<f64> = damping
+            .scale
+            .iter()
+            .zip(&damping.undamped_mass)
+            .map(|(s, e)| s * e)
+            .collect();
+        let se_rows: Vec<usize> = (0..n).filter(|&i| scale_undamped[i] != 0.0).collect();
         Ok(Stepper {
             coeffs,
             beta_r,
@@ -324,19 +337,14 @@ impl Stepper {
             factor,
             mass: Dia::new(mass),
             scale: damping.scale.clone(),
-            scale_undamped: damping
-                .scale
-                .iter()
-                .zip(&damping.undamped_mass)
-                .map(|(s, e)| s * e)
-                .collect(),
+            scale_undamped,
+            se_rows,
             n,
             max_columns,
             u: vec![0.0; n],
             v: vec![0.0; n],
             a: vec![0.0; n],
             pbar: vec![0.0; n],
-            qbar: vec![0.0; n],
             s: vec![0.0; n],
             cols: vec![0.0; n * (max_columns + 1)],
             dirty: vec![(0, 0); max_columns + 1],
@@ -379,33 +387,33 @@ impl Stepper {
         let c = self.coeffs;
         let beta_r = self.beta_r;
         // M p̄ + D q̄ = M(p̄ + S q̄) − S E q̄: S q̄ is folded into p̄ here
-        for ((((((u, v), a), s), pb), qb), sc) in self
+        for (((((u, v), a), s), pb), sc) in self
             .u
             .iter()
             .zip(&self.v)
             .zip(&self.a)
             .zip(self.s.iter_mut())
             .zip(self.pbar.iter_mut())
-            .zip(self.qbar.iter_mut())
             .zip(&self.scale)
         {
             let (p, q, r) = c.predictor(beta_r, *u, *v, *a);
             let si = r * inv_ck;
             *s = si;
             let qbar = q - c_d * si;
-            *qb = qbar;
             *pb = (p - a0 * si) + sc * qbar;
         }
         let k = loads.len() + 1;
         let x0 = &mut self.cols[..n];
         self.mass.mul(&self.pbar, x0);
-        for ((x, qb), se) in x0.iter_mut().zip(&self.qbar).zip(&self.scale_undamped) {
-            *x -= se * qb;
+        // −S·E·q̄ at the rows with S·E ≠ 0 (q̄ recomputed, the same operations as above;
+        // elsewhere x − 0·q̄ is a no-op, as in the lock-step batch: the full pass it was
+        // cost ≈ 4 % of a run)
+        for &i in &self.se_rows {
+            let (_, q, r) = c.predictor(beta_r, self.u[i], self.v[i], self.a[i]);
+            let qbar = q - c_d * (r * inv_ck);
+            x0[i] -= self.scale_undamped[i] * qbar;
         }
         self.solve_loads(loads, k);
-        for (x, s) in self.cols[..n].iter_mut().zip(&self.s) {
-            *x += s;
-        }
     }
 
     /// Solves column 0 (x₀'s right-hand side, in place) and the load columns zᵢ = K_eff⁻¹ sᵢ.
@@ -443,9 +451,10 @@ impl Stepper {
         }
     }
 
-    /// x₀ after `predict` (plus whatever was added since).
-    pub fn x(&self) -> &[f64] {
-        &self.cols[..self.n]
+    /// x₀ at DOF `dof` after `predict`: column 0 plus the shift.
+    #[inline]
+    pub fn x0_at(&self, dof: usize) -> f64 {
+        self.cols[dof] + self.s[dof]
     }
 
     /// Column zᵢ of load i (0-based) of the last `predict`.
@@ -528,6 +537,10 @@ impl Stepper {
         while lo < n {
             let hi = (lo + BLOCK).min(n);
             let x = &mut x_all[lo..hi];
+            // x₀ = column 0 + s, then + Σ λ z in the constraints' order
+            for (x, s) in x.iter_mut().zip(&self.s[lo..hi]) {
+                *x += s;
+            }
             for &(lambda, i) in columns {
                 for (x, z) in x.iter_mut().zip(&rest[i * n + lo..i * n + hi]) {
                     *x += lambda * z;

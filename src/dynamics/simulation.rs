@@ -645,8 +645,8 @@ impl<'m> Simulation<'m> {
         lane.positions(t);
         self.stepper.predict(&lane.loads);
         // 2. pantograph predict
-        let x0 = self.stepper.x();
-        lane.predict_pantographs(|d| x0[d]);
+        let stepper = &self.stepper;
+        lane.predict_pantographs(|d| stepper.x0_at(d));
         // 3. constraint solve
         let solved = lane.solve_constraints(&mut self.stepper, &mut self.cache);
         // 4. correct
