@@ -39,7 +39,7 @@ use crate::case::Case;
 use crate::catenary::Catenary;
 use crate::dynamics::contact::{ColumnCache, Predictor, Terms};
 use crate::dynamics::monitor::{LaneStresses, Monitor};
-use crate::dynamics::newmark::{Load4, Solver, Stepper, flush_denormals};
+use crate::dynamics::newmark::{Load4, Solver, Stepper, flush_denormals, held_in};
 use crate::dynamics::simulation::{Lane, Model, RunResult, StepStatus, stepper_for};
 use crate::frames::MAX_PANTOGRAPHS;
 use crate::linalg::TwistedLdlt;
@@ -346,10 +346,14 @@ fn update_k<const K: usize>(st: &Stepper, b: &mut LaneBlock, terms: &[Terms], st
         // + Σ λ z, in the order of each lane's active set: the contact columns for all lanes
         // at once when every lane lists its contacts in index order (λ = 0 for a lane
         // without that contact: x + 0·z = x), else lane by lane
+        // (each column over the rows it holds: z is +0 outside them, where x + λ·(+0) = x,
+        // as in a single run's update)
         if sorted {
             for (i, lam) in lambdas[..contacts].iter().enumerate() {
                 let lam: [f64; K] = lam[..K].try_into().expect("lanes");
-                for (row, &z) in x.chunks_exact_mut(stride).zip(&b.z[i * n + lo..i * n + hi]) {
+                let (za, zb) = held_in(b.z_rows[i], lo, hi);
+                let x = &mut x[(za - lo) * k..(zb - lo) * k];
+                for (row, &z) in x.chunks_exact_mut(stride).zip(&b.z[i * n + za..i * n + zb]) {
                     let x = lanes_of::<K>(row);
                     let mut out = *x;
                     for l in 0..K {
@@ -361,7 +365,9 @@ fn update_k<const K: usize>(st: &Stepper, b: &mut LaneBlock, terms: &[Terms], st
         } else {
             for (l, (contact, _)) in terms.iter().enumerate() {
                 for &(lambda, i) in contact.iter() {
-                    for (row, &z) in x.chunks_exact_mut(stride).zip(&b.z[i * n + lo..i * n + hi]) {
+                    let (za, zb) = held_in(b.z_rows[i], lo, hi);
+                    let x = &mut x[(za - lo) * k..(zb - lo) * k];
+                    for (row, &z) in x.chunks_exact_mut(stride).zip(&b.z[i * n + za..i * n + zb]) {
                         row[l] += lambda * z;
                     }
                 }

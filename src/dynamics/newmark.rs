@@ -542,7 +542,12 @@ impl Stepper {
                 *x += s;
             }
             for &(lambda, i) in columns {
-                for (x, z) in x.iter_mut().zip(&rest[i * n + lo..i * n + hi]) {
+                // z_i is +0 outside the rows it holds, where x + λ·(+0) = x
+                let (a, b) = held_in(self.dirty[i + 1], lo, hi);
+                for (x, z) in x[a - lo..b - lo]
+                    .iter_mut()
+                    .zip(&rest[i * n + a..i * n + b])
+                {
                     *x += lambda * z;
                 }
             }
@@ -566,6 +571,14 @@ impl Stepper {
             lo = hi;
         }
     }
+}
+
+/// The rows of `lo..hi` inside `held` (a column's possibly non-zero rows), as `a..b` with
+/// `lo ≤ a ≤ b ≤ hi` (empty: a = b).
+#[inline]
+pub(crate) fn held_in(held: (usize, usize), lo: usize, hi: usize) -> (usize, usize) {
+    let a = held.0.clamp(lo, hi);
+    (a, held.1.clamp(a, hi))
 }
 
 /// Flushes subnormal numbers to zero on this thread (x86-64 MXCSR FTZ | DAZ) while the
