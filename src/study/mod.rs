@@ -213,7 +213,7 @@ pub fn default_batch() -> usize {
 }
 
 /// Lanes per batch by default: 8. Measured (`examples/batch_bench.rs`, one thread): the same
-/// 8 variants in lock-step 1.59–1.63× the throughput of 8 separate runs; on 2 threads
+/// 8 variants in lock-step 1.4–1.6× the throughput of 8 separate runs; on 2 threads
 /// `pantocat influence en50318 --speeds 300` 14.0–14.9 s batched against 17.3 s unbatched, the
 /// README's optimisation example 22.1 s against 31.2 s (outputs identical).
 pub const DEFAULT_BATCH: usize = 8;
