@@ -694,6 +694,59 @@ mod tests {
             "{period} vs {expected}"
         );
     }
+
+    #[test]
+    fn held_rows_within_a_block() {
+        assert_eq!(held_in((5, 10), 0, 8), (5, 8));
+        assert_eq!(held_in((5, 10), 6, 9), (6, 9));
+        assert_eq!(held_in((5, 10), 8, 16), (8, 10));
+        // outside the block, either side, and a column that holds nothing: empty
+        assert_eq!(held_in((5, 10), 12, 20), (12, 12));
+        assert_eq!(held_in((5, 10), 0, 3), (3, 3));
+        assert_eq!(held_in((0, 0), 4, 8), (4, 4));
+    }
+
+    /// One oscillator whose mass is half distributed (damped, D = S·(M − E)) and half lumped
+    /// (E, undamped): its free decay has the logarithmic decrement 2πζ/√(1 − ζ²) of
+    /// c = S·(M − E), ζ = c/(2√(kM)) — twice that if the lumped half were damped too (the
+    /// −S·E·q̄ term of `predict`, made only on the rows with S·E ≠ 0).
+    #[test]
+    fn partly_undamped_mass_decays_at_its_own_damping() {
+        let (m_damped, m_lumped, k, scale) = (1.0, 1.0, 800.0, 2.0);
+        let m = m_damped + m_lumped;
+        let mut mt = Triplets::new(1);
+        mt.add_sym(0, 0, m);
+        let mut kt = Triplets::new(1);
+        kt.add_sym(0, 0, k);
+        let d = MassDamping {
+            scale: vec![scale],
+            undamped_mass: vec![m_lumped],
+        };
+        let dt = 1e-3;
+        let mut s =
+            Stepper::new(&mt, &d, 0.0, &kt, Coefficients::new(dt, 0.0, 0.25, 0.5), 0).unwrap();
+        s.u[0] = 1.0;
+        s.a[0] = -k / m;
+        let mut u = vec![1.0];
+        for _ in 0..2000 {
+            s.predict(&[]);
+            s.update();
+            u.push(s.u[0]);
+        }
+        let peaks: Vec<f64> = u
+            .windows(3)
+            .filter(|w| w[1] > w[0] && w[1] > w[2])
+            .map(|w| w[1])
+            .collect();
+        assert!(peaks.len() >= 5, "{} peaks", peaks.len());
+        let measured = (peaks[0] / peaks[4]).ln() / 4.0;
+        let zeta = scale * m_damped / (2.0 * (k * m).sqrt());
+        let expected = 2.0 * std::f64::consts::PI * zeta / (1.0 - zeta * zeta).sqrt();
+        assert!(
+            (measured - expected).abs() < 0.01 * expected,
+            "decrement {measured} vs {expected}"
+        );
+    }
 }
 
 #[cfg(all(test, target_arch = "x86_64"))]
