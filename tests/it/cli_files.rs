@@ -366,8 +366,18 @@ fn terminate_after(cmd: Command, wait: std::time::Duration) -> Output {
 fn sigterm_stops_a_run_and_keeps_its_outputs() {
     let dir = scratch("sigterm");
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_pantocat"));
+    // a quarter of the step: the run at the case's own step (≈ 1.2–1.5 s with a recording
+    // on the project's machine) could end before the signal
     cmd.current_dir(&dir).args([
-        "run", "en50318", "-q", "--csv", "out.csv", "--json", "out.json",
+        "run",
+        "en50318",
+        "-q",
+        "--set",
+        "integration.dt_s=0.000125",
+        "--csv",
+        "out.csv",
+        "--json",
+        "out.json",
     ]);
     #[cfg(feature = "record")]
     cmd.args(["--save", "out.rrd"]);
@@ -420,7 +430,9 @@ fn sigterm_stops_validate_and_sweep_with_130() {
     let dir = scratch("sigterm2");
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_pantocat"));
     cmd.current_dir(&dir).args(["validate", "--json", "v.json"]);
-    let out = terminate_after(cmd, std::time::Duration::from_millis(1500));
+    // validate's two runs cannot be lengthened and take ≈ 1.1–1.8 s on the project's
+    // machine: signal it well inside them (the handler is installed before any work)
+    let out = terminate_after(cmd, std::time::Duration::from_millis(500));
     let err = String::from_utf8_lossy(&out.stderr);
     println!("validate: exit {:?}: {}", out.status.code(), err.trim_end());
     assert_eq!(out.status.code(), Some(130), "{err}");

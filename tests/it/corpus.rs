@@ -746,10 +746,17 @@ fn interrupted(args: &[&str], signal: &str, after: Duration) -> (tempfile::TempD
 /// A run long enough to be interrupted: the whole en50318 line at a quarter of the step.
 const LONG: &[&str] = &["run", "en50318", "-q", "--set", "integration.dt_s=0.000125"];
 
+/// When the signal is sent: well after the handler is installed (before any work) and, for
+/// the commands that can be lengthened with a finer time step, long before they end.
+const SIGNAL_AFTER: Duration = Duration::from_millis(1500);
+/// `validate` runs en50318 at 250 and 300 km/h with no way to lengthen them: ≈ 1.3–1.7 s on
+/// the project's 2-core machine, so it is signalled sooner.
+const VALIDATE_SIGNAL_AFTER: Duration = Duration::from_millis(500);
+
 #[test]
 fn signals_stop_with_130_and_readable_outputs() {
     let mut failures = Vec::new();
-    let mut cases: Vec<(String, Vec<&str>, &str, Vec<&str>)> = Vec::new();
+    let mut cases: Vec<(String, Vec<&str>, &str, Vec<&str>, Duration)> = Vec::new();
     for sig in ["-INT", "-TERM"] {
         let mut run = LONG.to_vec();
         run.extend(["--csv", "out.csv", "--json", "out.json"]);
@@ -760,28 +767,46 @@ fn signals_stop_with_130_and_readable_outputs() {
                 run,
                 sig,
                 vec!["out.csv", "out.json", "out.rrd"],
+                SIGNAL_AFTER,
             ));
         } else {
             run.push("--no-save");
-            cases.push((format!("run {sig}"), run, sig, vec!["out.csv", "out.json"]));
+            cases.push((
+                format!("run {sig}"),
+                run,
+                sig,
+                vec!["out.csv", "out.json"],
+                SIGNAL_AFTER,
+            ));
         }
         cases.push((
             format!("validate {sig}"),
             vec!["validate", "--json", "v.json"],
             sig,
             vec![],
+            VALIDATE_SIGNAL_AFTER,
         ));
+        // two runs at a quarter of the step (≈ 1.6–2 s at the case's own step: too near
+        // the signal)
         cases.push((
             format!("sweep {sig}"),
             vec![
-                "sweep", "en50318", "--speeds", "200,250", "--csv", "rows.csv",
+                "sweep",
+                "en50318",
+                "--speeds",
+                "200,250",
+                "--set",
+                "integration.dt_s=0.000125",
+                "--csv",
+                "rows.csv",
             ],
             sig,
             vec![],
+            SIGNAL_AFTER,
         ));
     }
-    for (what, args, sig, outputs) in &cases {
-        let (root, out) = interrupted(args, sig, Duration::from_millis(1500));
+    for (what, args, sig, outputs, after) in &cases {
+        let (root, out) = interrupted(args, sig, *after);
         let work = root.path().join("work");
         let code = out.status.and_then(|s| s.code());
         let mut problems = Vec::new();
