@@ -749,14 +749,18 @@ const LONG: &[&str] = &["run", "en50318", "-q", "--set", "integration.dt_s=0.000
 /// When the signal is sent: well after the handler is installed (before any work) and, for
 /// the commands that can be lengthened with a finer time step, long before they end.
 const SIGNAL_AFTER: Duration = Duration::from_millis(1500);
-/// `validate` runs en50318 at 250 and 300 km/h with no way to lengthen them: ≈ 1.3–1.7 s on
+/// `validate` runs en50318 at 250 and 300 km/h with no way to lengthen them: ≈ 1.1–1.8 s on
 /// the project's 2-core machine, so it is signalled sooner.
 const VALIDATE_SIGNAL_AFTER: Duration = Duration::from_millis(500);
+
+/// A signal test: what it is, the command, the signal, the outputs it must leave readable and
+/// when the signal is sent.
+type SignalCase<'a> = (String, Vec<&'a str>, &'a str, Vec<&'a str>, Duration);
 
 #[test]
 fn signals_stop_with_130_and_readable_outputs() {
     let mut failures = Vec::new();
-    let mut cases: Vec<(String, Vec<&str>, &str, Vec<&str>, Duration)> = Vec::new();
+    let mut cases: Vec<SignalCase> = Vec::new();
     for sig in ["-INT", "-TERM"] {
         let mut run = LONG.to_vec();
         run.extend(["--csv", "out.csv", "--json", "out.json"]);
