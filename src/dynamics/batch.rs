@@ -107,9 +107,7 @@ impl LaneBlock {
         for i in st.mass.rest_rows() {
             rest_row[i] = true;
         }
-        let (se_rows_rest, se_rows) = (0..n)
-            .filter(|&i| st.scale_undamped[i] != 0.0)
-            .partition(|&i| rest_row[i]);
+        let (se_rows_rest, se_rows) = st.se_rows.iter().partition(|&&i| rest_row[i]);
         LaneBlock {
             n,
             k,
@@ -208,10 +206,7 @@ fn predict_k<const K: usize>(st: &mut Stepper, b: &mut LaneBlock, loads: &[Load4
     let (n, k) = (b.n, K);
     assert!(b.k == K);
     assert!(loads.len() == b.z_rows.len());
-    let (a0, c_d, _) = st.coeffs.effective_weights(st.beta_r);
-    let inv_ck = 1.0 / st.c_k;
-    let c = st.coeffs;
-    let beta_r = st.beta_r;
+    let pred = st.shifted_predictor();
     let lag = st.mass.max_offset();
     // the −S·E·q̄ term of the rows of `se_rows` in `rows` (q̄ recomputed; the rows with
     // S·E = 0 skip the exact no-op x − 0·q̄); rows with remainder entries are finished
@@ -228,10 +223,7 @@ fn predict_k<const K: usize>(st: &mut Stepper, b: &mut LaneBlock, loads: &[Load4
             let x = lanes_of::<K>(&mut x[i * k..(i + 1) * k]);
             for l in 0..K {
                 let e = i * K + l;
-                let (_, q, r) = c.predictor(beta_r, u[e], v[e], a[e]);
-                let si = r * inv_ck;
-                let qbar = q - c_d * si;
-                x[l] -= se * qbar;
+                x[l] -= se * pred.qbar(u[e], v[e], a[e]);
             }
         }
     };
@@ -257,11 +249,7 @@ fn predict_k<const K: usize>(st: &mut Stepper, b: &mut LaneBlock, loads: &[Load4
             let (pb, sh) = (lanes_of::<K>(pb), lanes_of::<K>(sh));
             let (mut out, mut shift) = ([0.0; K], [0.0; K]);
             for l in 0..K {
-                let (p, q, r) = c.predictor(beta_r, u[l], v[l], a[l]);
-                let si = r * inv_ck;
-                let qbar = q - c_d * si;
-                out[l] = (p - a0 * si) + sc * qbar;
-                shift[l] = si;
+                (out[l], shift[l]) = pred.pbar_and_shift(u[l], v[l], a[l], sc);
             }
             *pb = out;
             *sh = shift;

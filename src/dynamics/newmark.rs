@@ -93,6 +93,42 @@ impl Coefficients {
     }
 }
 
+/// The predictor of one DOF in the form the M/D product takes: the shift s = r/c_K, the
+/// mass operand's part p − a₀s and q̄ = q − c_D·s. One formula for the single run's passes
+/// and the lock-step batch's (the same IEEE operations, so the same bits).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct ShiftedPredictor {
+    coeffs: Coefficients,
+    beta_r: f64,
+    a0: f64,
+    c_d: f64,
+    inv_ck: f64,
+}
+
+impl ShiftedPredictor {
+    /// `(p − a₀s, s, q̄)` of a DOF with state u, v, a.
+    #[inline(always)]
+    pub(crate) fn at(&self, u: f64, v: f64, a: f64) -> (f64, f64, f64) {
+        let (p, q, r) = self.coeffs.predictor(self.beta_r, u, v, a);
+        let s = r * self.inv_ck;
+        (p - self.a0 * s, s, q - self.c_d * s)
+    }
+
+    /// p̄ = (p − a₀s) + S·q̄ of a DOF of damping scale S (S·q̄ folded into the mass operand),
+    /// and its shift s.
+    #[inline(always)]
+    pub(crate) fn pbar_and_shift(&self, u: f64, v: f64, a: f64, scale: f64) -> (f64, f64) {
+        let (pa, s, qbar) = self.at(u, v, a);
+        (pa + scale * qbar, s)
+    }
+
+    /// q̄ of a DOF (for the −S·E·q̄ term of the rows with undamped lumped mass).
+    #[inline(always)]
+    pub(crate) fn qbar(&self, u: f64, v: f64, a: f64) -> f64 {
+        self.at(u, v, a).2
+    }
+}
+
 /// Mass-like damping `D = S·(M − E)`: a scale per DOF and a diagonal of undamped mass.
 #[derive(Clone, Debug, PartialEq)]
 pub struct MassDamping {
@@ -258,7 +294,7 @@ pub struct Stepper {
     /// The rows with S·E ≠ 0 (undamped lumped mass), ascending: the only rows whose
     /// −S·E·q̄ term is not a no-op (x − 0·q̄ = x, but for the sign of a zero x); none on
     /// en50318, 54 of 5 120 on zhou-zhang-2011.
-    se_rows: Vec<usize>,
+    pub(crate) se_rows: Vec<usize>,
     n: usize,
     max_columns: usize,
     pub u: Vec<f64>,
@@ -378,14 +414,23 @@ impl Stepper {
         self.predict_portable(loads)
     }
 
+    /// The predictor of this stepper's coefficients (see [`ShiftedPredictor`]).
+    pub(crate) fn shifted_predictor(&self) -> ShiftedPredictor {
+        let (a0, c_d, _) = self.coeffs.effective_weights(self.beta_r);
+        ShiftedPredictor {
+            coeffs: self.coeffs,
+            beta_r: self.beta_r,
+            a0,
+            c_d,
+            inv_ck: 1.0 / self.c_k,
+        }
+    }
+
     #[inline(always)]
     fn predict_portable(&mut self, loads: &[Load4]) {
         assert!(loads.len() <= self.max_columns);
         let n = self.n;
-        let (a0, c_d, _) = self.coeffs.effective_weights(self.beta_r);
-        let inv_ck = 1.0 / self.c_k;
-        let c = self.coeffs;
-        let beta_r = self.beta_r;
+        let pred = self.shifted_predictor();
         // M p̄ + D q̄ = M(p̄ + S q̄) − S E q̄: S q̄ is folded into p̄ here
         for (((((u, v), a), s), pb), sc) in self
             .u
@@ -396,11 +441,7 @@ impl Stepper {
             .zip(self.pbar.iter_mut())
             .zip(&self.scale)
         {
-            let (p, q, r) = c.predictor(beta_r, *u, *v, *a);
-            let si = r * inv_ck;
-            *s = si;
-            let qbar = q - c_d * si;
-            *pb = (p - a0 * si) + sc * qbar;
+            (*pb, *s) = pred.pbar_and_shift(*u, *v, *a, *sc);
         }
         let k = loads.len() + 1;
         let x0 = &mut self.cols[..n];
@@ -409,9 +450,7 @@ impl Stepper {
         // elsewhere x − 0·q̄ is a no-op, as in the lock-step batch: the full pass it was
         // cost ≈ 4 % of a run)
         for &i in &self.se_rows {
-            let (_, q, r) = c.predictor(beta_r, self.u[i], self.v[i], self.a[i]);
-            let qbar = q - c_d * (r * inv_ck);
-            x0[i] -= self.scale_undamped[i] * qbar;
+            x0[i] -= self.scale_undamped[i] * pred.qbar(self.u[i], self.v[i], self.a[i]);
         }
         self.solve_loads(loads, k);
     }

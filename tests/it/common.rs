@@ -58,6 +58,11 @@ pub fn rel(a: f64, b: f64) -> f64 {
 }
 
 /// The text of the EN 50318 case file as shipped.
+/// `--set` of a quarter of en50318's time step (0.5 ms): four times the steps, so that a run
+/// is still going when a test signals it after 1–1.5 s (at the case's own step a run takes
+/// ≈ 1.1–2 s on the project's machine, too near).
+pub const QUARTER_STEP: [&str; 2] = ["--set", "integration.dt_s=0.000125"];
+
 pub fn en50318_text() -> String {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/assets/cases/en50318.toml");
     std::fs::read_to_string(path).expect("assets/cases/en50318.toml")

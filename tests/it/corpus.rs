@@ -6,6 +6,7 @@
 //! Also here: the signal entries (SIGINT and SIGTERM on `run`, `validate` and `sweep` → exit
 //! 130 with the report printed and the outputs readable).
 
+use crate::common;
 use std::collections::BTreeSet;
 use std::fs;
 use std::os::unix::fs::FileTypeExt;
@@ -744,7 +745,13 @@ fn interrupted(args: &[&str], signal: &str, after: Duration) -> (tempfile::TempD
 }
 
 /// A run long enough to be interrupted: the whole en50318 line at a quarter of the step.
-const LONG: &[&str] = &["run", "en50318", "-q", "--set", "integration.dt_s=0.000125"];
+const LONG: &[&str] = &[
+    "run",
+    "en50318",
+    "-q",
+    common::QUARTER_STEP[0],
+    common::QUARTER_STEP[1],
+];
 
 /// When the signal is sent: well after the handler is installed (before any work) and, for
 /// the commands that can be lengthened with a finer time step, long before they end.
@@ -799,8 +806,8 @@ fn signals_stop_with_130_and_readable_outputs() {
                 "en50318",
                 "--speeds",
                 "200,250",
-                "--set",
-                "integration.dt_s=0.000125",
+                common::QUARTER_STEP[0],
+                common::QUARTER_STEP[1],
                 "--csv",
                 "rows.csv",
             ],

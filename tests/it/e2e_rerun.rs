@@ -274,7 +274,7 @@ fn sigint_keeps_a_readable_recording() {
         // a quarter of the step, so that the run (≈ 1.4–1.5 s at the case's own step on the
         // project's machine) is still going when the signal comes
         .args(["run", "en50318", "--speed", "250", "-q"])
-        .args(["--set", "integration.dt_s=0.000125"])
+        .args(common::QUARTER_STEP)
         .arg("--save")
         .arg(&rrd)
         .stdout(Stdio::null())

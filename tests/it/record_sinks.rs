@@ -116,7 +116,8 @@ fn ctrl_c_works_while_the_viewer_stalls() {
     let port = stalled_listener();
     // a quarter of the step: long enough (about 5 s alone) that the signal lands in the run
     let child = Command::new(bin())
-        .args(["run", "en50318", "-q", "--set", "integration.dt_s=0.000125"])
+        .args(["run", "en50318", "-q"])
+        .args(common::QUARTER_STEP)
         .arg("--connect")
         .arg(format!("rerun+http://127.0.0.1:{port}/proxy"))
         .stdout(Stdio::null())
