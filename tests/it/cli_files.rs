@@ -368,17 +368,10 @@ fn sigterm_stops_a_run_and_keeps_its_outputs() {
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_pantocat"));
     // a quarter of the step: the run at the case's own step (≈ 1.2–1.5 s with a recording
     // on the project's machine) could end before the signal
-    cmd.current_dir(&dir).args([
-        "run",
-        "en50318",
-        "-q",
-        common::QUARTER_STEP[0],
-        common::QUARTER_STEP[1],
-        "--csv",
-        "out.csv",
-        "--json",
-        "out.json",
-    ]);
+    cmd.current_dir(&dir)
+        .args(["run", "en50318", "-q"])
+        .args(common::QUARTER_STEP)
+        .args(["--csv", "out.csv", "--json", "out.json"]);
     #[cfg(feature = "record")]
     cmd.args(["--save", "out.rrd"]);
     #[cfg(not(feature = "record"))]
