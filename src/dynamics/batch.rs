@@ -40,6 +40,7 @@ use crate::catenary::Catenary;
 use crate::dynamics::contact::{ColumnCache, Predictor, Terms};
 use crate::dynamics::monitor::{LaneStresses, Monitor};
 use crate::dynamics::newmark::{Load4, Solver, Stepper, flush_denormals, held_in};
+use crate::dynamics::node_columns::NodeColumns;
 use crate::dynamics::simulation::{Lane, Model, RunResult, StepStatus, stepper_for};
 use crate::frames::MAX_PANTOGRAPHS;
 use crate::linalg::TwistedLdlt;
@@ -91,6 +92,8 @@ struct LaneBlock {
     z: Vec<f64>,
     /// Per contact column, the rows that may be non-zero (the rest are +0).
     z_rows: Vec<(usize, usize)>,
+    /// The nodal columns of the contact columns after the first (as a single run's).
+    node_columns: Vec<NodeColumns>,
     /// Rows with undamped lumped mass (S·E ≠ 0), ascending: those whose mass product has
     /// remainder entries (finished after them), and the others.
     se_rows_rest: Vec<usize>,
@@ -119,6 +122,7 @@ impl LaneBlock {
             x: vec![0.0; n * k],
             z: vec![0.0; n * contacts],
             z_rows: vec![(0, n); contacts],
+            node_columns: NodeColumns::sets_for(&st.factor, contacts, n),
             se_rows_rest,
             se_rows,
             dropper_passes: Vec::new(),
@@ -268,20 +272,24 @@ fn predict_k<const K: usize>(st: &mut Stepper, b: &mut LaneBlock, loads: &[Load4
         finish(&mut b.x, &b.u, &b.v, &b.a, i..i + 1, &b.se_rows_rest);
     }
     st.factor.solve_rows(&mut b.x, k, &mut b.scratch);
-    contact_columns(&mut st.factor, &mut b.z, &mut b.z_rows, loads);
+    contact_columns(&mut st.factor, b, loads);
 }
 
-/// The shared contact columns z_p = K_eff⁻¹N_p, each in its own n entries, over their
-/// non-zero rows ([`Solver::solve_load_column`]).
-fn contact_columns(
-    factor: &mut Solver,
-    z: &mut [f64],
-    rows: &mut [(usize, usize)],
-    loads: &[Load4],
-) {
-    let n = z.len() / rows.len().max(1);
-    for ((col, held), l) in z.chunks_exact_mut(n).zip(rows.iter_mut()).zip(loads) {
-        *held = factor.solve_load_column(col, *held, l);
+/// The shared contact columns z_p = K_eff⁻¹N_p, each in its own n entries, as a single run
+/// makes them: the first over its non-zero rows ([`Solver::solve_load_column`], bit for bit
+/// the packed solve's), the others from their nodal columns (`node_columns`).
+fn contact_columns(factor: &mut Solver, b: &mut LaneBlock, loads: &[Load4]) {
+    let n = b.n;
+    for (j, ((col, held), l)) in
+        b.z.chunks_exact_mut(n)
+            .zip(b.z_rows.iter_mut())
+            .zip(loads)
+            .enumerate()
+    {
+        *held = match j {
+            0 => factor.solve_load_column(col, *held, l),
+            _ => b.node_columns[j - 1].column(factor, l, col, *held),
+        };
     }
 }
 

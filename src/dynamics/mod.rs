@@ -39,4 +39,5 @@ pub mod batch;
 pub mod contact;
 pub mod monitor;
 pub mod newmark;
+mod node_columns;
 pub mod simulation;

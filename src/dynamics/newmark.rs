@@ -23,6 +23,7 @@
 //! (a Schur complement on the fixed factor; exact for the linear scheme).
 
 use crate::case::{Integration, LinearSolver, Scheme};
+use crate::dynamics::node_columns::NodeColumns;
 use crate::linalg::{
     BandLdlt, Dia, Factor, NotPositiveDefinite, Triplets, TwistedLdlt, combine_upper,
 };
@@ -310,6 +311,9 @@ pub struct Stepper {
     cols: Vec<f64>,
     /// Per column, the rows that may be non-zero (the rest are +0).
     dirty: Vec<(usize, usize)>,
+    /// The nodal columns the contact columns after the first are made of (twisted band
+    /// factor only; see `node_columns`).
+    node_columns: Vec<NodeColumns>,
 }
 
 impl Stepper {
@@ -366,6 +370,7 @@ impl Stepper {
             .map(|(s, e)| s * e)
             .collect();
         let se_rows: Vec<usize> = (0..n).filter(|&i| scale_undamped[i] != 0.0).collect();
+        let node_columns = NodeColumns::sets_for(&factor, max_columns, n);
         Ok(Stepper {
             coeffs,
             beta_r,
@@ -384,6 +389,7 @@ impl Stepper {
             s: vec![0.0; n],
             cols: vec![0.0; n * (max_columns + 1)],
             dirty: vec![(0, 0); max_columns + 1],
+            node_columns,
         })
     }
 
@@ -458,12 +464,11 @@ impl Stepper {
     /// Solves column 0 (x₀'s right-hand side, in place) and the load columns zᵢ = K_eff⁻¹ sᵢ.
     ///
     /// On the twisted band factor, the first load's column is solved with x₀ (two columns
-    /// of one packed solve cost little more than one) and every further load's column over
-    /// its non-zero rows only (`TwistedLdlt::solve_local`: ≈ 1 800 of 9 600 rows on en50318,
-    /// bit for bit the full solve), which makes a second pantograph cost ≈ 7 µs per step
-    /// instead of the ≈ 15 µs of a third packed column. A load whose column would reach the
-    /// middle separator or the ends is solved in full on its own (the same bits). Only the
-    /// rows a column last held (`dirty`) are cleared.
+    /// of one packed solve cost little more than one) and every further load's column is
+    /// made of the nodal columns K_eff⁻¹e_d of its element (`node_columns`: each solved once
+    /// over its non-zero rows, ≈ 1 800 of 9 600 on en50318, as the head reaches its node),
+    /// instead of a local sweep of ≈ 17 µs every step. Only the rows a column last held
+    /// (`dirty`) are cleared.
     fn solve_loads(&mut self, loads: &[Load4], k: usize) {
         let n = self.n;
         if !matches!(self.factor, Solver::Twisted(_)) {
@@ -486,7 +491,8 @@ impl Stepper {
         for (j, l) in loads.iter().enumerate().skip(1) {
             let c = j + 1;
             let col = &mut self.cols[c * n..(c + 1) * n];
-            self.dirty[c] = self.factor.solve_load_column(col, self.dirty[c], l);
+            self.dirty[c] =
+                self.node_columns[j - 1].column(&mut self.factor, l, col, self.dirty[c]);
         }
     }
 

@@ -86,7 +86,7 @@ pub fn combine_upper(parts: &[(f64, &Triplets)]) -> SparseColMat<u32, f64> {
 pub struct NotPositiveDefinite;
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
     #[test]
@@ -113,7 +113,7 @@ mod tests {
 
     /// A banded SPD matrix shaped like the catenary's (interleaved two-wire stencil,
     /// half-bandwidth 5, diagonally dominant).
-    fn catenary_like(n: usize) -> Triplets {
+    pub(crate) fn catenary_like(n: usize) -> Triplets {
         let mut t = Triplets::new(n);
         for i in 0..n {
             t.add_sym(i, i, 10.0 + (i % 7) as f64);
