@@ -492,6 +492,24 @@ mod tests {
         }
     }
 
+    /// Floats read back from JSON (job plans and results, `collect`) are the numbers written,
+    /// bit for bit: serde_json's default parser can be a unit in the last place off for
+    /// 17-digit decimals (it read a run's max force 217.77802164932382 as …385), so its
+    /// `float_roundtrip` feature is on.
+    #[test]
+    fn floats_read_back_bit_for_bit() {
+        for x in [
+            217.77802164932382_f64,
+            212.50000000000003,
+            0.1,
+            1e-300,
+            9.869604401089358,
+        ] {
+            let back: f64 = serde_json::from_str(&serde_json::to_string(&x).unwrap()).unwrap();
+            assert_eq!(back.to_bits(), x.to_bits(), "{x}");
+        }
+    }
+
     #[test]
     fn sha256_of_a_known_text() {
         // FIPS 180-2, appendix B.1
