@@ -10,7 +10,7 @@
 //!   diagonals for all lanes, each row a vector operation over the lanes);
 //! - ONE multi-column solve on the shared factor gives every lane's free response x₀; the
 //!   contact columns z_p = K_eff⁻¹N_p are the same for every lane (same positions), so they
-//!   are solved once, apart, over their non-zero rows;
+//!   are made once, apart, from their elements' nodal columns (`node_columns`);
 //! - each lane solves its own constraints (contacts, slack droppers: `contact`), on the shared
 //!   z_p and the shared cache of dropper columns K_eff⁻¹(e_c − e_m) (they depend on the factor
 //!   only);
@@ -86,13 +86,13 @@ struct LaneBlock {
     /// n × k, row-major: after the solve, K_eff⁻¹(M p̄ + …) of each lane (x₀ − s).
     x: Vec<f64>,
     /// The contact columns z_p = K_eff⁻¹N_p, one after the other (n each), the same for
-    /// every lane: solved apart from the lanes' block, over their non-zero rows only
-    /// (`TwistedLdlt::solve_local`), so that the block's rows are exactly the lanes (8 lanes:
-    /// two AVX2 vectors a row, where a ninth column cost a third more solve).
+    /// every lane: made apart from the lanes' block (`node_columns`), so that the block's
+    /// rows are exactly the lanes (8 lanes: two AVX2 vectors a row, where a ninth column cost
+    /// a third more solve).
     z: Vec<f64>,
     /// Per contact column, the rows that may be non-zero (the rest are +0).
     z_rows: Vec<(usize, usize)>,
-    /// The nodal columns of the contact columns after the first (as a single run's).
+    /// The nodal columns the contact columns are made of (as a single run's).
     node_columns: Vec<NodeColumns>,
     /// Rows with undamped lumped mass (S·E ≠ 0), ascending: those whose mass product has
     /// remainder entries (finished after them), and the others.
@@ -276,8 +276,7 @@ fn predict_k<const K: usize>(st: &mut Stepper, b: &mut LaneBlock, loads: &[Load4
 }
 
 /// The shared contact columns z_p = K_eff⁻¹N_p, each in its own n entries, as a single run
-/// makes them: the first over its non-zero rows ([`Solver::solve_load_column`], bit for bit
-/// the packed solve's), the others from their nodal columns (`node_columns`).
+/// makes them (`node_columns`).
 fn contact_columns(factor: &mut Solver, b: &mut LaneBlock, loads: &[Load4]) {
     let n = b.n;
     for (j, ((col, held), l)) in
@@ -286,10 +285,7 @@ fn contact_columns(factor: &mut Solver, b: &mut LaneBlock, loads: &[Load4]) {
             .zip(loads)
             .enumerate()
     {
-        *held = match j {
-            0 => factor.solve_load_column(col, *held, l),
-            _ => b.node_columns[j - 1].column(factor, l, col, *held),
-        };
+        *held = b.node_columns[j].column(factor, l, col, *held);
     }
 }
 

@@ -18,8 +18,9 @@
 //! couples no DOFs of different scale, `M p + D q = M(p + S q) − S E q`: one product with M.
 //!
 //! The factor of K_eff is computed once. Forces that change every step (the moving contact,
-//! slack droppers) enter as `f = Σ λᵢ sᵢ`: the step solves for `x₀` (f = 0) and the columns
-//! `zᵢ = K_eff⁻¹ sᵢ` in one multi-column solve, and `u₁ = x₀ + Σ λᵢ zᵢ` once the λᵢ are known
+//! slack droppers) enter as `f = Σ λᵢ sᵢ`: the step solves for `x₀` (f = 0), takes the
+//! columns `zᵢ = K_eff⁻¹ sᵢ` (made of nodal columns kept across steps, or solved with x₀ on the
+//! factors without a local solve), and `u₁ = x₀ + Σ λᵢ zᵢ` once the λᵢ are known
 //! (a Schur complement on the fixed factor; exact for the linear scheme).
 
 use crate::case::{Integration, LinearSolver, Scheme};
@@ -463,12 +464,13 @@ impl Stepper {
 
     /// Solves column 0 (x₀'s right-hand side, in place) and the load columns zᵢ = K_eff⁻¹ sᵢ.
     ///
-    /// On the twisted band factor, the first load's column is solved with x₀ (two columns
-    /// of one packed solve cost little more than one) and every further load's column is
-    /// made of the nodal columns K_eff⁻¹e_d of its element (`node_columns`: each solved once
-    /// over its non-zero rows, ≈ 1 800 of 9 600 on en50318, as the head reaches its node),
-    /// instead of a local sweep of ≈ 17 µs every step. Only the rows a column last held
-    /// (`dirty`) are cleared.
+    /// On the twisted band factor, x₀ alone is solved (a 1-column solve: the top and bottom
+    /// chains side by side) and every load's column is made of the nodal columns K_eff⁻¹e_d
+    /// of its element (`node_columns`: each solved once over its non-zero rows, ≈ 1 800 of
+    /// 9 600 on en50318, as the head reaches its node), which costs less than a second
+    /// column of the packed solve and holds only those rows (so the column is neither cleared
+    /// nor added to x in full). On the other factors every column rides in one multi-column
+    /// solve. Only the rows a column last held (`dirty`) are cleared.
     fn solve_loads(&mut self, loads: &[Load4], k: usize) {
         let n = self.n;
         if !matches!(self.factor, Solver::Twisted(_)) {
@@ -480,19 +482,11 @@ impl Stepper {
             self.factor.solve_in_place(&mut self.cols[..n * k], k);
             return;
         }
-        // x₀ and the first load's column in one packed solve
-        if let Some(l) = loads.first() {
-            place_load(&mut self.cols[n..2 * n], self.dirty[1], l);
-            self.dirty[1] = (0, n);
-        }
-        let packed = k.min(2);
-        self.factor
-            .solve_in_place(&mut self.cols[..n * packed], packed);
-        for (j, l) in loads.iter().enumerate().skip(1) {
+        self.factor.solve_in_place(&mut self.cols[..n], 1);
+        for (j, l) in loads.iter().enumerate() {
             let c = j + 1;
             let col = &mut self.cols[c * n..(c + 1) * n];
-            self.dirty[c] =
-                self.node_columns[j - 1].column(&mut self.factor, l, col, self.dirty[c]);
+            self.dirty[c] = self.node_columns[j].column(&mut self.factor, l, col, self.dirty[c]);
         }
     }
 

@@ -3,18 +3,20 @@
 //! contact-wire element under the head (values N_k at its DOFs d_k: w and θ of both nodes).
 //!
 //! Solving `K_eff z = N` afresh every step costs one local sweep of the factor per step
-//! (≈ 1 800 rows of a 5-wide chain, ≈ 17 µs on en50318 at 300 km/h). The nodal columns
+//! (≈ 1 800 rows of a 5-wide chain: 8.6–17 µs on en50318 on this project's machine, as busy
+//! as the host is). The nodal columns
 //! K_eff⁻¹e_d depend only on the DOF, and the head stays on one element for several steps
 //! (0.25 m at 83 m/s and Δt = 0.5 ms: 6 steps), so the nodal columns are solved once each, as
 //! the head reaches their node (two per element: the new node's w and θ; the other node's are
-//! kept), and each step's column is their combination with that step's N_k — four short
-//! vector passes instead of a sweep. The result is the same column to round-off (not bit for
+//! kept), and each step's column is their combination with that step's N_k — one short
+//! vector pass instead of a sweep. The result is the same column to round-off (not bit for
 //! bit: Σ N_k·(K⁻¹e_k) rounds differently from K⁻¹(Σ N_k e_k)).
 //!
-//! Used for every contact column but the first on the twisted band factor: the first rides
-//! along with x₀ in the step's packed two-column solve, where it costs less than a
-//! combination. The single run and the lock-step batch both make their further columns here,
-//! so that a lane's column is bit for bit a separate run's.
+//! Used for every contact column on the twisted band factor, by the single run and the
+//! lock-step batch alike, so that a lane's column is bit for bit a separate run's. It beat
+//! solving the first column with x₀ in a packed two-column solve (the code before it): a run
+//! of en50318 at 300 km/h ≈ 4 % faster (paired rounds, median), and the column holds only the
+//! rows near its head, so it is neither cleared nor added to the state in full each step.
 
 use crate::dynamics::newmark::{Load4, Solver};
 
@@ -35,12 +37,11 @@ pub(crate) struct NodeColumns {
 }
 
 impl NodeColumns {
-    /// The sets of `contacts` contact columns on `factor` (n rows): one for each column but
-    /// the first on the twisted band factor, none on the others (their columns are solved
-    /// directly).
+    /// The sets of `contacts` contact columns on `factor` (n rows): one for each column on
+    /// the twisted band factor, none on the others (their columns are solved directly).
     pub(crate) fn sets_for(factor: &Solver, contacts: usize, n: usize) -> Vec<NodeColumns> {
         let sets = match factor {
-            Solver::Twisted(_) => contacts.saturating_sub(1),
+            Solver::Twisted(_) => contacts,
             _ => 0,
         };
         (0..sets).map(|_| NodeColumns::new(n)).collect()
@@ -86,8 +87,8 @@ impl NodeColumns {
     }
 
     /// K_eff⁻¹N of `load` into `col` (n entries, +0 outside `held`); returns the rows it now
-    /// holds. On factors other than the twisted band one, a direct solve (as the packed
-    /// multi-column solve makes it).
+    /// holds. On factors other than the twisted band one, a direct solve (the same bits as
+    /// the multi-column solve's column).
     pub(crate) fn column(
         &mut self,
         factor: &mut Solver,

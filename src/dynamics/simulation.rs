@@ -4,9 +4,9 @@
 //! A [`Simulation`] is the working memory of one run, built once from a [`Model`] (every
 //! buffer is allocated in [`Simulation::new`]); [`Simulation::step`] advances one time step in
 //! named stages (see `newmark` for the scheme):
-//! 1. **predict**: one multi-column solve on the fixed factor gives the catenary's free
-//!    displacement x₀ and the influence column z_p = K_eff⁻¹N_p of every contact point
-//!    (N_p: Hermite vector);
+//! 1. **predict**: a solve on the fixed factor gives the catenary's free displacement x₀, and
+//!    the influence column z_p = K_eff⁻¹N_p of every contact point (N_p: Hermite vector) is
+//!    made of its element's nodal columns (`node_columns`);
 //! 2. **pantograph predict**: each pantograph's own predictor y₀ and its compliance
 //!    w = P_eff⁻¹e₁ (constant);
 //! 3. **constraint solve**: the contact forces P_p ≥ 0 and slack-dropper corrections ≥ 0 solve a
