@@ -276,7 +276,8 @@ fn predict_k<const K: usize>(st: &mut Stepper, b: &mut LaneBlock, loads: &[Load4
 }
 
 /// The shared contact columns z_p = K_eff⁻¹N_p, each in its own n entries, as a single run
-/// makes them (`node_columns`).
+/// makes them: from nodal columns (`node_columns`) on the twisted band factor, by a direct
+/// solve of each on the others (the bits of the single run's multi-column solve).
 fn contact_columns(factor: &mut Solver, b: &mut LaneBlock, loads: &[Load4]) {
     let n = b.n;
     for (j, ((col, held), l)) in
@@ -285,7 +286,10 @@ fn contact_columns(factor: &mut Solver, b: &mut LaneBlock, loads: &[Load4]) {
             .zip(loads)
             .enumerate()
     {
-        *held = b.node_columns[j].column(factor, l, col, *held);
+        *held = match b.node_columns.get_mut(j) {
+            Some(nodes) => nodes.column(factor, l, col, *held),
+            None => factor.solve_load_column(col, *held, l),
+        };
     }
 }
 

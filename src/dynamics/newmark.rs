@@ -312,8 +312,8 @@ pub struct Stepper {
     cols: Vec<f64>,
     /// Per column, the rows that may be non-zero (the rest are +0).
     dirty: Vec<(usize, usize)>,
-    /// The nodal columns the contact columns after the first are made of (twisted band
-    /// factor only; see `node_columns`).
+    /// The nodal columns the contact columns are made of (twisted band factor only; see
+    /// `node_columns`).
     node_columns: Vec<NodeColumns>,
 }
 

@@ -2,15 +2,15 @@
 //! between: `z = K_eff⁻¹N = Σ_k N_k·K_eff⁻¹e_{d_k}`, with N the Hermite vector of the
 //! contact-wire element under the head (values N_k at its DOFs d_k: w and θ of both nodes).
 //!
-//! Solving `K_eff z = N` afresh every step costs one local sweep of the factor per step
-//! (≈ 1 800 rows of a 5-wide chain: 8.6–17 µs on en50318 on this project's machine, as busy
-//! as the host is). The nodal columns
-//! K_eff⁻¹e_d depend only on the DOF, and the head stays on one element for several steps
-//! (0.25 m at 83 m/s and Δt = 0.5 ms: 6 steps), so the nodal columns are solved once each, as
-//! the head reaches their node (two per element: the new node's w and θ; the other node's are
-//! kept), and each step's column is their combination with that step's N_k — one short
-//! vector pass instead of a sweep. The result is the same column to round-off (not bit for
-//! bit: Σ N_k·(K⁻¹e_k) rounds differently from K⁻¹(Σ N_k e_k)).
+//! Solving `K_eff z = N` afresh costs one local sweep of the factor per step (≈ 1 800 rows
+//! of a 5-wide chain: 8.6–17 µs on en50318 on this project's machine, as busy as the host
+//! is). The nodal columns K_eff⁻¹e_d depend only on the DOF, and the head stays on one
+//! element for several steps (0.25 m at 83 m/s and Δt = 0.5 ms: 6 steps), so the nodal
+//! columns are solved once each, as the head reaches their node (two per element: the new
+//! node's w and θ; the other node's are kept), and each step's column is their combination
+//! with that step's N_k — one short vector pass instead of a sweep. The result is the same
+//! column to round-off (not bit for bit: Σ N_k·(K⁻¹e_k) rounds differently from
+//! K⁻¹(Σ N_k e_k)).
 //!
 //! Used for every contact column on the twisted band factor, by the single run and the
 //! lock-step batch alike, so that a lane's column is bit for bit a separate run's. It beat
@@ -97,6 +97,7 @@ impl NodeColumns {
         held: (usize, usize),
     ) -> (usize, usize) {
         if !matches!(factor, Solver::Twisted(_)) {
+            // not made on other factors (`sets_for`); kept correct all the same
             return factor.solve_load_column(col, held, load);
         }
         let n = self.n;

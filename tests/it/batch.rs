@@ -179,6 +179,40 @@ fn lanes_equal_separate_runs() {
     );
 }
 
+/// On faer's sparse Cholesky factor (no nodal columns there: each contact column is solved
+/// directly, as the single run's multi-column solve does), two pantographs and two lanes: the
+/// same results as separate runs.
+#[test]
+fn lanes_on_the_sparse_factor_equal_separate_runs() {
+    let base = common::builtin_with("en50318", |c| {
+        c.integration.linear_solver = pantocat::case::LinearSolver::SparseCholesky;
+        let mut p = c.pantographs[0].clone();
+        p.name = "trailing".into();
+        p.offset_m = 60.0;
+        c.pantographs.push(p);
+        // both pantographs run over [60, 180] m
+        c.run.end_m = Some(240.0);
+        c.run.analysis_window_m = Some([70.0, 170.0]);
+    });
+    let mut other = base.clone();
+    other.pantographs[0].static_force_n = 150.0;
+    let model = Model::build(&base).expect("model");
+    let lanes = vec![
+        Model::pantographs_of(&base).unwrap(),
+        Model::pantographs_of(&other).unwrap(),
+    ];
+    let results = batch::run_lockstep(&model, &lanes, &|| false).expect("batch");
+    for (c, lane) in [&base, &other].into_iter().zip(&results) {
+        let m = Model::build(c).unwrap();
+        compare(
+            "sparse factor",
+            &m,
+            lane,
+            &simulation::run(&m, &mut NoObserver),
+        );
+    }
+}
+
 /// Two pantographs 100 m apart: the contact columns of both heads are shared by the lanes.
 #[test]
 fn two_pantograph_lanes_equal_separate_runs() {
