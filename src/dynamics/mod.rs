@@ -37,6 +37,7 @@ macro_rules! avx2_or_portable {
 
 pub mod batch;
 pub mod contact;
+mod ftz;
 pub mod monitor;
 pub mod newmark;
 mod node_columns;

@@ -87,8 +87,8 @@ impl NodeColumns {
     }
 
     /// K_eff⁻¹N of `load` into `col` (n entries, +0 outside `held`); returns the rows it now
-    /// holds. On factors other than the twisted band one, a direct solve (the same bits as
-    /// the multi-column solve's column).
+    /// holds. Made only for the twisted band factor (`sets_for`); on another, the nodal
+    /// columns would be full solves, still right.
     pub(crate) fn column(
         &mut self,
         factor: &mut Solver,
@@ -96,10 +96,6 @@ impl NodeColumns {
         col: &mut [f64],
         held: (usize, usize),
     ) -> (usize, usize) {
-        if !matches!(factor, Solver::Twisted(_)) {
-            // not made on other factors (`sets_for`); kept correct all the same
-            return factor.solve_load_column(col, held, load);
-        }
         let n = self.n;
         let mut terms = [(0.0, 0); 4];
         let mut m = 0;
@@ -164,8 +160,7 @@ avx2_or_portable! {
 mod tests {
     use super::*;
     use crate::catenary::element::hermite;
-    use crate::linalg::tests::catenary_like;
-    use crate::linalg::{TwistedLdlt, combine_upper};
+    use crate::linalg::tests::mass_dominated_twisted;
 
     /// A load moved along a line of elements (w, θ of each node at 2i, 2i + 1) gives the
     /// column of a direct solve of its Hermite vector to round-off, at every position; the
@@ -176,12 +171,7 @@ mod tests {
         std::thread::spawn(|| {
             let _ftz = crate::dynamics::newmark::flush_denormals();
             let n = 4001;
-            let mut t = catenary_like(n);
-            for i in 0..n {
-                t.add_sym(i, i, 2000.0);
-            }
-            let k = combine_upper(&[(1.0, &t)]);
-            let mut factor = Solver::Twisted(TwistedLdlt::new(&k).unwrap());
+            let mut factor = Solver::Twisted(mass_dominated_twisted(n));
             let mut nodes = NodeColumns::new(n);
             let mut col = vec![0.0; n];
             let mut held = (0, n);

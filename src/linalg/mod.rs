@@ -126,6 +126,16 @@ pub(crate) mod tests {
         t
     }
 
+    /// The twisted factor of `catenary_like(n)` made mass-dominated, as K_eff is at a run's
+    /// time step (its columns decay fast along the line).
+    pub(crate) fn mass_dominated_twisted(n: usize) -> TwistedLdlt {
+        let mut t = catenary_like(n);
+        for i in 0..n {
+            t.add_sym(i, i, 2000.0);
+        }
+        TwistedLdlt::new(&combine_upper(&[(1.0, &t)])).unwrap()
+    }
+
     /// The band factor against faer's sparse Cholesky on a catenary-like matrix.
     #[test]
     fn band_ldlt_matches_faer() {
@@ -189,12 +199,7 @@ pub(crate) mod tests {
         std::thread::spawn(|| {
             let _ftz = crate::dynamics::newmark::flush_denormals();
             let n = 4001;
-            let mut t = catenary_like(n);
-            for i in 0..n {
-                // mass-dominated, as K_eff at a run's time step: columns decay fast
-                t.add_sym(i, i, 2000.0);
-            }
-            let tw = TwistedLdlt::new(&combine_upper(&[(1.0, &t)])).unwrap();
+            let tw = mass_dominated_twisted(n);
             let mut solved = 0;
             for first in [
                 0, 3, 5, 6, 40, 700, 1500, 1900, 1990, 2000, 2010, 2100, 3300, 3990, 3996,

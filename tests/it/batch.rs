@@ -179,54 +179,29 @@ fn lanes_equal_separate_runs() {
     );
 }
 
-/// On faer's sparse Cholesky factor (no nodal columns there: each contact column is solved
-/// directly, as the single run's multi-column solve does), two pantographs and two lanes: the
-/// same results as separate runs.
-#[test]
-fn lanes_on_the_sparse_factor_equal_separate_runs() {
-    let base = common::builtin_with("en50318", |c| {
-        c.integration.linear_solver = pantocat::case::LinearSolver::SparseCholesky;
-        let mut p = c.pantographs[0].clone();
-        p.name = "trailing".into();
-        p.offset_m = 60.0;
-        c.pantographs.push(p);
-        // both pantographs run over [60, 180] m
-        c.run.end_m = Some(240.0);
-        c.run.analysis_window_m = Some([70.0, 170.0]);
-    });
-    let mut other = base.clone();
-    other.pantographs[0].static_force_n = 150.0;
-    let model = Model::build(&base).expect("model");
-    let lanes = vec![
-        Model::pantographs_of(&base).unwrap(),
-        Model::pantographs_of(&other).unwrap(),
-    ];
-    let results = batch::run_lockstep(&model, &lanes, &|| false).expect("batch");
-    for (c, lane) in [&base, &other].into_iter().zip(&results) {
-        let m = Model::build(c).unwrap();
-        compare(
-            "sparse factor",
-            &m,
-            lane,
-            &simulation::run(&m, &mut NoObserver),
-        );
-    }
-}
-
-/// Two pantographs 100 m apart: the contact columns of both heads are shared by the lanes.
-#[test]
-fn two_pantograph_lanes_equal_separate_runs() {
+/// A second pantograph `offset_m` behind the first on en50318 (then `edit`), run to `end_m`
+/// with the statistics over `window_m`, and a variant with a heavier static force on
+/// pantograph `heavier` and more head damping on the first: both lanes of one batch against
+/// their separate runs.
+fn two_pantograph_lanes_match(
+    label: &str,
+    offset_m: f64,
+    end_m: f64,
+    window_m: [f64; 2],
+    heavier: usize,
+    edit: impl FnOnce(&mut Case),
+) {
     let base = common::builtin_with("en50318", |c| {
         let mut p = c.pantographs[0].clone();
         p.name = "trailing".into();
-        p.offset_m = 100.0;
+        p.offset_m = offset_m;
         c.pantographs.push(p);
-        // both pantographs run over [100, 200] m
-        c.run.end_m = Some(300.0);
-        c.run.analysis_window_m = Some([110.0, 190.0]);
+        c.run.end_m = Some(end_m);
+        c.run.analysis_window_m = Some(window_m);
+        edit(c);
     });
     let mut other = base.clone();
-    other.pantographs[1].static_force_n = 150.0;
+    other.pantographs[heavier].static_force_n = 150.0;
     other.pantographs[0].stages[0].damping_ns_per_m += 20.0;
     let model = Model::build(&base).expect("model");
     let lanes = vec![
@@ -236,13 +211,25 @@ fn two_pantograph_lanes_equal_separate_runs() {
     let results = batch::run_lockstep(&model, &lanes, &|| false).expect("batch");
     for (c, lane) in [&base, &other].into_iter().zip(&results) {
         let m = Model::build(c).unwrap();
-        compare(
-            "two pantographs",
-            &m,
-            lane,
-            &simulation::run(&m, &mut NoObserver),
-        );
+        compare(label, &m, lane, &simulation::run(&m, &mut NoObserver));
     }
+}
+
+/// On faer's sparse Cholesky factor (no nodal columns there: each contact column is solved
+/// directly, as the single run's multi-column solve does): the same results as separate runs.
+#[test]
+fn lanes_on_the_sparse_factor_equal_separate_runs() {
+    // both pantographs run over [60, 180] m
+    two_pantograph_lanes_match("sparse factor", 60.0, 240.0, [70.0, 170.0], 0, |c| {
+        c.integration.linear_solver = pantocat::case::LinearSolver::SparseCholesky;
+    });
+}
+
+/// Two pantographs 100 m apart: the contact columns of both heads are shared by the lanes.
+#[test]
+fn two_pantograph_lanes_equal_separate_runs() {
+    // both pantographs run over [100, 200] m
+    two_pantograph_lanes_match("two pantographs", 100.0, 300.0, [110.0, 190.0], 1, |_| {});
 }
 
 /// What may share a batch: pantograph fields only; a tension, a speed or an offset may not.
