@@ -182,7 +182,10 @@ pub(crate) fn setup(args: &SweepArgs, text: Option<String>) -> Result<Setup> {
     } else {
         study.variants = values
             .iter()
-            .map(|v| Variant::new(&format!("{v}"), [format!("{}={v}", axis.key)]))
+            .map(|&v| {
+                let text = study::variant::set_text(v);
+                Variant::new(&text, [format!("{}={text}", axis.key)])
+            })
             .collect();
         study.speeds_kmh = args.speed.into_iter().collect();
     }

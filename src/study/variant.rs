@@ -32,6 +32,20 @@ impl Variant {
     }
 }
 
+/// A number as the VALUE of a `PATH=VALUE` override that reads back exactly: a whole
+/// number below 10¹⁵ without a fraction (`1000`, so that it also sets an integer field such
+/// as `line.spans`), anything else in Rust's shortest round-trip form with an exponent where
+/// it is large or small (`1e308`, `2.5e-7`). Plain `{}` writes 1e308 as 309 digits, which
+/// TOML reads as an integer out of range instead of the number (so the range check of the
+/// field never saw it).
+pub fn set_text(value: f64) -> String {
+    if value.fract() == 0.0 && value.abs() < 1e15 {
+        format!("{value}")
+    } else {
+        format!("{value:?}")
+    }
+}
+
 /// The number at a dotted case path (`pantograph[0].stages[1].mass_kg`, the paths of
 /// `--set`). An unknown path, or a field that is not a real number (a name, a table, an
 /// integer count such as `line.spans`), is an input error naming the path.
@@ -126,6 +140,28 @@ mod tests {
         ] {
             let e = value_at(&c, bad).unwrap_err();
             assert_eq!(e.field(), Some(bad), "{bad}: {e}");
+        }
+    }
+
+    #[test]
+    fn set_texts_read_back_exactly() {
+        for (v, text) in [
+            (1000.0, "1000"),
+            (0.1, "0.1"),
+            (-2.5e-7, "-2.5e-7"),
+            (1e308, "1e308"),
+            (1e15, "1000000000000000.0"),
+            (1e16, "1e16"),
+            (123456.789, "123456.789"),
+        ] {
+            assert_eq!(set_text(v), text);
+            let read: toml::Value = toml::from_str(&format!("x = {text}")).unwrap();
+            let back = match &read["x"] {
+                toml::Value::Integer(i) => *i as f64,
+                toml::Value::Float(f) => *f,
+                other => panic!("{text} read as {other:?}"),
+            };
+            assert_eq!(back.to_bits(), v.to_bits(), "{text}");
         }
     }
 }

@@ -491,6 +491,19 @@ fn sweep_lists_are_bounded_and_checked() {
         "1:1e300:1",
     ]);
     refused("--values range", &out, &["--values", "at most 1000"]);
+    // a huge but finite value reaches the field's range check (it was written as 309 digits,
+    // which TOML read as an integer out of range: "invalid type")
+    let out = sweep(&[
+        "--param",
+        "contact.stiffness_n_per_m",
+        "--values",
+        "1e4,1e308",
+    ]);
+    refused(
+        "a huge value",
+        &out,
+        &["contact.stiffness_n_per_m", "1e308", "must be in"],
+    );
 }
 
 #[test]
