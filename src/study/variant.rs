@@ -37,7 +37,9 @@ impl Variant {
 /// as `line.spans`), anything else in Rust's shortest round-trip form with an exponent where
 /// it is large or small (`1e308`, `2.5e-7`). Plain `{}` writes 1e308 as 309 digits, which
 /// TOML reads as an integer out of range instead of the number (so the range check of the
-/// field never saw it).
+/// field never saw it). Writers of continuous fields only ([`Variant::number`], the
+/// optimiser's points and `--out` file) use `{:?}` instead, which keeps a float a TOML float
+/// (`5000.0`, as the case files write them).
 pub fn set_text(value: f64) -> String {
     if value.fract() == 0.0 && value.abs() < 1e15 {
         format!("{value}")
@@ -150,7 +152,6 @@ mod tests {
             (0.1, "0.1"),
             (-2.5e-7, "-2.5e-7"),
             (1e308, "1e308"),
-            (1e15, "1000000000000000.0"),
             (1e16, "1e16"),
             (123456.789, "123456.789"),
         ] {
@@ -163,5 +164,14 @@ mod tests {
             };
             assert_eq!(back.to_bits(), v.to_bits(), "{text}");
         }
+        // from 1e15 on, a whole number is no longer written as a TOML integer (it would
+        // overflow i64 soon after), yet reads back exactly
+        let text = set_text(1e15);
+        let read: toml::Value = toml::from_str(&format!("x = {text}")).unwrap();
+        assert_eq!(
+            read["x"].as_float().map(f64::to_bits),
+            Some(1e15_f64.to_bits()),
+            "{text}"
+        );
     }
 }
