@@ -21,6 +21,7 @@ pub mod quote;
 #[cfg(feature = "record")]
 pub mod record;
 pub mod report;
+pub mod scheme;
 pub mod study;
 pub mod text_table;
 

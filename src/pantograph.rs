@@ -12,7 +12,7 @@
 //! run.
 
 use crate::case::{Case, Pantograph as PantographCase};
-use crate::dynamics::newmark::Coefficients;
+use crate::scheme::Coefficients;
 use nalgebra::{DMatrix, DVector};
 
 #[derive(Clone, Debug)]

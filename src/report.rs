@@ -4,14 +4,13 @@
 
 use crate::catenary::Catenary;
 use crate::catenary::waves::LineFigures;
-use crate::frames::LinePlace;
+use crate::dynamics::output::LinePlace;
+use crate::dynamics::simulation::{Extremes, Model, RunResult};
 use crate::metrics::{self, ForceStatistics};
-use crate::simulation::{Extremes, Model, RunResult};
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 
-/// Order of the Butterworth low-pass applied forward and backward (zero phase).
-pub const FILTER_ORDER: usize = 4;
+pub use crate::metrics::FILTER_ORDER;
 
 /// One contact loss: when and where (the position of its pantograph's contact point), how
 /// long, how deep, and where on the line it started.

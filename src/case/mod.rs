@@ -5,17 +5,20 @@
 //! is in km/h as railway engineers quote it; both are converted at this boundary.
 //!
 //! - `mod.rs` (here): the structures and their defaults, and values derived from them;
+//! - `limits`: what a case may hold (pantographs, stages) and the analysis settings it fixes;
 //! - [`validate`]: one check per section, then the rules that tie fields together;
 //! - [`source`]: the file text, the `--set` overrides (edited into the document with
 //!   `toml_edit`, keeping comments) and the provenance comments shown by `pantocat show`.
 
 use serde::{Deserialize, Deserializer, Serialize};
 
+mod limits;
 mod profile_file;
 mod source;
 mod template;
 mod validate;
 
+pub use limits::{FILTER_ORDER, MAX_PANTOGRAPHS, MAX_STAGES, band_indices};
 pub use source::{
     Loaded, MAX_CASE_FILE_BYTES, case_dir, describe, load, load_text, load_text_with, provenance,
     read_source,

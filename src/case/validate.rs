@@ -78,7 +78,7 @@ fn positive(field: &str, v: f64, hi: f64, unit: &str, why: &str) -> Result<()> {
 
 /// Smallest number of samples in the analysis window: the zero-phase filter of order
 /// `FILTER_ORDER` needs more than `3·2·order` samples (its padding) to run at all.
-pub const MIN_WINDOW_SAMPLES: usize = 3 * 2 * crate::report::FILTER_ORDER + 1;
+pub const MIN_WINDOW_SAMPLES: usize = 3 * 2 * crate::case::FILTER_ORDER + 1;
 
 /// Checks a case; the first problem found is returned.
 pub fn validate(c: &Case) -> Result<()> {
@@ -283,7 +283,7 @@ fn damping(c: &Case) -> Result<()> {
 }
 
 fn pantographs(c: &Case) -> Result<()> {
-    use crate::frames::{MAX_PANTOGRAPHS, MAX_STAGES};
+    use crate::case::{MAX_PANTOGRAPHS, MAX_STAGES};
     if c.pantographs.is_empty() || c.pantographs.len() > MAX_PANTOGRAPHS {
         return Err(err(
             "pantograph",

@@ -6,8 +6,8 @@
 
 use super::{CW_T, CW_W, Dropper, FIXED, MW_T, MW_W, Support};
 use crate::case::{Case, Damping, GRAVITY, Wire};
-use crate::fem::{self, Mat4};
-use crate::integrator::MassDamping;
+use crate::catenary::MassDamping;
+use crate::catenary::element::{self as fem, Mat4};
 use crate::linalg::Triplets;
 use crate::{Error, Result};
 

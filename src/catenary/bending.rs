@@ -324,7 +324,7 @@ fn integrate_twice(g: &Cubic, h: f64) -> (f64, f64) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::fem::hermite_curvature;
+    use crate::catenary::element::hermite_curvature;
 
     /// A short element is a cubic: with λ ≫ h the recovery is the Hermite curvature.
     #[test]

@@ -15,7 +15,7 @@
 //! shape finding's target there is `−presag + dz(x) − e` (an assumption: the dropper keeps
 //! its designed station and the wire takes the rest of the equilibrium).
 
-use crate::case::{Case, Irregularity};
+use crate::case::{Case, Irregularity, band_indices};
 
 /// SplitMix64: a small, well-mixed generator, enough for phases and errors (not crypto).
 struct SplitMix(u64);
@@ -36,16 +36,6 @@ impl SplitMix {
         let (a, b) = (self.uniform(), self.uniform());
         (-2.0 * a.ln()).sqrt() * (std::f64::consts::TAU * b).cos()
     }
-}
-
-/// The harmonics `j` of a line of `length` whose wavelengths `length / j` lie in the band:
-/// `⌈L/λmax⌉ ..= ⌊L/λmin⌋` (empty when lo > hi).
-pub fn band_indices(length_m: f64, wavelength_min_m: f64, wavelength_max_m: f64) -> (u64, u64) {
-    let lo = ((length_m / wavelength_max_m) * (1.0 - 1e-12))
-        .ceil()
-        .max(1.0) as u64;
-    let hi = ((length_m / wavelength_min_m) * (1.0 + 1e-12)).floor() as u64;
-    (lo, hi)
 }
 
 /// The height deviation of a line (upwards positive, m) as a function of position.

@@ -18,18 +18,20 @@
 
 mod assembly;
 pub mod bending;
+mod damping;
 pub mod elasticity;
 pub mod element;
 pub mod irregularity;
 mod statics;
 pub mod waves;
 
+pub use damping::MassDamping;
+
 use crate::Result;
 use crate::case::{Case, GRAVITY};
-use crate::fem;
-use crate::integrator::MassDamping;
 use crate::linalg::Triplets;
 use assembly::Mesh;
+use element as fem;
 
 /// DOF within a station: contact wire (w, θ), messenger (w, θ).
 pub const CW_W: usize = 0;

@@ -27,7 +27,7 @@ use crate::{Error, Result};
 use std::sync::atomic::{AtomicBool, Ordering};
 
 /// Order of the Butterworth low-pass, as in the run's report.
-const FILTER_ORDER: usize = crate::report::FILTER_ORDER;
+use crate::metrics::FILTER_ORDER;
 
 /// Fewest grid points the grid may have per metre is bounded by this many points in all, so
 /// a record sampled every micrometre cannot ask for an absurd grid.

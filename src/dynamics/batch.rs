@@ -36,13 +36,13 @@
 #![allow(clippy::needless_range_loop)]
 
 use crate::case::Case;
+use crate::case::MAX_PANTOGRAPHS;
 use crate::catenary::Catenary;
 use crate::dynamics::contact::{ColumnCache, Predictor, Terms};
 use crate::dynamics::newmark::{Load4, Solver, Stepper, flush_denormals, held_in};
 use crate::dynamics::node_columns::NodeColumns;
 use crate::dynamics::simulation::{Lane, Model, RunResult, StepStatus, stepper_for};
 use crate::dynamics::stresses::Stresses;
-use crate::frames::MAX_PANTOGRAPHS;
 use crate::linalg::TwistedLdlt;
 use crate::pantograph::Pantograph;
 use crate::{Error, Result};

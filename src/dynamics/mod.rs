@@ -1,6 +1,8 @@
 //! §4 of the model: the dynamics. `newmark` integrates the catenary on its fixed factor,
 //! `contact` solves the constraint forces (contacts and slack droppers) of a step, `monitor`
-//! keeps the extremes and watches for divergence (`stresses` the wire stresses), `simulation` runs the stages step by step, and `batch` runs pantograph-only variants in lock-step on one factor.
+//! keeps the extremes and watches for divergence (`stresses` the wire stresses), `loss` detects
+//! contact loss as it happens, `simulation` runs the stages step by step and gives its
+//! `output` (plain data), and `batch` runs pantograph-only variants in lock-step on one factor.
 
 /// Defines `$name`, which calls `$portable` (or the body given instead) compiled for AVX2
 /// where the CPU has it (the same IEEE operations in the same order, so the same bits), as
@@ -37,9 +39,10 @@ macro_rules! avx2_or_portable {
 
 pub mod batch;
 pub mod contact;
-mod ftz;
+pub mod loss;
 pub mod monitor;
 pub mod newmark;
 mod node_columns;
+pub mod output;
 pub mod simulation;
 pub mod stresses;

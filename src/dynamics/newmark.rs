@@ -23,78 +23,16 @@
 //! factors without a local solve), and `u₁ = x₀ + Σ λᵢ zᵢ` once the λᵢ are known
 //! (a Schur complement on the fixed factor; exact for the linear scheme).
 
-use crate::case::{Integration, LinearSolver, Scheme};
-pub use crate::dynamics::ftz::{FlushDenormals, flush_denormals};
+use crate::case::LinearSolver;
+pub use crate::catenary::MassDamping;
 use crate::dynamics::node_columns::NodeColumns;
+pub(crate) use crate::linalg::Solver;
+use crate::linalg::place_load;
 use crate::linalg::{
     BandLdlt, Dia, Factor, NotPositiveDefinite, Triplets, TwistedLdlt, combine_upper,
 };
-
-/// Newmark/HHT constants for one time step.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Coefficients {
-    pub dt: f64,
-    pub alpha: f64,
-    pub beta: f64,
-    pub gamma: f64,
-    pub a0: f64,
-    pub a1: f64,
-    pub a2: f64,
-    pub a3: f64,
-    pub a4: f64,
-    pub a5: f64,
-}
-
-impl Coefficients {
-    pub fn new(dt: f64, alpha: f64, beta: f64, gamma: f64) -> Self {
-        Coefficients {
-            dt,
-            alpha,
-            beta,
-            gamma,
-            a0: 1.0 / (beta * dt * dt),
-            a1: gamma / (beta * dt),
-            a2: 1.0 / (beta * dt),
-            a3: 1.0 / (2.0 * beta) - 1.0,
-            a4: gamma / beta - 1.0,
-            a5: dt * (gamma / (2.0 * beta) - 1.0),
-        }
-    }
-
-    pub fn from_case(it: &Integration) -> Self {
-        match it.scheme {
-            Scheme::Newmark => Self::new(it.dt_s, 0.0, it.newmark_beta, it.newmark_gamma),
-            Scheme::Hht => {
-                let a = it.hht_alpha;
-                Self::new(it.dt_s, a, 0.25 * (1.0 - a) * (1.0 - a), 0.5 - a)
-            }
-        }
-    }
-
-    /// Weights of M, D and K in K_eff for a stiffness-proportional damping β_R.
-    pub fn effective_weights(&self, beta_r: f64) -> (f64, f64, f64) {
-        let c_d = (1.0 + self.alpha) * self.a1;
-        let c_k = (1.0 + self.alpha) * (1.0 + self.a1 * beta_r);
-        (self.a0, c_d, c_k)
-    }
-
-    /// Predictor vectors `p`, `q`, `r` of one DOF (see the module docs).
-    #[inline(always)]
-    pub fn predictor(&self, beta_r: f64, u: f64, v: f64, a: f64) -> (f64, f64, f64) {
-        let p = self.a0 * u + self.a2 * v + self.a3 * a;
-        let q = (1.0 + self.alpha) * (self.a1 * u + self.a4 * v + self.a5 * a) + self.alpha * v;
-        let r = beta_r * q + self.alpha * u;
-        (p, q, r)
-    }
-
-    /// New acceleration and velocity from the new displacement (Newmark relations).
-    #[inline(always)]
-    pub fn correct(&self, u_new: f64, u: f64, v: f64, a: f64) -> (f64, f64) {
-        let a_new = self.a0 * (u_new - u) - self.a2 * v - self.a3 * a;
-        let v_new = v + self.dt * ((1.0 - self.gamma) * a + self.gamma * a_new);
-        (v_new, a_new)
-    }
-}
+pub use crate::linalg::{FlushDenormals, Load4, flush_denormals};
+pub use crate::scheme::Coefficients;
 
 /// The predictor of one DOF in the form the M/D product takes: the shift s = r/c_K, the
 /// mass operand's part p − a₀s and q̄ = q − c_D·s. One formula for the single run's passes
@@ -132,157 +70,8 @@ impl ShiftedPredictor {
     }
 }
 
-/// Mass-like damping `D = S·(M − E)`: a scale per DOF and a diagonal of undamped mass.
-#[derive(Clone, Debug, PartialEq)]
-pub struct MassDamping {
-    pub scale: Vec<f64>,
-    pub undamped_mass: Vec<f64>,
-}
-
-impl MassDamping {
-    /// No mass-proportional damping.
-    pub fn none(n: usize) -> Self {
-        Self::rayleigh(n, 0.0)
-    }
-
-    /// Rayleigh `D = α·M`.
-    pub fn rayleigh(n: usize, alpha_per_s: f64) -> Self {
-        MassDamping {
-            scale: vec![alpha_per_s; n],
-            undamped_mass: vec![0.0; n],
-        }
-    }
-
-    /// D as triplets (to assemble K_eff). Requires that M couples only DOFs of equal scale.
-    pub fn matrix(&self, mass: &Triplets) -> Triplets {
-        let mut d = Triplets::new(mass.n);
-        for e in &mass.entries {
-            let (i, j) = (e.row as usize, e.col as usize);
-            assert!(
-                self.scale[i] == self.scale[j],
-                "mass couples DOFs of different damping scale"
-            );
-            d.entries.push(crate::linalg::Entry {
-                val: self.scale[i] * e.val,
-                ..*e
-            });
-        }
-        for (i, &m) in self.undamped_mass.iter().enumerate() {
-            d.add_sym(i, i, -self.scale[i] * m);
-        }
-        d
-    }
-}
-
-/// A sparse vector on at most 4 DOFs (a Hermite contact vector, or e_i − e_j).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Load4 {
-    pub dofs: [usize; 4],
-    pub vals: [f64; 4],
-}
-
-impl Load4 {
-    pub fn dot(&self, x: &[f64]) -> f64 {
-        (0..4).map(|k| self.vals[k] * x[self.dofs[k]]).sum()
-    }
-
-    /// The same product with the vector given by its entries (same arithmetic as `dot`).
-    #[inline]
-    pub fn dot_at(&self, x: impl Fn(usize) -> f64) -> f64 {
-        (0..4).map(|k| self.vals[k] * x(self.dofs[k])).sum()
-    }
-}
-
 /// Band solver up to this half-bandwidth, faer's sparse Cholesky (AMD) beyond.
 const BAND_LIMIT: usize = 16;
-
-/// The fixed factor of K_eff.
-pub(crate) enum Solver {
-    Twisted(TwistedLdlt),
-    Band(BandLdlt),
-    Sparse(Box<Factor>),
-}
-
-/// Clears rows `held` of a load column (+0 everywhere else) and places the load's entries;
-/// the load's first and last row.
-fn place_load(col: &mut [f64], held: (usize, usize), load: &Load4) -> (usize, usize) {
-    col[held.0..held.1].iter_mut().for_each(|v| *v = 0.0);
-    for m in 0..4 {
-        col[load.dofs[m]] += load.vals[m];
-    }
-    let first = load.dofs.iter().copied().min().unwrap_or(0);
-    let last = load.dofs.iter().copied().max().unwrap_or(0);
-    (first, last)
-}
-
-impl Solver {
-    pub(crate) fn solve_in_place(&mut self, b: &mut [f64], k: usize) {
-        match self {
-            Solver::Twisted(f) => f.solve_in_place(b, k),
-            Solver::Band(f) => f.solve_in_place(b, k),
-            Solver::Sparse(f) => f.solve_in_place(b, k),
-        }
-    }
-
-    /// Solves `w` columns stored row-major (`x[i·w + c]`) with the arithmetic of a
-    /// 1-column-at-a-time solve of the same factor; `scratch` (n entries) for the factors
-    /// without a row-major kernel.
-    pub(crate) fn solve_rows(&mut self, x: &mut [f64], w: usize, scratch: &mut [f64]) {
-        if let Solver::Twisted(f) = self
-            && f.solve_rows(x, w)
-        {
-            return;
-        }
-        let n = scratch.len();
-        for c in 0..w {
-            for (i, v) in scratch.iter_mut().enumerate() {
-                *v = x[i * w + c];
-            }
-            self.solve_in_place(scratch, 1);
-            for (i, v) in scratch.iter().enumerate() {
-                x[i * w + c] = *v;
-            }
-        }
-        debug_assert!(x.len() == n * w);
-    }
-
-    /// The column K_eff⁻¹·s of one load into `col` (n entries), which held non-zeros only in
-    /// `held` and is left holding them only in the returned rows: on the twisted band
-    /// factor over its non-zero rows only (`TwistedLdlt::solve_local`, bit for bit the full
-    /// solve), in full where that cannot take it (a load near the separator or the ends) and
-    /// on the other factors.
-    pub(crate) fn solve_load_column(
-        &mut self,
-        col: &mut [f64],
-        held: (usize, usize),
-        load: &Load4,
-    ) -> (usize, usize) {
-        let (first, last) = place_load(col, held, load);
-        let local = match self {
-            Solver::Twisted(f) => f.solve_local(col, first, last),
-            _ => None,
-        };
-        local.unwrap_or_else(|| {
-            // partly solved, or another factor: start again from the load, in full
-            self.solve_load(load, col);
-            (0, col.len())
-        })
-    }
-
-    /// K_eff⁻¹·s of one load into `out` (all n entries), by a full solve.
-    pub(crate) fn solve_load(&mut self, load: &Load4, out: &mut [f64]) {
-        place_load(out, (0, out.len()), load);
-        self.solve_in_place(out, 1);
-    }
-
-    fn factor_nnz(&self) -> usize {
-        match self {
-            Solver::Twisted(f) => f.factor_nnz(),
-            Solver::Band(f) => f.factor_nnz(),
-            Solver::Sparse(f) => f.factor_nnz(),
-        }
-    }
-}
 
 /// The time stepper of one linear sparse system, with its fixed factor and all buffers.
 pub struct Stepper {

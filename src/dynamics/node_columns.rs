@@ -18,7 +18,7 @@
 //! of en50318 at 300 km/h ≈ 4 % faster (paired rounds, median), and the column holds only the
 //! rows near its head, so it is neither cleared nor added to the state in full each step.
 
-use crate::dynamics::newmark::{Load4, Solver};
+use crate::linalg::{Load4, Solver};
 
 /// Nodal columns kept: the four DOFs of the element under the head.
 const SLOTS: usize = 4;
@@ -169,7 +169,7 @@ mod tests {
     #[test]
     fn combined_column_is_the_direct_solve() {
         std::thread::spawn(|| {
-            let _ftz = crate::dynamics::newmark::flush_denormals();
+            let _ftz = crate::linalg::flush_denormals();
             let n = 4001;
             let mut factor = Solver::Twisted(mass_dominated_twisted(n));
             let mut nodes = NodeColumns::new(n);

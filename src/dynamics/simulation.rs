@@ -21,18 +21,18 @@
 //! pantograph and the wire, so the momentum exchanged between them is exact.
 
 use crate::case::Case;
+use crate::case::{MAX_PANTOGRAPHS, MAX_STAGES};
 use crate::catenary::{CW_W, Catenary, MW_W};
 use crate::dynamics::contact::{
     ActiveSet, ColumnCache, ContactPoint, MAX_ITERATIONS, NotSettled, Predictor,
 };
+use crate::dynamics::loss::LossDetector;
 pub use crate::dynamics::monitor::Extremes;
 use crate::dynamics::monitor::{Monitor, RUNAWAY_M, dropper_force_n, runaway};
 use crate::dynamics::newmark::{Coefficients, Load4, Stepper, flush_denormals};
-use crate::frames::{
-    ContactLossEvent, LineGeometry, MAX_PANTOGRAPHS, MAX_STAGES, PantographState, Snapshot,
-    StepFrame,
+use crate::dynamics::output::{
+    ContactLossEvent, LineGeometry, PantographState, Snapshot, StepFrame,
 };
-use crate::metrics::LossDetector;
 use crate::pantograph::{ChainState, Pantograph};
 use crate::{Error, Result};
 

@@ -27,10 +27,10 @@
 //! every node; what they give is docs/stresses.md's per-span figures of the whole line, the
 //! same as every node's (`tests/it/stresses.rs`).
 
+use crate::case::MAX_PANTOGRAPHS;
 use crate::case::{Case, Wire};
 use crate::catenary::bending::Coefficients;
 use crate::catenary::{CW_T, CW_W, Catenary, MW_T, MW_W};
-use crate::frames::MAX_PANTOGRAPHS;
 
 /// Contact-wire nodes either side of a head's element tracked every step (the node pairs
 /// of `HEAD_WINDOW_NODES` elements): the contact force's kink decays as e^{−x/λ_v}, λ_v ≈

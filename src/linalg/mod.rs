@@ -1,13 +1,21 @@
 //! Sparse linear algebra for the catenary, one concern per file: symmetric assembly from
 //! triplets (here); faer's sparse Cholesky with its scratch memory (`sparse`); the band LDLᵀ
 //! in the interleaved DOF order (`band`) and its twisted variant that runs two recurrences side
-//! by side (`twisted`); the mass product by diagonals (`dia`). Every factor is computed once
-//! and solves in place without allocating.
+//! by side (`twisted`); the mass product by diagonals (`dia`); the fixed factor the time
+//! steppers solve with and the loads they solve for (`solver`); the flush-to-zero guard the
+//! kernels run under (`ftz`). Every factor is computed once and solves in place without
+//! allocating.
 
 mod band;
 mod dia;
+mod ftz;
+mod solver;
 mod sparse;
 mod twisted;
+
+pub use ftz::{FlushDenormals, flush_denormals};
+pub use solver::Load4;
+pub(crate) use solver::{Solver, place_load};
 
 pub use band::BandLdlt;
 pub use dia::Dia;
@@ -197,7 +205,7 @@ pub(crate) mod tests {
     #[test]
     fn local_column_solve_is_bitwise_the_full_solve() {
         std::thread::spawn(|| {
-            let _ftz = crate::dynamics::newmark::flush_denormals();
+            let _ftz = crate::linalg::flush_denormals();
             let n = 4001;
             let tw = mass_dominated_twisted(n);
             let mut solved = 0;

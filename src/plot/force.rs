@@ -9,8 +9,8 @@ use super::{
     DrawResult, Figure, Key, Panel, SUPPORT, WINDOW, decimate, font, legend, legend_corner, padded,
     panel,
 };
+use crate::dynamics::simulation::{Model, RunResult};
 use crate::report::Analysis;
-use crate::simulation::{Model, RunResult};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 

@@ -10,7 +10,7 @@
 use super::{
     DrawResult, Figure, Key, Panel, SUPPORT, WINDOW, font, legend, legend_corner, padded, panel,
 };
-use crate::simulation::{Model, RunResult};
+use crate::dynamics::simulation::{Model, RunResult};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 

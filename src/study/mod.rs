@@ -72,9 +72,9 @@ pub use variant::{Variant, value_at};
 use crate::case::{self, Case};
 use crate::catenary::Catenary;
 use crate::dynamics::batch;
+use crate::dynamics::simulation::{self, Model, Observer};
 use crate::pantograph::Pantograph;
 use crate::report::{self, Summary};
-use crate::simulation::{self, Model, Observer};
 use crate::{Error, Result};
 use std::sync::atomic::{AtomicBool, Ordering};
 

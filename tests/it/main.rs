@@ -25,6 +25,7 @@ mod events;
 mod interrupt;
 mod irregularity;
 mod jobs;
+mod layers;
 mod line_figures;
 mod never_panics;
 mod new_case;

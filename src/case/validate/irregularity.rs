@@ -52,11 +52,7 @@ pub(super) fn irregularity(c: &Case) -> Result<()> {
                 "give either a random profile (rms_m > 0) or profile_m points, not both",
             ));
         }
-        let (lo, hi) = crate::catenary::irregularity::band_indices(
-            length,
-            ir.wavelength_min_m,
-            ir.wavelength_max_m,
-        );
+        let (lo, hi) = crate::case::band_indices(length, ir.wavelength_min_m, ir.wavelength_max_m);
         if lo > hi {
             return Err(err(
                 "irregularity.wavelength_min_m",

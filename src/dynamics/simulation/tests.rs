@@ -76,7 +76,7 @@ fn pantographs_start_in_equilibrium() {
             let h = cat.element_length_m;
             let e = ((x0 / h).floor() as usize).min(cat.n_nodes() - 2);
             let xi = (x0 - e as f64 * h) / h;
-            let nv = crate::fem::hermite(xi, h);
+            let nv = crate::catenary::element::hermite(xi, h);
             let wire: f64 = [(e, CW_W), (e, CW_T), (e + 1, CW_W), (e + 1, CW_T)]
                 .iter()
                 .zip(nv)

@@ -53,7 +53,7 @@ fn solid_wire_is_a_round_bar() {
 #[test]
 fn node_sections_are_the_elements_mean() {
     let (case, _) = Case::load("en50318").expect("case");
-    let model = crate::simulation::Model::build(&case).expect("model");
+    let model = crate::dynamics::simulation::Model::build(&case).expect("model");
     let cat = &model.catenary;
     let st = Stresses::new(&case, cat);
     let mut seed: u64 = 99;
@@ -125,7 +125,7 @@ fn node_sections_are_the_elements_mean() {
 fn lanes_are_each_lanes_own() {
     const K: usize = 3;
     let (case, _) = Case::load("en50318").expect("case");
-    let model = crate::simulation::Model::build(&case).expect("model");
+    let model = crate::dynamics::simulation::Model::build(&case).expect("model");
     let cat = &model.catenary;
     let n = cat.n_free;
     let mut alone: Vec<Stresses> = (0..K).map(|_| Stresses::new(&case, cat)).collect();
