@@ -2,7 +2,7 @@
 //! `crate::…` anywhere in its code) only modules of a lower layer. Read from the sources, so a
 //! new upward import, or a new top-level module not placed in a layer, fails here.
 
-use std::collections::BTreeSet;
+use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
 /// The library's top-level modules, lowest layer first; modules of one layer do not import
@@ -46,14 +46,17 @@ fn module_of(name: &str) -> &str {
         .map_or(name, |(_, m)| m)
 }
 
-/// The first path segment of every `crate::` path in `src` (comments removed), with the
-/// groups of `use crate::{a, b::c}` split into their items.
-fn crate_paths(src: &str) -> Vec<String> {
-    let code: String = src
-        .lines()
+/// `src` without its comments.
+fn code_of(src: &str) -> String {
+    src.lines()
         .map(|l| l.find("//").map_or(l, |i| &l[..i]))
         .collect::<Vec<_>>()
-        .join("\n");
+        .join("\n")
+}
+
+/// The first segment of every path that starts with `prefix` (`crate::`, `super::`) in `code`,
+/// with the groups of `use crate::{a, b::c}` split into their items.
+fn paths_after(code: &str, prefix: &str) -> Vec<String> {
     let ident = |s: &str| -> String {
         s.trim_start()
             .chars()
@@ -61,12 +64,12 @@ fn crate_paths(src: &str) -> Vec<String> {
             .collect()
     };
     let mut out = Vec::new();
-    let mut rest = code.as_str();
-    while let Some(i) = rest.find("crate::") {
+    let mut rest = code;
+    while let Some(i) = rest.find(prefix) {
         let before = rest[..i].chars().next_back();
-        rest = &rest[i + "crate::".len()..];
-        if before.is_some_and(|c| c.is_alphanumeric() || c == '_') {
-            continue; // e.g. `my_crate::`
+        rest = &rest[i + prefix.len()..];
+        if before.is_some_and(|c| c.is_alphanumeric() || c == '_' || c == ':') {
+            continue; // e.g. `my_crate::`, or the second `super::` of `super::super::`
         }
         if let Some(group) = rest.strip_prefix('{') {
             let (mut depth, mut item) = (0usize, String::new());
@@ -91,6 +94,11 @@ fn crate_paths(src: &str) -> Vec<String> {
     }
     out.retain(|n| !n.is_empty() && n != "self");
     out
+}
+
+/// The first segment of every `crate::` path in `src` (comments removed).
+fn crate_paths(src: &str) -> Vec<String> {
+    paths_after(&code_of(src), "crate::")
 }
 
 fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
@@ -171,4 +179,128 @@ fn crate_paths_reads_grouped_and_plain_paths() {
     assert!(layer_of("case") < layer_of("catenary"));
     assert_eq!(layer_of("catenary"), layer_of("pantograph"));
     assert!(layer_of("dynamics") < layer_of("metrics"));
+}
+
+/// Modules whose files still import each other in a cycle, each with why it waits.
+const CYCLES_LEFT: &[(&str, &str)] = &[(
+    "record",
+    "finished → logger → static_scene → finished/profile: issue 29, left while record/ is reworked",
+)];
+
+/// Inside one module, the files (submodules) do not import each other in a cycle (test code
+/// aside: a test may drive the module from above).
+#[test]
+fn no_submodules_import_each_other_in_a_cycle() {
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    let mut problems = Vec::new();
+    let mut dirs: Vec<PathBuf> = std::fs::read_dir(&src)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.is_dir())
+        .collect();
+    dirs.sort();
+    for dir in dirs {
+        let top = dir.file_name().unwrap().to_string_lossy().to_string();
+        if top == "cli" || CYCLES_LEFT.iter().any(|(m, _)| *m == top) {
+            continue;
+        }
+        let subs: BTreeSet<String> = std::fs::read_dir(&dir)
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .filter_map(|p| {
+                let name = p.file_name()?.to_string_lossy().to_string();
+                if p.is_dir() {
+                    Some(name)
+                } else {
+                    name.strip_suffix(".rs")
+                        .filter(|n| *n != "mod")
+                        .map(str::to_string)
+                }
+            })
+            .collect();
+        let mut files = Vec::new();
+        rust_files(&dir, &mut files);
+        let mut edges: BTreeMap<String, BTreeSet<String>> = BTreeMap::new();
+        for f in &files {
+            let rel: Vec<String> = f
+                .strip_prefix(&dir)
+                .unwrap()
+                .components()
+                .map(|c| c.as_os_str().to_string_lossy().to_string())
+                .collect();
+            if rel == ["mod.rs"] || rel.last().is_some_and(|n| n == "tests.rs") {
+                continue;
+            }
+            let me = rel[0].trim_end_matches(".rs").to_string();
+            let text = std::fs::read_to_string(f).unwrap();
+            let text = text.split("#[cfg(test)]").next().unwrap_or("");
+            let code = code_of(text);
+            let mut found = paths_after(&code, &format!("crate::{top}::"));
+            found.extend(paths_after(&code, &"super::".repeat(rel.len())));
+            for n in found {
+                if n != me && subs.contains(&n) {
+                    edges.entry(me.clone()).or_default().insert(n);
+                }
+            }
+        }
+        if let Some(cycle) = find_cycle(&edges) {
+            problems.push(format!("src/{top}/: {}", cycle.join(" → ")));
+        }
+    }
+    assert!(problems.is_empty(), "{}", problems.join("\n"));
+}
+
+/// A cycle of the graph, as the nodes along it (first repeated at the end), if there is one.
+fn find_cycle(edges: &BTreeMap<String, BTreeSet<String>>) -> Option<Vec<String>> {
+    fn visit(
+        v: &str,
+        edges: &BTreeMap<String, BTreeSet<String>>,
+        path: &mut Vec<String>,
+        done: &mut BTreeSet<String>,
+    ) -> Option<Vec<String>> {
+        if let Some(i) = path.iter().position(|p| p == v) {
+            let mut c = path[i..].to_vec();
+            c.push(v.to_string());
+            return Some(c);
+        }
+        if done.contains(v) {
+            return None;
+        }
+        path.push(v.to_string());
+        for w in edges.get(v).into_iter().flatten() {
+            if let Some(c) = visit(w, edges, path, done) {
+                return Some(c);
+            }
+        }
+        path.pop();
+        done.insert(v.to_string());
+        None
+    }
+    let mut done = BTreeSet::new();
+    edges
+        .keys()
+        .find_map(|v| visit(v, edges, &mut Vec::new(), &mut done))
+}
+
+/// The cycle finder finds a cycle of three and none in a chain.
+#[test]
+fn find_cycle_finds_a_cycle_and_no_other() {
+    let graph = |e: &[(&str, &str)]| {
+        let mut g: BTreeMap<String, BTreeSet<String>> = BTreeMap::new();
+        for (a, b) in e {
+            g.entry(a.to_string()).or_default().insert(b.to_string());
+        }
+        g
+    };
+    let c = find_cycle(&graph(&[("a", "b"), ("b", "c"), ("c", "a"), ("c", "d")])).unwrap();
+    assert_eq!(c.first(), c.last());
+    assert_eq!(c.len(), 4);
+    assert_eq!(
+        find_cycle(&graph(&[("a", "b"), ("b", "c"), ("a", "c")])),
+        None
+    );
+    assert_eq!(
+        paths_after("use super::super::x; use super::{a, b::c};", "super::"),
+        ["super", "a", "b"]
+    );
 }
