@@ -8,7 +8,7 @@ use super::output;
 use super::signals;
 use super::sweep::{jobs_of, parse_list};
 use pantocat::plot::{self, tornado::Stat, tornado::Tornado};
-use pantocat::study::influence::{self, Influence, Parameter};
+use pantocat::study::influence::{self, Deltas, Influence, Parameter};
 use pantocat::study::{self, Study};
 use pantocat::{Error, Result};
 
@@ -231,21 +231,15 @@ pub fn table(r: &Influence) -> String {
         .max()
         .unwrap_or(9)
         .max(9);
-    let _ = writeln!(
+    let _ = write!(
         out,
-        "{:>4}  {:<w$} {:>11} {:<6} {:>6} {:>8} {:>8} {:>10} {:>8} {:>10} {:>8}",
-        "rank",
-        "parameter",
-        "base",
-        "unit",
-        "km/h",
-        "ΔFm N",
-        "Δσ N",
-        "ΔFm − 3σ N",
-        "Δmax N",
-        "Δuplift mm",
-        "Δloss %"
+        "{:>4}  {:<w$} {:>11} {:<6} {:>6}",
+        "rank", "parameter", "base", "unit", "km/h"
     );
+    for (st, cw) in Deltas::STATISTICS.iter().zip(INFLUENCE_WIDTHS) {
+        let _ = write!(out, " {:>cw$}", format!("Δ{}", st.wide_header()));
+    }
+    out.push('\n');
     for p in &r.ranking {
         for (i, s) in p.per_speed.iter().enumerate() {
             let d = &s.delta_per_step;
@@ -259,44 +253,43 @@ pub fn table(r: &Influence) -> String {
             } else {
                 (String::new(), "", String::new(), "")
             };
-            let _ = writeln!(
+            let _ = write!(
                 out,
-                "{rank:>4}  {path:<w$} {base:>11} {unit:<6} {:>6.1} {:>8.2} {:>8.2} {:>10.2} {:>8.2} {:>10.2} {:>8.3}",
-                s.speed_kmh,
-                d.mean_n,
-                d.std_n,
-                d.stat_min_n,
-                d.max_n,
-                d.uplift_max_mm,
-                d.loss_percent
+                "{rank:>4}  {path:<w$} {base:>11} {unit:<6} {:>6.1}",
+                s.speed_kmh
             );
+            for (st, cw) in Deltas::STATISTICS.iter().zip(INFLUENCE_WIDTHS) {
+                let x = d.get(*st).unwrap_or(f64::NAN);
+                let _ = write!(out, " {x:>cw$.p$}", p = st.decimals());
+            }
+            out.push('\n');
         }
     }
     out
 }
 
+/// Column widths of the influence table's statistics (in the order of `Deltas::STATISTICS`).
+const INFLUENCE_WIDTHS: [usize; 6] = [8, 8, 10, 8, 10, 8];
+
 /// One CSV row per parameter and speed.
 pub fn csv_text(r: &Influence) -> String {
-    let mut out = String::from(
-        "rank,path,base,unit,speed_kmh,mean_n,std_n,stat_min_n,max_n,uplift_max_mm,loss_percent\n",
-    );
+    let mut out = String::from("rank,path,base,unit,speed_kmh");
+    for st in Deltas::STATISTICS {
+        out.push(',');
+        out.push_str(st.name());
+    }
+    out.push('\n');
     for p in &r.ranking {
         for s in &p.per_speed {
             let d = &s.delta_per_step;
             out.push_str(&format!(
-                "{},{},{},{},{},{},{},{},{},{},{}\n",
-                p.rank,
-                p.path,
-                p.base,
-                p.unit,
-                s.speed_kmh,
-                d.mean_n,
-                d.std_n,
-                d.stat_min_n,
-                d.max_n,
-                d.uplift_max_mm,
-                d.loss_percent
+                "{},{},{},{},{}",
+                p.rank, p.path, p.base, p.unit, s.speed_kmh
             ));
+            for st in Deltas::STATISTICS {
+                out.push_str(&format!(",{}", d.get(st).unwrap_or(f64::NAN)));
+            }
+            out.push('\n');
         }
     }
     out

@@ -366,20 +366,11 @@ pub fn table(p: &Problem, r: &Optimisation, wall_s: f64) -> String {
             let _ = writeln!(out, " → no feasible variant");
         }
     }
-    let _ = writeln!(
-        out,
-        "\n{:>6}  {:<8} {:>8} {:>7} {:>8} {:>8} {:>8} {:>8} {:>7} {:>10}",
-        "km/h",
-        "point",
-        "Fm N",
-        "σ N",
-        "Fm+3σ N",
-        "Fm−3σ N",
-        "max N",
-        "min N",
-        "loss %",
-        "uplift mm"
-    );
+    let _ = write!(out, "\n{:>6}  {:<8}", "km/h", "point");
+    for (st, w) in Statistic::ALL.iter().zip(OPTIMISE_WIDTHS) {
+        let _ = write!(out, " {:>w$}", st.header());
+    }
+    out.push('\n');
     let row = |out: &mut String, v: f64, label: &str, s: Option<&Stats>| {
         let speed = if label == "baseline" {
             format!("{v:.1}")
@@ -388,19 +379,11 @@ pub fn table(p: &Problem, r: &Optimisation, wall_s: f64) -> String {
         };
         match s {
             Some(s) => {
-                let f = &s.contact_force;
-                let _ = writeln!(
-                    out,
-                    "{speed:>6}  {label:<8} {:>8.2} {:>7.2} {:>8.2} {:>8.2} {:>8.2} {:>8.2} {:>7.3} {:>10.2}",
-                    f.mean_n,
-                    f.std_n,
-                    f.stat_max_n,
-                    f.stat_min_n,
-                    f.max_n,
-                    f.min_n,
-                    f.loss_percent,
-                    s.uplift_max_mm
-                );
+                let _ = write!(out, "{speed:>6}  {label:<8}");
+                for (st, w) in Statistic::ALL.iter().zip(OPTIMISE_WIDTHS) {
+                    let _ = write!(out, " {:>w$.p$}", st.of(s), p = st.decimals());
+                }
+                out.push('\n');
             }
             None => {
                 let _ = writeln!(out, "{speed:>6}  {label:<8} (no summary)");
@@ -416,3 +399,6 @@ pub fn table(p: &Problem, r: &Optimisation, wall_s: f64) -> String {
     }
     out
 }
+
+/// Column widths of the optimiser's table (in the order of `Statistic::ALL`).
+const OPTIMISE_WIDTHS: [usize; 8] = [8, 7, 8, 8, 8, 8, 7, 10];

@@ -14,7 +14,7 @@ use pantocat::plot::{
     self,
     sweep::{SweepPlot, SweepRow},
 };
-use pantocat::report::Summary;
+use pantocat::report::{Statistic, Summary};
 use pantocat::study::{self, Study, Variant};
 use pantocat::{Error, Result};
 use std::path::Path;
@@ -332,6 +332,18 @@ fn figure(case: &str, axis: &Axis, rows: &[(f64, Result<Summary>)], en50318: boo
     }
 }
 
+/// The statistics of pantograph 1 in the sweep's table and CSV, with the table's column widths.
+const SWEEP_COLUMNS: [(Statistic, usize); 8] = [
+    (Statistic::Mean, 8),
+    (Statistic::Std, 8),
+    (Statistic::StatMax, 9),
+    (Statistic::StatMin, 9),
+    (Statistic::Max, 8),
+    (Statistic::Min, 8),
+    (Statistic::Loss, 7),
+    (Statistic::Uplift, 9),
+];
+
 /// Prints the table of the rows done, writes them as CSV and JSON (`{"axis", "unit",
 /// "runs": [{"value", "summary"} or {"value", "error", "exit_code"}]}`, the summary as
 /// `run --json` writes it), and returns the sweep's outcome: interrupted (130) if any run
@@ -343,26 +355,16 @@ fn print_and_write(
     json: Option<&output::Target>,
     batch: &mut output::Batch,
 ) -> Result<()> {
+    use std::fmt::Write as _;
     let width = axis.label.chars().count().max(8);
-    println!(
-        "{:>width$} {:>8} {:>8} {:>9} {:>9} {:>8} {:>8} {:>7} {:>9} {:>7} {:>6} {:>6}",
-        axis.label,
-        "Fm N",
-        "σ N",
-        "Fm + 3σ N",
-        "Fm − 3σ N",
-        "max N",
-        "min N",
-        "loss %",
-        "uplift mm",
-        "events",
-        "v/c",
-        "γ"
-    );
-    let mut out = format!(
-        "{},mean_n,std_n,stat_max_n,stat_min_n,max_n,min_n,loss_percent,uplift_max_mm,loss_events,v_over_c,amplification\n",
-        axis.key
-    );
+    let mut head = format!("{:>width$}", axis.label);
+    let mut out = axis.key.to_string();
+    for (st, w) in SWEEP_COLUMNS {
+        let _ = write!(head, " {:>w$}", st.wide_header());
+        let _ = write!(out, ",{}", st.name());
+    }
+    println!("{head} {:>7} {:>6} {:>6}", "events", "v/c", "γ");
+    out.push_str(",loss_events,v_over_c,amplification\n");
     let unit = if axis.unit.is_empty() {
         String::new()
     } else {
@@ -394,19 +396,8 @@ fn print_and_write(
             runs_json.push(serde_json::json!({ "value": v, "summary": summary }));
         }
         let p = &s.pantographs[0];
-        let f = &p.contact_force;
         let ev = p.contact_loss_events.iter().filter(|e| e.in_window).count();
-        let row = [
-            f.mean_n,
-            f.std_n,
-            f.stat_max_n,
-            f.stat_min_n,
-            f.max_n,
-            f.min_n,
-            f.loss_percent,
-            p.uplift_max_mm,
-        ];
-        let [m, sd, smax, smin, max, min, loss, up] = row;
+        let row = SWEEP_COLUMNS.map(|(st, _)| st.of_pantograph(p));
         // the line-design figures at the run's speed (a `!` marks v/c above the design rule)
         let (vc, gamma, warn) = s
             .line_figures
@@ -415,9 +406,12 @@ fn print_and_write(
                 let warn = if l.v_over_c_warning { "!" } else { "" };
                 (l.v_over_c, l.amplification, warn)
             });
+        let mut line = format!("{:>width$}", axis.fmt(*v));
+        for ((st, w), x) in SWEEP_COLUMNS.into_iter().zip(row) {
+            let _ = write!(line, " {x:>w$.p$}", p = st.decimals());
+        }
         println!(
-            "{:>width$} {m:>8.2} {sd:>8.2} {smax:>9.2} {smin:>9.2} {max:>8.2} {min:>8.2} {loss:>7.3} {up:>9.2} {ev:>7} {:>6} {gamma:>6.2}",
-            axis.fmt(*v),
+            "{line} {ev:>7} {:>6} {gamma:>6.2}",
             format!("{vc:.3}{warn}")
         );
         out.push_str(&format!("{v}"));

@@ -6,6 +6,7 @@
 //! take their lengths back from an SVG.
 
 use super::{DrawResult, Figure, font, padded};
+use crate::report::Statistic;
 use crate::study::influence::{Deltas, Influence};
 use crate::{Error, Result};
 use plotters::coord::Shift;
@@ -38,16 +39,21 @@ impl Stat {
         Stat::LossPercent,
     ];
 
+    /// The statistic of the table it shows.
+    pub fn statistic(self) -> Statistic {
+        match self {
+            Stat::MeanN => Statistic::Mean,
+            Stat::StdN => Statistic::Std,
+            Stat::StatMinN => Statistic::StatMin,
+            Stat::MaxN => Statistic::Max,
+            Stat::UpliftMaxMm => Statistic::Uplift,
+            Stat::LossPercent => Statistic::Loss,
+        }
+    }
+
     /// The JSON field name (`std_n`, ...).
     pub fn key(self) -> &'static str {
-        match self {
-            Stat::MeanN => "mean_n",
-            Stat::StdN => "std_n",
-            Stat::StatMinN => "stat_min_n",
-            Stat::MaxN => "max_n",
-            Stat::UpliftMaxMm => "uplift_max_mm",
-            Stat::LossPercent => "loss_percent",
-        }
+        self.statistic().name()
     }
 
     /// What it is, for the title and the axis.
@@ -63,22 +69,11 @@ impl Stat {
     }
 
     pub fn unit(self) -> &'static str {
-        match self {
-            Stat::UpliftMaxMm => "mm",
-            Stat::LossPercent => "%",
-            _ => "N",
-        }
+        self.statistic().unit()
     }
 
     pub fn of(self, d: &Deltas) -> f64 {
-        match self {
-            Stat::MeanN => d.mean_n,
-            Stat::StdN => d.std_n,
-            Stat::StatMinN => d.stat_min_n,
-            Stat::MaxN => d.max_n,
-            Stat::UpliftMaxMm => d.uplift_max_mm,
-            Stat::LossPercent => d.loss_percent,
-        }
+        d.get(self.statistic()).unwrap_or(f64::NAN)
     }
 
     /// The statistic named `s` (a JSON field name; `std`, `mean`, `min`, `max`, `uplift`,

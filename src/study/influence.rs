@@ -5,7 +5,7 @@
 
 use super::{Outcome, Study, Variant, value_at};
 use crate::case::{self, Case};
-use crate::report::Summary;
+use crate::report::{Statistic, Summary};
 use crate::{Error, Result};
 use serde::Serialize;
 
@@ -109,6 +109,29 @@ pub struct Deltas {
 }
 
 impl Deltas {
+    /// The statistics a [`Deltas`] holds, in the order of the influence table and CSV.
+    pub const STATISTICS: [Statistic; 6] = [
+        Statistic::Mean,
+        Statistic::Std,
+        Statistic::StatMin,
+        Statistic::Max,
+        Statistic::Uplift,
+        Statistic::Loss,
+    ];
+
+    /// The change of one statistic (None for those a study does not follow).
+    pub fn get(&self, s: Statistic) -> Option<f64> {
+        match s {
+            Statistic::Mean => Some(self.mean_n),
+            Statistic::Std => Some(self.std_n),
+            Statistic::StatMin => Some(self.stat_min_n),
+            Statistic::Max => Some(self.max_n),
+            Statistic::Uplift => Some(self.uplift_max_mm),
+            Statistic::Loss => Some(self.loss_percent),
+            Statistic::StatMax | Statistic::Min => None,
+        }
+    }
+
     /// The statistics of pantograph 1 in a summary, as a [`Deltas`] of values.
     pub fn of(s: &Summary) -> Deltas {
         let p = &s.pantographs[0];

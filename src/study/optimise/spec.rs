@@ -12,120 +12,12 @@ use crate::{Error, Result};
 use serde::Serialize;
 use serde::ser::SerializeMap;
 
-/// A statistic of pantograph 1's summary at one speed.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Statistic {
-    Mean,
-    Std,
-    StatMax,
-    StatMin,
-    Max,
-    Min,
-    Loss,
-    Uplift,
-}
-
-/// (statistic, its JSON name, what it is, a table column's header).
-const STATISTICS: &[(Statistic, &str, &str, &str)] = &[
-    (Statistic::Mean, "mean_n", "mean Fm (N)", "Fm N"),
-    (Statistic::Std, "std_n", "standard deviation σ (N)", "σ N"),
-    (Statistic::StatMax, "stat_max_n", "Fm + 3σ (N)", "Fm+3σ N"),
-    (Statistic::StatMin, "stat_min_n", "Fm − 3σ (N)", "Fm−3σ N"),
-    (Statistic::Max, "max_n", "actual maximum (N)", "max N"),
-    (Statistic::Min, "min_n", "actual minimum (N)", "min N"),
-    (
-        Statistic::Loss,
-        "loss_percent",
-        "contact loss (%)",
-        "loss %",
-    ),
-    (
-        Statistic::Uplift,
-        "uplift_max_mm",
-        "largest uplift at a support (mm)",
-        "uplift mm",
-    ),
-];
+pub use crate::report::Statistic;
 
 impl Statistic {
-    /// The JSON name (`std_n`), as in `run --json`.
-    pub fn name(self) -> &'static str {
-        STATISTICS
-            .iter()
-            .find(|s| s.0 == self)
-            .map(|s| s.1)
-            .unwrap_or("")
-    }
-
-    /// What it is, with its unit.
-    pub fn describe(self) -> &'static str {
-        STATISTICS
-            .iter()
-            .find(|s| s.0 == self)
-            .map(|s| s.2)
-            .unwrap_or("")
-    }
-
-    /// A table column's header (`σ N`).
-    pub fn header(self) -> &'static str {
-        STATISTICS
-            .iter()
-            .find(|s| s.0 == self)
-            .map(|s| s.3)
-            .unwrap_or("")
-    }
-
-    /// Its unit (`N`, `%`, `mm`).
-    pub fn unit(self) -> &'static str {
-        match self {
-            Statistic::Loss => "%",
-            Statistic::Uplift => "mm",
-            _ => "N",
-        }
-    }
-
-    /// A statistic by its JSON name, or that name without the unit suffix (`std`, `stat_min`,
-    /// `loss`, `uplift_max`); `flag` names the argument in the error.
-    pub fn parse(name: &str, flag: &str) -> Result<Statistic> {
-        let n = name.trim();
-        STATISTICS
-            .iter()
-            .find(|(_, full, _, _)| {
-                *full == n
-                    || full
-                        .rsplit_once('_')
-                        .is_some_and(|(short, _)| !n.is_empty() && short == n)
-            })
-            .map(|s| s.0)
-            .ok_or_else(|| {
-                Error::input(
-                    flag,
-                    format!(
-                        "`{}` is not a statistic: allowed are {}",
-                        echo(n),
-                        STATISTICS
-                            .iter()
-                            .map(|s| s.1)
-                            .collect::<Vec<_>>()
-                            .join(", ")
-                    ),
-                )
-            })
-    }
-
     /// Its value in one speed's statistics.
     pub fn of(self, s: &Stats) -> f64 {
-        let f = &s.contact_force;
-        match self {
-            Statistic::Mean => f.mean_n,
-            Statistic::Std => f.std_n,
-            Statistic::StatMax => f.stat_max_n,
-            Statistic::StatMin => f.stat_min_n,
-            Statistic::Max => f.max_n,
-            Statistic::Min => f.min_n,
-            Statistic::Loss => f.loss_percent,
-            Statistic::Uplift => s.uplift_max_mm,
-        }
+        self.value(&s.contact_force, s.uplift_max_mm)
     }
 }
 

@@ -10,6 +10,9 @@ use crate::metrics::{self, ForceStatistics};
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 
+mod statistic;
+pub use statistic::{STATISTICS, Statistic, StatisticInfo};
+
 pub use crate::metrics::FILTER_ORDER;
 
 /// One contact loss: when and where (the position of its pantograph's contact point), how
@@ -560,20 +563,22 @@ pub const EN50318_RANGES: [Range; 8] = [
     },
 ];
 
+/// The statistics of `EN50318_RANGES`, in its order.
+pub const EN50318_STATISTICS: [Statistic; 8] = [
+    Statistic::Mean,
+    Statistic::Std,
+    Statistic::StatMax,
+    Statistic::StatMin,
+    Statistic::Max,
+    Statistic::Min,
+    Statistic::Uplift,
+    Statistic::Loss,
+];
+
 /// The eight EN 50318 quantities of pantograph 0, in the order of `EN50318_RANGES`.
 pub fn en50318_values(s: &Summary) -> [f64; 8] {
     let p = &s.pantographs[0];
-    let f = &p.contact_force;
-    [
-        f.mean_n,
-        f.std_n,
-        f.stat_max_n,
-        f.stat_min_n,
-        f.max_n,
-        f.min_n,
-        p.uplift_max_mm,
-        f.loss_percent,
-    ]
+    EN50318_STATISTICS.map(|st| st.of_pantograph(p))
 }
 
 /// One row of the EN 50318 check: (quantity, unit, value, lower limit, upper limit, inside).
