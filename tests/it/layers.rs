@@ -64,10 +64,11 @@ fn paths_after(code: &str, prefix: &str) -> Vec<String> {
             .collect()
     };
     let mut out = Vec::new();
-    let mut rest = code;
-    while let Some(i) = rest.find(prefix) {
-        let before = rest[..i].chars().next_back();
-        rest = &rest[i + prefix.len()..];
+    let mut at = 0;
+    while let Some(i) = code[at..].find(prefix) {
+        let before = code[..at + i].chars().next_back();
+        at += i + prefix.len();
+        let rest = &code[at..];
         if before.is_some_and(|c| c.is_alphanumeric() || c == '_' || c == ':') {
             continue; // e.g. `my_crate::`, or the second `super::` of `super::super::`
         }
