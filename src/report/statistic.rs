@@ -34,9 +34,9 @@ pub struct StatisticInfo {
     /// What it is, with its unit.
     pub describe: &'static str,
     /// A table column's header, unit included (the sweep's; the influence's after a Δ).
-    pub header: &'static str,
+    pub wide_header: &'static str,
     /// The header of a narrow column (the optimiser's table, the assessment's panels).
-    pub compact: &'static str,
+    pub header: &'static str,
     /// Decimals in the study tables.
     pub decimals: usize,
 }
@@ -48,8 +48,8 @@ pub static STATISTICS: [StatisticInfo; 8] = [
         key: "mean_n",
         unit: "N",
         describe: "mean Fm (N)",
+        wide_header: "Fm N",
         header: "Fm N",
-        compact: "Fm N",
         decimals: 2,
     },
     StatisticInfo {
@@ -57,8 +57,8 @@ pub static STATISTICS: [StatisticInfo; 8] = [
         key: "std_n",
         unit: "N",
         describe: "standard deviation σ (N)",
+        wide_header: "σ N",
         header: "σ N",
-        compact: "σ N",
         decimals: 2,
     },
     StatisticInfo {
@@ -66,8 +66,8 @@ pub static STATISTICS: [StatisticInfo; 8] = [
         key: "stat_max_n",
         unit: "N",
         describe: "Fm + 3σ (N)",
-        header: "Fm + 3σ N",
-        compact: "Fm+3σ N",
+        wide_header: "Fm + 3σ N",
+        header: "Fm+3σ N",
         decimals: 2,
     },
     StatisticInfo {
@@ -75,8 +75,8 @@ pub static STATISTICS: [StatisticInfo; 8] = [
         key: "stat_min_n",
         unit: "N",
         describe: "Fm − 3σ (N)",
-        header: "Fm − 3σ N",
-        compact: "Fm−3σ N",
+        wide_header: "Fm − 3σ N",
+        header: "Fm−3σ N",
         decimals: 2,
     },
     StatisticInfo {
@@ -84,8 +84,8 @@ pub static STATISTICS: [StatisticInfo; 8] = [
         key: "max_n",
         unit: "N",
         describe: "actual maximum (N)",
+        wide_header: "max N",
         header: "max N",
-        compact: "max N",
         decimals: 2,
     },
     StatisticInfo {
@@ -93,8 +93,8 @@ pub static STATISTICS: [StatisticInfo; 8] = [
         key: "min_n",
         unit: "N",
         describe: "actual minimum (N)",
+        wide_header: "min N",
         header: "min N",
-        compact: "min N",
         decimals: 2,
     },
     StatisticInfo {
@@ -102,8 +102,8 @@ pub static STATISTICS: [StatisticInfo; 8] = [
         key: "loss_percent",
         unit: "%",
         describe: "contact loss (%)",
+        wide_header: "loss %",
         header: "loss %",
-        compact: "loss %",
         decimals: 3,
     },
     StatisticInfo {
@@ -111,8 +111,8 @@ pub static STATISTICS: [StatisticInfo; 8] = [
         key: "uplift_max_mm",
         unit: "mm",
         describe: "largest uplift at a support (mm)",
+        wide_header: "uplift mm",
         header: "uplift mm",
-        compact: "uplift mm",
         decimals: 2,
     },
 ];
@@ -147,12 +147,12 @@ impl Statistic {
 
     /// A narrow table column's header (`Fm+3σ N`).
     pub fn header(self) -> &'static str {
-        self.info().compact
+        self.info().header
     }
 
     /// A table column's header (`Fm + 3σ N`).
     pub fn wide_header(self) -> &'static str {
-        self.info().header
+        self.info().wide_header
     }
 
     /// Its unit (`N`, `%`, `mm`).
