@@ -15,8 +15,8 @@
 
 use pantocat::case::Case;
 use pantocat::dynamics::batch;
+use pantocat::dynamics::simulation::{self, Model, NoObserver};
 use pantocat::report;
-use pantocat::simulation::{self, Model, NoObserver};
 use std::time::Instant;
 
 mod common;

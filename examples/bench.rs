@@ -11,9 +11,9 @@
 
 use pantocat::case::Case;
 use pantocat::dynamics::monitor::Monitor;
-use pantocat::integrator::Coefficients;
-use pantocat::linalg::{BandLdlt, Dia, Factor, TwistedLdlt, combine_upper};
-use pantocat::simulation::{self, Model, NoObserver};
+use pantocat::dynamics::newmark::Coefficients;
+use pantocat::dynamics::simulation::{self, Model, NoObserver};
+use pantocat::internals::{BandLdlt, Dia, Factor, TwistedLdlt, combine_upper};
 use std::time::Instant;
 
 mod common;

@@ -7,7 +7,7 @@
 //! prints spans, catenary DOFs, droppers, build time and peak RSS.
 
 use pantocat::case::Case;
-use pantocat::simulation::Model;
+use pantocat::dynamics::simulation::Model;
 use std::process::Command;
 use std::time::Instant;
 

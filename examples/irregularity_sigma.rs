@@ -17,8 +17,8 @@
 use pantocat::case::{Case, Irregularity};
 use pantocat::catenary::CW_W;
 use pantocat::catenary::irregularity::Profile;
+use pantocat::dynamics::simulation::{self, Model, NoObserver};
 use pantocat::report;
-use pantocat::simulation::{self, Model, NoObserver};
 
 struct Run {
     mean_n: f64,
@@ -31,8 +31,8 @@ struct Run {
 fn run(case: &Case) -> Result<Run, String> {
     let model = Model::build(case).map_err(|e| e.to_string())?;
     let result = simulation::run(&model, &mut NoObserver);
-    if let Some(m) = &result.stopped_early {
-        return Err(m.clone());
+    if let Some(m) = result.end.reason() {
+        return Err(m.to_string());
     }
     let a = report::analyse(&model, &result);
     let cf = a.summary.pantographs[0].contact_force;

@@ -11,7 +11,7 @@
 //! written as `x_m,force_n` with a comment line saying all this.
 
 use pantocat::case::Case;
-use pantocat::simulation::{self, Model, NoObserver};
+use pantocat::dynamics::simulation::{self, Model, NoObserver};
 use std::fmt::Write as _;
 
 #[path = "../tests/it/synthetic.rs"]
@@ -26,7 +26,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     case.integration.dt_s = 1e-3;
     let model = Model::build(&case)?;
     let result = simulation::run(&model, &mut NoObserver);
-    if let Some(m) = result.stopped_early {
+    if let Some(m) = result.end.reason() {
         return Err(m.into());
     }
     let p = &result.pantographs[0];

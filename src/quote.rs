@@ -71,7 +71,7 @@ fn is_name(s: &str) -> bool {
 }
 
 /// The names of a header as a message lists them: each in backquotes (at most
-/// [`MAX_NAMES`], then how many more), or, when a cell is no column name, only how many cells
+/// `MAX_NAMES`, then how many more), or, when a cell is no column name, only how many cells
 /// the line has.
 pub fn names(header: &[String]) -> String {
     if !header.iter().all(|h| is_name(h)) {

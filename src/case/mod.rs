@@ -6,8 +6,8 @@
 //!
 //! - `mod.rs` (here): the structures and their defaults, and values derived from them;
 //! - `limits`: what a case may hold (pantographs, stages) and the analysis settings it fixes;
-//! - [`validate`]: one check per section, then the rules that tie fields together;
-//! - [`source`]: the file text, the `--set` overrides (edited into the document with
+//! - `validate`: one check per section, then the rules that tie fields together;
+//! - `source`: the file text, the `--set` overrides (edited into the document with
 //!   `toml_edit`, keeping comments) and the provenance comments shown by `pantocat show`.
 
 use serde::{Deserialize, Deserializer, Serialize};
@@ -445,6 +445,25 @@ impl Case {
             .collect()
     }
 
+    /// A built-in case by name (`pantocat cases` lists them, [`BUILTIN`] holds them), parsed
+    /// and validated. An unknown name is an input error that lists the built-in names.
+    pub fn builtin(name: &str) -> crate::Result<Case> {
+        match builtin_text(name) {
+            Some(text) => Ok(load_text(name, text.to_string(), None, &[])?.case),
+            None => Err(crate::Error::input(
+                "case",
+                format!(
+                    "`{name}` is not a built-in case; the built-in cases are {}",
+                    BUILTIN
+                        .iter()
+                        .map(|(n, _)| *n)
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                ),
+            )),
+        }
+    }
+
     /// A built-in case by name, or a file path: the case and the file's text. Overrides and
     /// provenance: see [`load`].
     pub fn load(name_or_path: &str) -> crate::Result<(Case, String)> {
@@ -729,6 +748,23 @@ mod tests {
         for (name, text) in BUILTIN {
             let c = Case::from_toml(text).unwrap_or_else(|e| panic!("{name}: {e}"));
             assert_eq!(&c.name, name);
+        }
+    }
+
+    /// `Case::builtin` gives the case of the built-in text (parsed and validated the same
+    /// way), and an unknown name is an input error that names it and every built-in case.
+    #[test]
+    fn builtin_by_name() {
+        for (name, text) in BUILTIN {
+            let c = Case::builtin(name).unwrap_or_else(|e| panic!("{name}: {e}"));
+            assert_eq!(c, Case::from_toml(text).unwrap(), "{name}");
+        }
+        let e = Case::builtin("en50319").unwrap_err();
+        assert_eq!(e.exit_code(), 2);
+        let m = e.to_string();
+        assert!(m.contains("`en50319`"), "{m}");
+        for (name, _) in BUILTIN {
+            assert!(m.contains(name), "{m} lists {name}");
         }
     }
 

@@ -13,8 +13,8 @@
 //! Files: this one holds the model's types and [`Catenary::build`], which runs the stages;
 //! `assembly.rs` the mesh, the placement of supports and droppers, the matrices and loads;
 //! `statics.rs` the shape finding (its numerics are explained there); [`element`] the beam
-//! element matrices (also at their former path `pantocat::fem`); [`elasticity`] the static
-//! uplift per newton along the line; [`waves`] the wave-propagation design figures.
+//! element matrices; [`elasticity`] the static uplift per newton along the line; [`waves`]
+//! the wave-propagation design figures.
 
 mod assembly;
 pub mod bending;
@@ -148,7 +148,7 @@ impl Catenary {
     }
 
     /// The contact-wire element under `x` and the Hermite interpolation there:
-    /// w(x) = Σ n[k]·u[dofs[k]] (fixed DOFs are given weight 0).
+    /// w(x) = Σ n\[k\]·u\[dofs\[k\]\] (fixed DOFs are given weight 0).
     pub fn contact_interpolation(&self, x: f64) -> ([usize; 4], [f64; 4]) {
         let h = self.element_length_m;
         let ne = self.n_nodes() - 1;

@@ -9,8 +9,8 @@ use super::progress::simulate;
 use super::signals;
 use pantocat::case::Case;
 use pantocat::compare::{self, Columns, ForceUnit, Line, Measured, ReadOptions, XUnit};
+use pantocat::dynamics::simulation::Model;
 use pantocat::plot;
-use pantocat::simulation::Model;
 use pantocat::{Error, Result};
 use std::sync::Arc;
 
@@ -146,8 +146,8 @@ pub fn compare(args: CompareArgs) -> Result<()> {
     signals::check("the first step")?;
     let label = format!("{} at {} km/h", case.name, case.run.speed_kmh);
     let result = simulate(model.clone(), None, None, args.quiet, &label)?;
-    if let Some(msg) = &result.stopped_early {
-        return Err(if result.diverged {
+    if let Some(msg) = result.end.reason() {
+        return Err(if result.end.is_diverged() {
             Error::Run(format!("{msg}: nothing to compare"))
         } else {
             Error::Interrupted(format!("{msg}: nothing to compare, nothing is written"))

@@ -7,9 +7,9 @@
 
 use super::output;
 use pantocat::case::Case;
+use pantocat::dynamics::simulation::{self, Model, NoObserver};
 use pantocat::record::APPLICATION_ID;
 use pantocat::report;
-use pantocat::simulation::{self, Model, NoObserver};
 use pantocat::study::optimise::{Optimisation, Problem};
 use pantocat::{Error, Result};
 use rerun::{RecordingStream, Scalars, SeriesLines, SeriesPoints, TextDocument, TimeColumn};

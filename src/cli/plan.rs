@@ -109,7 +109,7 @@ fn check_models(study: &pantocat::study::Study, runs: &[pantocat::study::Planned
             continue;
         }
         super::signals::check("checking the runs' models")?;
-        if let Err(e) = pantocat::simulation::Model::build(&r.case) {
+        if let Err(e) = pantocat::dynamics::simulation::Model::build(&r.case) {
             let which = study
                 .variants
                 .get(r.variant)

@@ -7,9 +7,9 @@
 //! Several runs side by side (`validate`) share one [`indicatif::MultiProgress`]: one line each.
 
 use super::signals;
+use pantocat::dynamics::simulation::{self, Model, Observer};
 use pantocat::frames::{ContactLossEvent, Frame, STEP_BLOCK, Snapshot, StepFrame};
 use pantocat::plot::droppers::DropperSamples;
-use pantocat::simulation::{self, Model, Observer};
 use pantocat::{Error, Result};
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};

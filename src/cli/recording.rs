@@ -5,8 +5,8 @@ use super::args::RecordArgs;
 use super::signals;
 use pantocat::Result;
 use pantocat::case;
+use pantocat::dynamics::simulation::Model;
 use pantocat::record::{About, RecordOptions, Recorder, Sink};
-use pantocat::simulation::Model;
 use std::path::Path;
 
 /// Ports of `run --serve`: the web viewer (HTTP) and the gRPC data server.

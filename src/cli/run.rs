@@ -6,9 +6,9 @@ use super::output::{self, Target};
 use super::progress::{Keep, simulate_keeping};
 use super::run_plot::{self, Planned, RunData};
 use super::signals;
+use pantocat::dynamics::simulation::{Model, RunEnd};
 use pantocat::frames::Frame;
 use pantocat::report;
-use pantocat::simulation::Model;
 use pantocat::{Error, Result};
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -134,7 +134,9 @@ fn plan_outputs(args: &RunArgs) -> Result<Outputs> {
 
 /// The uplift envelope of the run, for the recording.
 #[cfg(feature = "record")]
-fn envelope(result: &pantocat::simulation::RunResult) -> pantocat::frames::UpliftEnvelope {
+fn envelope(
+    result: &pantocat::dynamics::simulation::RunResult,
+) -> pantocat::frames::UpliftEnvelope {
     let ex = &result.extremes;
     pantocat::frames::UpliftEnvelope {
         contact_wire_max_m: ex.contact_wire_uplift_max_m.clone(),
@@ -234,7 +236,7 @@ pub fn run(args: RunArgs) -> Result<()> {
             report_text: text.clone(),
             filtered_force_n: analysis.filtered_force_n.clone(),
             time_s: result.time_s.clone(),
-            stopped_early: result.stopped_early.clone(),
+            stopped_early: result.end.reason().map(str::to_string),
             summary: Some(Box::new(analysis.summary.clone())),
             envelope: Some(Box::new(envelope(&result))),
         };
@@ -242,8 +244,7 @@ pub fn run(args: RunArgs) -> Result<()> {
         // the files first (there while a run is served); the recording is a sink of its
         // own: if it fails, the files written are named, and if both fail, both are reported
         let files = std::mem::take(&mut batch).commit_named();
-        let recorded =
-            super::recording::end(rec, result.stopped_early.as_deref(), args.record.serve);
+        let recorded = super::recording::end(rec, result.end.reason(), args.record.serve);
         with_recording = Some(match (files, recorded) {
             (Err(a), Err(b)) => {
                 eprintln!("error: {a}");
@@ -268,23 +269,23 @@ pub fn run(args: RunArgs) -> Result<()> {
     // a signal that came after the last step (while the outputs were written, or while a
     // stalled viewer was waited for) still means the user interrupted: 130, like one during
     // the run, whose message said the results were being written
-    let signalled_after = result.stopped_early.is_none() && signals::stopped();
-    let interrupted = (result.stopped_early.is_some() && !result.diverged) || signalled_after;
+    let signalled_after = result.end.is_completed() && signals::stopped();
+    let interrupted = result.end.is_stopped() || signalled_after;
     match written {
         // a stop asked for by a signal exits 130 whatever else failed (a viewer that stalled
         // is often why the user pressed Ctrl-C); the failure is still reported
         Err(e) if interrupted => eprintln!("error: {e}"),
         other => other?,
     }
-    match &result.stopped_early {
-        Some(msg) if result.diverged => Err(Error::Run(format!(
+    match &result.end {
+        RunEnd::Diverged(msg) => Err(Error::Run(format!(
             "{msg}; the results above cover what was computed"
         ))),
-        Some(msg) => Err(Error::Interrupted(format!(
+        RunEnd::Stopped(msg) => Err(Error::Interrupted(format!(
             "{}; the results above cover what was computed",
             msg.strip_prefix("interrupted ").unwrap_or(msg)
         ))),
-        None if signalled_after => Err(Error::Interrupted(
+        RunEnd::Completed if signalled_after => Err(Error::Interrupted(
             if figures_dropped {
                 "after the last step; the results above and the other outputs are complete, the figures are not written"
             } else {
@@ -292,6 +293,6 @@ pub fn run(args: RunArgs) -> Result<()> {
             }
             .into(),
         )),
-        None => Ok(()),
+        RunEnd::Completed => Ok(()),
     }
 }

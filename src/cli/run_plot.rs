@@ -10,12 +10,12 @@
 //! leaves nothing.
 
 use super::output::{self, Target};
+use pantocat::dynamics::simulation::{Model, RunResult};
 use pantocat::plot::droppers::{DropperMap, DropperSamples};
 use pantocat::plot::force::ForcePlot;
 use pantocat::plot::uplift::UpliftPlot;
 use pantocat::plot::{self, Format};
 use pantocat::report::Analysis;
-use pantocat::simulation::{Model, RunResult};
 use pantocat::{Error, Result};
 use std::path::{Path, PathBuf};
 

@@ -5,8 +5,8 @@ use super::case_args::load;
 use super::output;
 use super::progress::{Keep, panicked, simulate_keeping};
 use super::signals;
+use pantocat::dynamics::simulation::{Model, RunEnd, RunResult};
 use pantocat::report;
-use pantocat::simulation::{Model, RunResult};
 use pantocat::{Error, Result};
 use std::sync::Arc;
 
@@ -60,17 +60,17 @@ pub fn validate(args: ValidateArgs) -> Result<()> {
             .collect::<Result<_>>()
     })?;
     for ((v, _), result) in runs.iter().zip(&results) {
-        match &result.stopped_early {
-            Some(r) if result.diverged => {
+        match &result.end {
+            RunEnd::Diverged(r) => {
                 return Err(Error::Run(format!("en50318 at {v} km/h: {r}")));
             }
-            Some(r) => {
+            RunEnd::Stopped(r) => {
                 return Err(Error::Interrupted(format!(
                     "en50318 at {v} km/h {}; nothing validated",
                     r.strip_prefix("interrupted ").unwrap_or(r)
                 )));
             }
-            None => {}
+            RunEnd::Completed => {}
         }
     }
     let mut n_ok = 0;

@@ -124,7 +124,7 @@ const LAGS_PER_CHECK: i64 = 1 << 14;
 /// The best lag of `m` (measured, first grid index `km0`) against `s` (simulated window,
 /// first grid index `kw0`): see the module docs. `None` if no allowed lag has an overlap of
 /// `min_overlap` points with non-zero variance, or if `stopped()` says to stop (it is asked
-/// every [`LAGS_PER_CHECK`] lags).
+/// every `LAGS_PER_CHECK` lags).
 ///
 /// Only the lags at which the two overlap by `min_overlap` points are visited: with
 /// `d = kw0 + lag − km0`, the overlap is `min(ns, nm − d) − max(0, −d)`, which needs

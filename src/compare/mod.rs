@@ -16,6 +16,7 @@
 
 pub mod align;
 pub mod measured;
+#[cfg(feature = "plot")]
 pub mod plot;
 pub mod spectrum;
 

@@ -41,7 +41,7 @@ use crate::catenary::Catenary;
 use crate::dynamics::contact::{ColumnCache, Predictor, Terms};
 use crate::dynamics::newmark::{Load4, Solver, Stepper, flush_denormals, held_in};
 use crate::dynamics::node_columns::NodeColumns;
-use crate::dynamics::simulation::{Lane, Model, RunResult, StepStatus, stepper_for};
+use crate::dynamics::simulation::{Lane, Model, RunEnd, RunResult, StepStatus, stepper_for};
 use crate::dynamics::stresses::Stresses;
 use crate::linalg::TwistedLdlt;
 use crate::pantograph::Pantograph;
@@ -619,9 +619,12 @@ impl<'m> Batch<'m> {
                     stresses.give_back(l, &mut lane.monitor_state_mut().stresses);
                 }
                 lane.close_events();
-                let diverged = failed.is_some();
-                let why = failed.or_else(|| stopped.clone());
-                lane.into_result(why, diverged, wall_time_s, nnz)
+                let end = match (failed, &stopped) {
+                    (Some(why), _) => RunEnd::Diverged(why),
+                    (None, Some(why)) => RunEnd::Stopped(why.clone()),
+                    (None, None) => RunEnd::Completed,
+                };
+                lane.into_result(end, wall_time_s, nnz)
             })
             .collect()
     }

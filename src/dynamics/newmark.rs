@@ -89,9 +89,9 @@ pub struct Stepper {
     pub(crate) se_rows: Vec<usize>,
     n: usize,
     max_columns: usize,
-    pub u: Vec<f64>,
-    pub v: Vec<f64>,
-    pub a: Vec<f64>,
+    pub(crate) u: Vec<f64>,
+    pub(crate) v: Vec<f64>,
+    pub(crate) a: Vec<f64>,
     /// Operand p − a₀s + S·(q − c_D s) of the M/D product (q − c_D s itself is recomputed
     /// at the few rows of `se_rows`).
     pbar: Vec<f64>,
@@ -108,6 +108,21 @@ pub struct Stepper {
 }
 
 impl Stepper {
+    /// The displacements u of the free DOFs at the last step (m; rad for the rotations).
+    pub fn displacement(&self) -> &[f64] {
+        &self.u
+    }
+
+    /// The velocities u̇ of the free DOFs at the last step (m/s; rad/s).
+    pub fn velocity(&self) -> &[f64] {
+        &self.v
+    }
+
+    /// The accelerations ü of the free DOFs at the last step (m/s²; rad/s²).
+    pub fn acceleration(&self) -> &[f64] {
+        &self.a
+    }
+
     /// Assembles and factorises K_eff; `max_columns` load columns per step. The band factor
     /// is used when the matrix is narrow, faer's sparse Cholesky otherwise.
     pub fn new(

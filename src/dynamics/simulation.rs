@@ -194,13 +194,51 @@ pub struct RunResult {
     pub pantographs: Vec<PantographHistory>,
     pub extremes: Extremes,
     pub events: Vec<ContactLossEvent>,
-    /// Some(reason) if the run stopped before its end (divergence, interruption).
-    pub stopped_early: Option<String>,
-    pub diverged: bool,
+    /// How the run ended: every step done, stopped by the observer, or diverged.
+    pub end: RunEnd,
     pub steps_planned: u64,
     pub steps_done: u64,
     pub wall_time_s: f64,
     pub factor_nnz: usize,
+}
+
+/// How a run ended.
+#[derive(Clone, Debug, PartialEq)]
+pub enum RunEnd {
+    /// Every planned step was done.
+    Completed,
+    /// The observer asked to stop ([`Observer::should_stop`], Ctrl-C in the command line);
+    /// the message says when. What was computed is kept.
+    Stopped(String),
+    /// The run diverged, its constraint solve did not settle, or it could not start; the
+    /// message says where and what to try. What was computed up to there is kept.
+    Diverged(String),
+}
+
+impl RunEnd {
+    /// Whether every planned step was done.
+    pub fn is_completed(&self) -> bool {
+        matches!(self, RunEnd::Completed)
+    }
+
+    /// Whether the run diverged (or could not start).
+    pub fn is_diverged(&self) -> bool {
+        matches!(self, RunEnd::Diverged(_))
+    }
+
+    /// Whether the observer stopped the run.
+    pub fn is_stopped(&self) -> bool {
+        matches!(self, RunEnd::Stopped(_))
+    }
+
+    /// Why the run ended before its end, `None` for a completed one (the summary's
+    /// `stopped_early`).
+    pub fn reason(&self) -> Option<&str> {
+        match self {
+            RunEnd::Completed => None,
+            RunEnd::Stopped(why) | RunEnd::Diverged(why) => Some(why),
+        }
+    }
 }
 
 impl RunResult {
@@ -584,20 +622,13 @@ impl<'m> Lane<'m> {
     }
 
     /// The histories and extremes of the run so far.
-    pub(crate) fn into_result(
-        self,
-        stopped_early: Option<String>,
-        diverged: bool,
-        wall_time_s: f64,
-        factor_nnz: usize,
-    ) -> RunResult {
+    pub(crate) fn into_result(self, end: RunEnd, wall_time_s: f64, factor_nnz: usize) -> RunResult {
         RunResult {
             time_s: self.time_s,
             pantographs: self.hist,
             extremes: self.monitor.finish(&self.model.catenary),
             events: self.events,
-            stopped_early,
-            diverged,
+            end,
             steps_planned: self.steps,
             steps_done: self.step,
             wall_time_s,
@@ -654,8 +685,13 @@ impl<'m> Simulation<'m> {
         &self.lane.events
     }
 
-    /// Advances one time step through the stages of the module doc.
+    /// Advances one time step through the stages of the module doc. Subnormal numbers are
+    /// flushed to zero during the step (the far field of the implicit solution decays into
+    /// them, 2–4× slower on x86-64; see [`flush_denormals`]), and the thread's
+    /// previous mode is restored when it returns: a step called by hand is as fast as in
+    /// [`run`].
     pub fn step(&mut self) -> StepStatus {
+        let _ftz = flush_denormals();
         let lane = &mut self.lane;
         lane.step += 1;
         let t = lane.time_of(lane.step);
@@ -685,22 +721,17 @@ impl<'m> Simulation<'m> {
         self.lane.close_events()
     }
 
-    /// The histories and extremes of the run so far.
-    pub fn into_result(
-        self,
-        stopped_early: Option<String>,
-        diverged: bool,
-        wall_time_s: f64,
-    ) -> RunResult {
+    /// The histories and extremes of the run so far; `end` says how it ended
+    /// ([`RunEnd::Completed`] for a run stepped to its end).
+    pub fn into_result(self, end: RunEnd, wall_time_s: f64) -> RunResult {
         let nnz = self.stepper.factor_nnz();
-        self.lane
-            .into_result(stopped_early, diverged, wall_time_s, nnz)
+        self.lane.into_result(end, wall_time_s, nnz)
     }
 }
 
 /// Runs the case. `observer` sees frames, snapshots and contact-loss events as they happen.
-/// A run that cannot start (a matrix that cannot be factorised) returns at once with
-/// `diverged` set and the reason in `stopped_early`; [`try_run`] returns it as an error.
+/// A run that cannot start (a matrix that cannot be factorised) returns at once, ended as
+/// [`RunEnd::Diverged`] with the reason; [`try_run`] returns it as an error.
 pub fn run(model: &Model, observer: &mut dyn Observer) -> RunResult {
     match try_run(model, observer) {
         Ok(r) => r,
@@ -715,8 +746,7 @@ pub fn failed_start(model: &Model, e: &Error) -> RunResult {
         pantographs: vec![PantographHistory::default(); model.pantographs.len()],
         extremes: Extremes::default(),
         events: Vec::new(),
-        stopped_early: Some(e.to_string()),
-        diverged: true,
+        end: RunEnd::Diverged(e.to_string()),
         steps_planned: model.steps(),
         steps_done: 0,
         wall_time_s: 0.0,
@@ -745,12 +775,11 @@ pub fn try_run(model: &Model, observer: &mut dyn Observer) -> Result<RunResult> 
             observer.snapshot(snap);
         }
     }
-    let mut stopped_early = None;
-    let mut diverged = false;
+    let mut end = RunEnd::Completed;
     while !sim.is_finished() {
         if observer.should_stop() {
             let done = sim.current_step();
-            stopped_early = Some(format!(
+            end = RunEnd::Stopped(format!(
                 "interrupted at t = {:.4} s (step {done} of {steps})",
                 sim.time_of(done)
             ));
@@ -769,8 +798,7 @@ pub fn try_run(model: &Model, observer: &mut dyn Observer) -> Result<RunResult> 
             observer.snapshot(sim.snapshot());
         }
         if let StepStatus::Failed(why) = status {
-            diverged = true;
-            stopped_early = Some(why);
+            end = RunEnd::Diverged(why);
             break;
         }
     }
@@ -779,7 +807,7 @@ pub fn try_run(model: &Model, observer: &mut dyn Observer) -> Result<RunResult> 
     for ev in &sim.events()[n - added..] {
         observer.contact_loss(ev);
     }
-    Ok(sim.into_result(stopped_early, diverged, started.elapsed().as_secs_f64()))
+    Ok(sim.into_result(end, started.elapsed().as_secs_f64()))
 }
 
 #[cfg(test)]

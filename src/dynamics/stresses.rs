@@ -19,7 +19,7 @@
 //! the minimum its mirror (the other fibre), the range at a section σ_b·(κ_max − κ_min), the
 //! stress range of one fibre at one place (the fatigue quantity).
 //!
-//! The every-node mode ([`Stresses::every_node`]) evaluates every node of both wires every
+//! The every-node mode (`Stresses::every_node`) evaluates every node of both wires every
 //! step: the brute force the tracked sections are tested against.
 //!
 //! Cost (`examples/bench.rs`, en50318 at 300 km/h, non-incremental release build, 2026-12-24):

@@ -10,7 +10,9 @@ use crate::metrics::{self, ForceStatistics};
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 
+mod simulate;
 mod statistic;
+pub use simulate::{Simulated, simulate};
 pub use statistic::{STATISTICS, Statistic, StatisticInfo};
 
 pub use crate::metrics::FILTER_ORDER;
@@ -177,7 +179,7 @@ pub fn analyse(model: &Model, result: &RunResult) -> Analysis {
             wall_time_s: result.wall_time_s,
             analysis_window_m: [a, b],
             filter_cutoff_hz: case.run.filter_cutoff_hz,
-            stopped_early: result.stopped_early.clone(),
+            stopped_early: result.end.reason().map(str::to_string),
             pantographs: pans,
             catenary,
             line_figures: Some(LineFigures::of(case, Some(cat))),

@@ -43,7 +43,7 @@ impl Parameter {
     }
 }
 
-/// The paper's list for a case: every stage of pantograph[0] (stiffness, damping, mass), its
+/// The paper's list for a case: every stage of pantograph\[0\] (stiffness, damping, mass), its
 /// static force, the contact-wire and messenger tensions, the dropper stiffness. Returns the
 /// parameters and the paths skipped because they are 0 in this case.
 pub fn default_parameters(case: &Case) -> (Vec<Parameter>, Vec<String>) {

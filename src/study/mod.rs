@@ -72,7 +72,7 @@ pub use variant::{Variant, value_at};
 use crate::case::{self, Case};
 use crate::catenary::Catenary;
 use crate::dynamics::batch;
-use crate::dynamics::simulation::{self, Model, Observer};
+use crate::dynamics::simulation::{self, Model, Observer, RunEnd};
 use crate::pantograph::Pantograph;
 use crate::report::{self, Summary};
 use crate::{Error, Result};
@@ -466,10 +466,8 @@ fn run_lanes(
     };
     let k = lanes.len() as f64;
     for ((i, p), mut result) in lanes.iter().zip(results) {
-        if result.stopped_early.is_some() && !result.diverged {
-            out[*i] = Some(Err(Error::Interrupted(
-                result.stopped_early.unwrap_or_default(),
-            )));
+        if let RunEnd::Stopped(why) = result.end {
+            out[*i] = Some(Err(Error::Interrupted(why)));
             continue;
         }
         // each lane's share of the batch's wall time
@@ -496,8 +494,8 @@ pub fn run_one(case: &Case, stop: &AtomicBool) -> Result<Summary> {
     }
     let model = Model::build(case)?;
     let result = simulation::run(&model, &mut StopOnly(stop));
-    if result.stopped_early.is_some() && !result.diverged {
-        return Err(Error::Interrupted(result.stopped_early.unwrap_or_default()));
+    if let RunEnd::Stopped(why) = result.end {
+        return Err(Error::Interrupted(why));
     }
     Ok(report::analyse(&model, &result).summary)
 }

@@ -4,8 +4,8 @@
 use crate::common;
 use pantocat::case::Case;
 use pantocat::dynamics::batch::{self, lockstep_compatible};
+use pantocat::dynamics::simulation::{self, Model, NoObserver, RunResult};
 use pantocat::report;
-use pantocat::simulation::{self, Model, NoObserver, RunResult};
 use pantocat::study::{self, Planned, Study, Variant};
 use std::sync::atomic::AtomicBool;
 
@@ -62,7 +62,7 @@ fn rel_diff(a: &[f64], b: &[f64]) -> f64 {
 
 fn compare(label: &str, model: &Model, lane: &RunResult, alone: &RunResult) {
     assert_eq!(lane.steps_done, alone.steps_done, "{label}");
-    assert_eq!(lane.diverged, alone.diverged, "{label}");
+    assert_eq!(lane.end, alone.end, "{label}");
     for (p, q) in lane.pantographs.iter().zip(&alone.pantographs) {
         for (name, a, b) in [
             ("contact force", &q.contact_force_n, &p.contact_force_n),

@@ -458,7 +458,7 @@ fn the_step_count_is_bounded_before_anything_is_allocated() {
     // en50318 at 300 km/h: 540 m in steps of 300/3.6 × 0.5e-3 m = 12960 steps
     let l = load("en50318", &[]).unwrap();
     assert_eq!(l.case.steps(), 12960);
-    let model = pantocat::simulation::Model::build(&l.case).unwrap();
+    let model = pantocat::dynamics::simulation::Model::build(&l.case).unwrap();
     assert_eq!(model.steps(), l.case.steps());
     ok("en50318", &["run.max_steps=12960"]);
     bad(

@@ -5,9 +5,9 @@
 use crate::common;
 
 use nalgebra::DMatrix;
-use pantocat::fem::{beam_mass, beam_stiffness, hermite};
-use pantocat::integrator::{Coefficients, Load4, MassDamping, Stepper};
-use pantocat::linalg::Triplets;
+use pantocat::catenary::element::{beam_mass, beam_stiffness, hermite};
+use pantocat::dynamics::newmark::{Coefficients, Load4, MassDamping, Stepper};
+use pantocat::internals::Triplets;
 use pantocat::pantograph::Pantograph;
 use std::f64::consts::PI;
 
@@ -191,7 +191,7 @@ fn moving_constant_force_matches_fryba() {
         stepper.predict(&[load]);
         stepper.update_with(&[(f, 0)], &[]);
         let exact = fryba(L / 2.0, t, f, v, 200);
-        max_diff = max_diff.max((stepper.u[mid] - exact).abs());
+        max_diff = max_diff.max((stepper.displacement()[mid] - exact).abs());
         peak = peak.max(exact.abs());
     }
     let err = max_diff / peak;
@@ -233,7 +233,7 @@ fn fryba_curvature(x: f64, t: f64, f: f64, v: f64, terms: usize) -> f64 {
 #[test]
 fn curvature_under_a_moving_force_matches_fryba() {
     use pantocat::catenary::bending::{Bending, MovingKink};
-    use pantocat::fem::hermite_curvature;
+    use pantocat::catenary::element::hermite_curvature;
     let beam = Beam::new(0.25);
     let h = beam.h;
     let (v, f, dt) = (300.0 / 3.6, 120.0, 0.5e-3);
@@ -263,7 +263,10 @@ fn curvature_under_a_moving_force_matches_fryba() {
         }
         let e = ((x / h).floor() as usize).min(beam.elements - 1);
         let sc = x - e as f64 * h;
-        let (ue, ae) = (values(&stepper.u, e), values(&stepper.a, e));
+        let (ue, ae) = (
+            values(stepper.displacement(), e),
+            values(stepper.acceleration(), e),
+        );
         let (gu, ga) = kink.on_element(e as f64 * h, h, x);
         let rest = [0, 1, 2, 3].map(|k| ue[k] - f * gu[k]);
         let rest_a = [0, 1, 2, 3].map(|k| ae[k] - f * ga[k]);

@@ -1,7 +1,7 @@
 //! Helpers shared by the integration tests (each test file uses a subset of them).
 
 use pantocat::case::Case;
-use pantocat::simulation::{self, Model, NoObserver, RunResult};
+use pantocat::dynamics::simulation::{self, Model, NoObserver, RunResult};
 use std::path::PathBuf;
 use std::process::{Command, Output};
 
@@ -26,11 +26,11 @@ pub fn run_case(case: &Case) -> (Model, RunResult) {
     let model = Model::build(case).unwrap_or_else(|e| panic!("{}: {e}", case.name));
     let result = simulation::run(&model, &mut NoObserver);
     assert!(
-        result.stopped_early.is_none(),
+        result.end.is_completed(),
         "{} at {} km/h stopped early: {:?}",
         case.name,
         case.run.speed_kmh,
-        result.stopped_early
+        result.end
     );
     assert_eq!(result.steps_done, result.steps_planned);
     (model, result)

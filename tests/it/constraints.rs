@@ -5,8 +5,8 @@
 use crate::common;
 
 use pantocat::case::Case;
+use pantocat::dynamics::simulation::{self, Model, Observer, RunResult};
 use pantocat::frames::Snapshot;
-use pantocat::simulation::{self, Model, Observer, RunResult};
 
 /// Checks the tension-only law on every snapshot: a slack dropper carries 0 and its wires
 /// would compress it as a linear spring (F₀ + k(w_m − w_c) ≤ 0); a taut one carries exactly
@@ -55,12 +55,7 @@ fn run_with_law_check(case: &Case) -> (Model, RunResult, LawCheck) {
         slack_seen: 0,
     };
     let result = simulation::run(&model, &mut check);
-    assert!(
-        result.stopped_early.is_none(),
-        "{}: {:?}",
-        case.name,
-        result.stopped_early
-    );
+    assert!(result.end.is_completed(), "{}: {:?}", case.name, result.end);
     (model, result, check)
 }
 

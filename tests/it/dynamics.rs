@@ -4,9 +4,9 @@
 use crate::common;
 
 use pantocat::case::Case;
+use pantocat::dynamics::simulation::{Model, RunResult};
 use pantocat::pantograph::Pantograph;
 use pantocat::report;
-use pantocat::simulation::{Model, RunResult};
 use std::sync::OnceLock;
 
 /// en50318 at 300 km/h with the shipped discretisation, run once for the tests of this file.
@@ -242,7 +242,7 @@ struct PassingUplift {
     max_m: Vec<Vec<f64>>,
 }
 
-impl pantocat::simulation::Observer for PassingUplift {
+impl pantocat::dynamics::simulation::Observer for PassingUplift {
     fn step(&mut self, frame: &pantocat::frames::StepFrame) {
         for (p, st) in frame.pantographs[..frame.pantograph_count]
             .iter()
@@ -272,8 +272,8 @@ fn each_pantograph_reports_its_own_uplift() {
     let mut obs = PassingUplift {
         max_m: vec![vec![0.0; supports]; 2],
     };
-    let result = pantocat::simulation::run(&model, &mut obs);
-    assert!(result.stopped_early.is_none());
+    let result = pantocat::dynamics::simulation::run(&model, &mut obs);
+    assert!(result.end.is_completed());
     let s = report::analyse(&model, &result).summary;
     let line = s.catenary.uplift_max_mm;
     let at_supports = s

@@ -8,8 +8,8 @@
 use crate::common;
 use pantocat::case::{Case, Irregularity};
 use pantocat::catenary::irregularity::{Profile, dropper_errors};
+use pantocat::dynamics::simulation::Model;
 use pantocat::report;
-use pantocat::simulation::Model;
 
 /// en50318 at 300 km/h with an irregularity over 2–50 m (not validated).
 fn irregular(rms_m: f64, dropper_rms_m: f64, seed: u64) -> Case {

@@ -8,7 +8,7 @@
 //! run only up to that point: this test is about panics; the corpus covers sizes and limits.
 
 use pantocat::case::{self, Case};
-use pantocat::simulation::{self, Model, NoObserver};
+use pantocat::dynamics::simulation::{self, Model, NoObserver};
 use proptest::prelude::*;
 use proptest::test_runner::{Config, TestCaseError};
 

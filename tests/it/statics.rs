@@ -6,9 +6,9 @@
 use crate::common;
 
 use pantocat::case::{Case, GRAVITY, Span};
+use pantocat::catenary::element::beam_stiffness;
 use pantocat::catenary::{CW_T, CW_W, Catenary, MW_T, MW_W};
-use pantocat::fem::beam_stiffness;
-use pantocat::simulation::Model;
+use pantocat::dynamics::simulation::Model;
 
 const CASES: [&str; 3] = ["en50318", "zhou-zhang-2011", "benchmark-55m"];
 

@@ -5,9 +5,9 @@
 use crate::common;
 
 use pantocat::case::{Case, GRAVITY, Wire};
+use pantocat::catenary::element::{beam_stiffness, uniform_load};
 use pantocat::catenary::{CW_T, CW_W, Catenary, MW_T, MW_W};
-use pantocat::fem::{beam_stiffness, uniform_load};
-use pantocat::simulation::{self, Extremes, Model, Observer};
+use pantocat::dynamics::simulation::{self, Extremes, Model, Observer};
 
 /// Bending stress at the extreme fibre per unit curvature (Pa·m), from the case's data: a
 /// solid round wire EI·c/I with I = A²/4π, c = √(A/π); a stranded one EI·(d/2)/I.
@@ -78,7 +78,7 @@ fn static_extremes(case: &Case) -> (Model, Extremes) {
     let model = Model::build(case).expect("model");
     let ex = simulation::Simulation::new(&model)
         .expect("simulation")
-        .into_result(None, false, 0.0)
+        .into_result(simulation::RunEnd::Completed, 0.0)
         .extremes;
     (model, ex)
 }

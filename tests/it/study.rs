@@ -6,8 +6,8 @@
 
 use crate::common;
 use pantocat::case::Case;
+use pantocat::dynamics::simulation::{self, Model, NoObserver};
 use pantocat::report;
-use pantocat::simulation::{self, Model, NoObserver};
 use pantocat::study::{Study, Variant};
 use std::sync::atomic::AtomicBool;
 

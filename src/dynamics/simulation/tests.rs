@@ -154,3 +154,72 @@ fn rigid_flat_line_carries_the_static_force() {
         assert!((fm - p0).abs() < 1e-9 * p0, "{name}: Fm {fm} N, P0 {p0} N");
     }
 }
+
+/// A short en50318 model: the first three spans, a 0.5 m mesh.
+fn short_model() -> Model {
+    let mut case = Case::builtin("en50318").expect("case");
+    case.line.element_length_m = 0.5;
+    case.run.end_m = Some(180.0);
+    case.run.analysis_window_m = Some([120.0, 180.0]);
+    Model::build(&case).expect("model")
+}
+
+/// A hand-called `step` flushes subnormals only while it runs: after it, on the same thread,
+/// a subnormal result is subnormal again (a guard left set would change the caller's
+/// arithmetic), and the run is the one `run` gives, bit for bit.
+#[cfg(target_arch = "x86_64")]
+#[test]
+fn step_restores_the_floating_point_mode() {
+    std::thread::spawn(|| {
+        let model = short_model();
+        let mut sim = Simulation::new(&model).expect("simulation");
+        for _ in 0..40 {
+            assert_eq!(sim.step(), StepStatus::Ok);
+            let tiny = std::hint::black_box(f64::MIN_POSITIVE);
+            assert!(tiny / 4.0 > 0.0, "subnormals exist again after a step");
+        }
+        let force = sim.frame().pantographs[0].contact_force_n;
+        let mut first = Vec::new();
+        struct Forty<'a>(&'a mut Vec<f64>);
+        impl Observer for Forty<'_> {
+            fn step(&mut self, frame: &StepFrame) {
+                self.0.push(frame.pantographs[0].contact_force_n);
+            }
+            fn should_stop(&self) -> bool {
+                self.0.len() > 40
+            }
+        }
+        let result = run(&model, &mut Forty(&mut first));
+        assert_eq!(first[40].to_bits(), force.to_bits());
+        assert!(result.end.is_stopped(), "{:?}", result.end);
+    })
+    .join()
+    .unwrap();
+}
+
+/// An observer that stops the run ends it as `RunEnd::Stopped`, with the step it stopped at
+/// in the message and the steps done counted; a run to the end is `Completed`.
+#[test]
+fn how_a_run_ended() {
+    let model = short_model();
+    struct StopAfter(u64, u64);
+    impl Observer for StopAfter {
+        fn step(&mut self, _: &StepFrame) {
+            self.0 += 1;
+        }
+        fn should_stop(&self) -> bool {
+            self.0 > self.1
+        }
+    }
+    let r = run(&model, &mut StopAfter(0, 10));
+    assert_eq!(r.steps_done, 10);
+    match &r.end {
+        RunEnd::Stopped(why) => assert!(why.contains("(step 10 of"), "{why}"),
+        other => panic!("{other:?}"),
+    }
+    assert!(!r.end.is_diverged() && !r.end.is_completed());
+    let r = run(&model, &mut NoObserver);
+    assert_eq!(r.end, RunEnd::Completed);
+    assert_eq!(r.end.reason(), None);
+    assert_eq!(r.steps_done, r.steps_planned);
+}

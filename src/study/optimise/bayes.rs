@@ -5,7 +5,7 @@
 //!    baseline's, not repeated), and a Latin hypercube whose levels include both bounds of
 //!    every parameter ([`initial_points`] in all).
 //! 2. Then, until the budget is spent, [`BATCH_POINTS`] points an iteration, run as one study:
-//!    a Gaussian process of the objective ([`super::gp`]) and one of each constraint's margin
+//!    a Gaussian process of the objective (`gp`) and one of each constraint's margin
 //!    (worst over the speeds, negative when met) are fitted to every point so far; the next
 //!    point maximises `ln EI(x) + Σ ln P(margin_c(x) < 0)`, the expected improvement on the
 //!    best feasible objective times the probability that every constraint is met (before any

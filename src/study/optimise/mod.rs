@@ -8,7 +8,7 @@
 //! - [`Method::Bayes`] (the default): Bayesian optimisation, a Gaussian-process surrogate of
 //!   the objective and of each constraint and the expected improvement ([`bayes`]), from a
 //!   Latin-hypercube start that includes the baseline and both bounds of every parameter;
-//! - [`Method::Pso`]: `argmin`'s particle swarm (SPSO 2011, [`swarm`]), a generation a batch;
+//! - [`Method::Pso`]: `argmin`'s particle swarm (SPSO 2011, `swarm`), a generation a batch;
 //! - [`Method::Random`]: uniform random points, the benchmark's yardstick.
 //!
 //! Their random numbers come from a Xoshiro256++ generator seeded with [`Problem::seed`] and
@@ -27,6 +27,7 @@ pub mod bayes;
 mod design;
 mod gp;
 mod spec;
+#[cfg(feature = "optimise")]
 mod swarm;
 mod track;
 
@@ -252,6 +253,12 @@ impl Problem {
     /// case with every parameter at its lower bound, then at its upper bound, is a valid case
     /// at every speed (a bound outside a field's allowed range is named by its `--vary`).
     pub fn check(&self) -> Result<()> {
+        if cfg!(not(feature = "optimise")) && self.method == Method::Pso {
+            return Err(Error::input(
+                "--method",
+                "pso: the particle swarm is argmin's, left out of this build (cargo feature `optimise`); bayes and random are built in",
+            ));
+        }
         if self.bounds.is_empty() {
             return Err(Error::input(
                 "--vary",
@@ -518,6 +525,7 @@ impl Problem {
 
     /// The swarm's cost of a point: the objective if feasible, else [`INFEASIBLE_COST`] plus
     /// its constraint violations and contact loss (or [`FAILED_COST`] without summaries).
+    #[cfg(feature = "optimise")]
     fn cost(&self, p: &Point) -> f64 {
         match (p.feasible, p.objective) {
             (true, Some(o)) => o,
@@ -593,11 +601,14 @@ impl Problem {
                 let start = self.baseline_position().map(|x| (x, base.clone()));
                 bayes::search(&mut tracker, start)?;
             }
+            #[cfg(feature = "optimise")]
             Method::Pso => {
                 let cell = std::cell::RefCell::new(tracker);
                 swarm::fly(&cell, self.particles(), self.budget / self.particles())?;
                 tracker = cell.into_inner();
             }
+            #[cfg(not(feature = "optimise"))]
+            Method::Pso => unreachable!("refused by check()"),
             Method::Random => {
                 let mut rng = Xoshiro256PlusPlus::seed_from_u64(self.seed);
                 let k = self.bounds.len();

@@ -220,7 +220,7 @@ pub struct Bound {
 impl Bound {
     /// Parses `PATH=LO:HI` against the base case: the path must be a real-valued field, LO
     /// and HI finite with LO < HI. Errors name `--vary ARG`. (Whether the bounds are valid
-    /// case values is checked by [`Problem::check`].)
+    /// case values is checked by [`super::Problem::check`].)
     pub fn parse(arg: &str, base: &Case) -> Result<Bound> {
         let flag = format!("--vary {}", echo(arg));
         let (path, range) = arg.split_once('=').ok_or_else(|| {
