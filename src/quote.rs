@@ -95,10 +95,12 @@ pub fn names(header: &[String]) -> String {
     list.join(", ")
 }
 
-/// A number for a message: as given when moderate, in scientific notation when large or tiny
-/// (`1e308`, not 309 digits).
+/// A number for a message, a table or a case file: as given (shortest round-trip) when
+/// moderate, in scientific notation at or above 1e6 and below 1e-3 (`1e308`, not 309 digits;
+/// `1.5e-4` for a cross-section in m², as a case file writes it). The one number formatter of
+/// the crate (`case::fmt_num` is this function).
 pub fn num(v: f64) -> String {
-    if v == 0.0 || !v.is_finite() || (1e-4..1e6).contains(&v.abs()) {
+    if v == 0.0 || !v.is_finite() || (1e-3..1e6).contains(&v.abs()) {
         format!("{v}")
     } else {
         format!("{v:e}")
@@ -151,6 +153,12 @@ mod tests {
     #[test]
     fn numbers_stay_short() {
         assert_eq!(num(1e308), "1e308");
+        // the threshold below: scientific under 1e-3 (a case file's 150e-6 m² reads 1.5e-4)
+        assert_eq!(num(1.5e-4), "1.5e-4");
+        assert_eq!(num(-9.99e-4), "-9.99e-4");
+        assert_eq!(num(1e-3), "0.001");
+        assert_eq!(num(999_999.5), "999999.5");
+        assert_eq!(num(1e6), "1e6");
         assert_eq!(num(250.0), "250");
         assert_eq!(num(-1e-9), "-1e-9");
         assert_eq!(num(f64::NAN), "NaN");

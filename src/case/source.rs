@@ -6,19 +6,17 @@
 //! Order: read → parse to a document → apply the overrides → deserialize → validate, so an
 //! override can repair a broken file, and a bad override is reported by its argument.
 
+use super::path::FieldPath;
 use super::{BUILTIN, Case, builtin_text, fmt_num, unit_of};
 use crate::{Error, Result};
 use std::collections::HashMap;
 use std::io::Read;
 use std::path::Path;
-use toml_edit::{DocumentMut, Item, Table, TableLike, Value};
+use toml_edit::{DocumentMut, Item, Table, Value};
 
 /// Largest case file read (bytes): real cases are a few kB; a bigger "case" is a mistake
 /// (a device, a log), not a description of a line.
 pub const MAX_CASE_FILE_BYTES: u64 = 1 << 20;
-
-/// The comment given to a value replaced by `--set` or `--speed`.
-pub const SET_COMMENT: &str = "set on the command line";
 
 /// A case as loaded: the validated case, the text it came from, the text after the overrides,
 /// the overridden paths and the provenance comments.
@@ -200,7 +198,7 @@ fn parse_set(arg: &str) -> Result<(String, Value)> {
         .split_once('=')
         .ok_or_else(|| set_error(arg, "expected PATH=VALUE, e.g. integration.dt_s=0.00025"))?;
     let path = path.trim();
-    segments(path).map_err(|m| set_error(arg, m))?;
+    FieldPath::parse(path).map_err(|m| set_error(arg, m))?;
     let v = v.trim();
     let mut value = v
         .parse::<Value>()
@@ -209,139 +207,9 @@ fn parse_set(arg: &str) -> Result<(String, Value)> {
     Ok((path.to_string(), value))
 }
 
-/// One step of a dotted path: a key and an optional index (`stages[1]`).
-struct Seg<'a> {
-    key: &'a str,
-    index: Option<usize>,
-}
-
-fn segments(path: &str) -> std::result::Result<Vec<Seg<'_>>, String> {
-    if path.is_empty() {
-        return Err(
-            "empty path: expected e.g. line.spans or pantograph[0].stages[1].mass_kg".into(),
-        );
-    }
-    path.split('.')
-        .map(|part| {
-            let (key, index) = match part.split_once('[') {
-                Some((k, rest)) => {
-                    let i = rest
-                        .strip_suffix(']')
-                        .and_then(|r| r.parse::<usize>().ok())
-                        .ok_or_else(|| format!("bad index in `{part}`: expected e.g. stages[1]"))?;
-                    (k, Some(i))
-                }
-                None => (part, None),
-            };
-            let ok = !key.is_empty()
-                && key
-                    .chars()
-                    .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-');
-            if !ok {
-                return Err(format!("`{part}` is not a field name"));
-            }
-            Ok(Seg { key, index })
-        })
-        .collect()
-}
-
-/// Sets `path` to `value` in the document, in place.
+/// Sets `path` to `value` in the document, in place (the path's own messages on failure).
 fn apply(doc: &mut DocumentMut, path: &str, value: Value) -> std::result::Result<(), String> {
-    let segs = segments(path)?;
-    set_in(doc.as_table_mut(), &segs, value, false)
-}
-
-fn marked(mut v: Value, inline: bool) -> Value {
-    if inline {
-        v.decor_mut().clear();
-    } else {
-        *v.decor_mut() = toml_edit::Decor::new(" ", format!(" # {SET_COMMENT}"));
-    }
-    v
-}
-
-fn mark_suffix(item: &mut Item) {
-    if let Item::Value(v) = item {
-        v.decor_mut().set_suffix(format!(" # {SET_COMMENT}"));
-    }
-}
-
-fn set_in(
-    t: &mut dyn TableLike,
-    segs: &[Seg],
-    value: Value,
-    inline: bool,
-) -> std::result::Result<(), String> {
-    let seg = &segs[0];
-    let rest = &segs[1..];
-    let key = seg.key;
-    match (seg.index, rest.is_empty()) {
-        (None, true) => {
-            match t.get_mut(key) {
-                Some(item) => *item = Item::Value(marked(value, inline)),
-                None => {
-                    t.insert(key, Item::Value(marked(value, inline)));
-                }
-            }
-            Ok(())
-        }
-        (None, false) => {
-            if t.get(key).is_none() {
-                t.insert(key, Item::Table(Table::new()));
-            }
-            let item = t.get_mut(key).expect("inserted above");
-            let child_inline = matches!(item, Item::Value(_));
-            let sub = item.as_table_like_mut().ok_or_else(|| {
-                format!("`{key}` is a value, not a table: cannot set a field in it")
-            })?;
-            set_in(sub, rest, value, inline || child_inline)?;
-            if child_inline && !inline {
-                mark_suffix(item);
-            }
-            Ok(())
-        }
-        (Some(i), _) => {
-            let item = t
-                .get_mut(key)
-                .ok_or_else(|| format!("no field `{key}` here to index"))?;
-            match item {
-                Item::ArrayOfTables(a) => {
-                    let n = a.len();
-                    let tbl = a.get_mut(i).ok_or_else(|| {
-                        format!("`{key}` has {n} entries: there is no `{key}[{i}]`")
-                    })?;
-                    if rest.is_empty() {
-                        return Err(format!(
-                            "`{key}[{i}]` is a table: set its fields, e.g. `{key}[{i}].name=...`"
-                        ));
-                    }
-                    set_in(tbl, rest, value, inline)
-                }
-                Item::Value(Value::Array(arr)) => {
-                    let n = arr.len();
-                    if i >= n {
-                        return Err(format!(
-                            "`{key}` has {n} elements: there is no `{key}[{i}]`"
-                        ));
-                    }
-                    if rest.is_empty() {
-                        arr.replace(i, value);
-                    } else {
-                        let sub = arr
-                            .get_mut(i)
-                            .and_then(|v| v.as_inline_table_mut())
-                            .ok_or_else(|| format!("`{key}[{i}]` is a value, not a table"))?;
-                        set_in(sub, rest, value, true)?;
-                    }
-                    if !inline {
-                        mark_suffix(item);
-                    }
-                    Ok(())
-                }
-                _ => Err(format!("`{key}` is not an array: it cannot be indexed")),
-            }
-        }
-    }
+    FieldPath::parse(path)?.set(doc, value)
 }
 
 /// A deserialization error after the overrides: if one `--set` (or `--speed`) causes it
@@ -603,6 +471,7 @@ fn leaf(path: &str, key: &str, v: &toml::Value, prov: &HashMap<String, String>, 
 
 #[cfg(test)]
 mod tests {
+    use super::super::path::SET_COMMENT;
     use super::*;
 
     fn sets(v: &[&str]) -> Vec<String> {

@@ -14,14 +14,9 @@ mod line;
 mod run;
 use run::{filter, run_range, speed, step_count, time_step, window};
 
-/// A number for a message: scientific notation when very large or very small.
-pub fn fmt_num(v: f64) -> String {
-    if v.is_finite() && v != 0.0 && (v.abs() >= 1e6 || v.abs() < 1e-3) {
-        format!("{v:e}")
-    } else {
-        format!("{v}")
-    }
-}
+/// A number for a message: scientific notation when very large or very small (the crate's
+/// one number formatter, [`crate::quote::num`]).
+pub use crate::quote::num as fmt_num;
 
 fn err(field: impl Into<String>, message: impl Into<String>) -> Error {
     Error::input(field, message)

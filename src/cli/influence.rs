@@ -175,7 +175,7 @@ impl Setup {
             batch.add_text(t, text);
         }
         if let Some(t) = csv {
-            batch.add_text(t, Ok(csv_text(&result)));
+            batch.add_text(t, csv_text(&result));
         }
         if let Some((t, format, stat)) = plot {
             let figure = Tornado::of_influence(&result, stat);
@@ -271,26 +271,32 @@ pub fn table(r: &Influence) -> String {
 /// Column widths of the influence table's statistics (in the order of `Deltas::STATISTICS`).
 const INFLUENCE_WIDTHS: [usize; 6] = [8, 8, 10, 8, 10, 8];
 
-/// One CSV row per parameter and speed.
-pub fn csv_text(r: &Influence) -> String {
-    let mut out = String::from("rank,path,base,unit,speed_kmh");
-    for st in Deltas::STATISTICS {
-        out.push(',');
-        out.push_str(st.name());
-    }
-    out.push('\n');
-    for p in &r.ranking {
-        for s in &p.per_speed {
+/// One CSV row per parameter and speed (through the `csv` crate: a path with a comma is
+/// quoted).
+pub fn csv_text(r: &Influence) -> Result<String> {
+    let header = ["rank", "path", "base", "unit", "speed_kmh"]
+        .into_iter()
+        .map(String::from)
+        .chain(Deltas::STATISTICS.iter().map(|st| st.name().to_string()))
+        .collect::<Vec<_>>();
+    let rows = r.ranking.iter().flat_map(|p| {
+        p.per_speed.iter().map(move |s| {
             let d = &s.delta_per_step;
-            out.push_str(&format!(
-                "{},{},{},{},{}",
-                p.rank, p.path, p.base, p.unit, s.speed_kmh
-            ));
-            for st in Deltas::STATISTICS {
-                out.push_str(&format!(",{}", d.get(st).unwrap_or(f64::NAN)));
-            }
-            out.push('\n');
-        }
-    }
-    out
+            [
+                p.rank.to_string(),
+                p.path.clone(),
+                p.base.to_string(),
+                p.unit.to_string(),
+                s.speed_kmh.to_string(),
+            ]
+            .into_iter()
+            .chain(
+                Deltas::STATISTICS
+                    .iter()
+                    .map(|&st| d.get(st).unwrap_or(f64::NAN).to_string()),
+            )
+            .collect::<Vec<_>>()
+        })
+    });
+    output::csv_text(std::iter::once(header).chain(rows))
 }

@@ -234,6 +234,24 @@ pub fn plan_given(
 
 /// Writes `text` to the target atomically: a unique temporary file in the same directory,
 /// synced, then renamed over the target. On failure the temporary file is removed and the
+/// A CSV document from its records, header first, through the `csv` crate: a field with a
+/// comma, a quote or a line break is quoted (a parameter path, a case name), `\n` ends a line.
+pub fn csv_text<R, F>(records: impl IntoIterator<Item = R>) -> Result<String>
+where
+    R: IntoIterator<Item = F>,
+    F: AsRef<[u8]>,
+{
+    let mut w = csv::WriterBuilder::new()
+        .flexible(false)
+        .from_writer(Vec::new());
+    let failed = |e: &dyn std::fmt::Display| Error::Run(format!("the CSV cannot be made: {e}"));
+    for r in records {
+        w.write_record(r).map_err(|e| failed(&e))?;
+    }
+    let bytes = w.into_inner().map_err(|e| failed(&e))?;
+    String::from_utf8(bytes).map_err(|e| failed(&e))
+}
+
 /// error carries the system's reason (exit 1: the path was checked, the system failed).
 pub fn write(target: &Target, text: &str) -> Result<()> {
     write_bytes(target, text.as_bytes())

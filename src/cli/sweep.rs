@@ -301,17 +301,7 @@ fn figure(case: &str, axis: &Axis, rows: &[(f64, Result<Summary>)], en50318: boo
     let rows: Vec<SweepRow> = rows
         .iter()
         .filter_map(|(v, r)| r.as_ref().ok().map(|s| (v, s)))
-        .map(|(&x, s)| {
-            let f = &s.pantographs[0].contact_force;
-            SweepRow {
-                x,
-                mean_n: f.mean_n,
-                std_n: f.std_n,
-                stat_min_n: f.stat_min_n,
-                max_n: f.max_n,
-                loss_percent: f.loss_percent,
-            }
-        })
+        .map(|(&x, s)| SweepRow::of(x, &s.pantographs[0]))
         .collect();
     let speeds: Vec<f64> = rows.iter().map(|r| r.x).collect();
     let (x_label, what) = if axis.key == "speed_kmh" {
@@ -358,20 +348,19 @@ fn print_and_write(
     use std::fmt::Write as _;
     let width = axis.label.chars().count().max(8);
     let mut head = format!("{:>width$}", axis.label);
-    let mut out = axis.key.to_string();
+    let mut csv_rows = vec![vec![axis.key.to_string()]];
     for (st, w) in SWEEP_COLUMNS {
         let _ = write!(head, " {:>w$}", st.wide_header());
-        let _ = write!(out, ",{}", st.name());
+        csv_rows[0].push(st.name().to_string());
     }
     println!("{head} {:>7} {:>6} {:>6}", "events", "v/c", "γ");
-    out.push_str(",loss_events,v_over_c,amplification\n");
+    csv_rows[0].extend(["loss_events", "v_over_c", "amplification"].map(String::from));
     let unit = if axis.unit.is_empty() {
         String::new()
     } else {
         format!(" {}", axis.unit)
     };
-    let mut interrupted = 0;
-    let mut diverged = 0;
+    let (mut interrupted, mut diverged) = (0, 0);
     let mut failure: Option<&Error> = None;
     let mut runs_json = Vec::with_capacity(rows.len());
     for (v, row) in rows {
@@ -395,30 +384,7 @@ fn print_and_write(
                 .map_err(|e| Error::Run(format!("a summary cannot be written as JSON: {e}")))?;
             runs_json.push(serde_json::json!({ "value": v, "summary": summary }));
         }
-        let p = &s.pantographs[0];
-        let ev = p.contact_loss_events.iter().filter(|e| e.in_window).count();
-        let row = SWEEP_COLUMNS.map(|(st, _)| st.of_pantograph(p));
-        // the line-design figures at the run's speed (a `!` marks v/c above the design rule)
-        let (vc, gamma, warn) = s
-            .line_figures
-            .as_ref()
-            .map_or((f64::NAN, f64::NAN, ""), |l| {
-                let warn = if l.v_over_c_warning { "!" } else { "" };
-                (l.v_over_c, l.amplification, warn)
-            });
-        let mut line = format!("{:>width$}", axis.fmt(*v));
-        for ((st, w), x) in SWEEP_COLUMNS.into_iter().zip(row) {
-            let _ = write!(line, " {x:>w$.p$}", p = st.decimals());
-        }
-        println!(
-            "{line} {ev:>7} {:>6} {gamma:>6.2}",
-            format!("{vc:.3}{warn}")
-        );
-        out.push_str(&format!("{v}"));
-        for x in row {
-            out.push_str(&format!(",{x}"));
-        }
-        out.push_str(&format!(",{ev},{vc},{gamma}\n"));
+        csv_rows.push(print_row(axis, width, *v, s));
         if let Some(r) = &s.stopped_early {
             diverged += 1;
             eprintln!("  {}{unit}: {r}", axis.fmt(*v));
@@ -426,7 +392,7 @@ fn print_and_write(
     }
     // staged together: the caller puts them in place (all or none)
     if let Some(t) = csv {
-        batch.add_text(t, Ok(out));
+        batch.add_text(t, output::csv_text(csv_rows));
     }
     if let Some(t) = json {
         let doc = serde_json::json!({ "axis": axis.key, "unit": axis.unit, "runs": runs_json });
@@ -434,11 +400,50 @@ fn print_and_write(
             .map_err(|e| Error::Run(format!("the sweep cannot be written as JSON: {e}")));
         batch.add_text(t, text);
     }
-    let done = rows.len() - interrupted;
+    outcome(rows.len(), interrupted, failure, diverged)
+}
+
+/// Prints the table row of a run at `v`; returns its CSV record (the values in full).
+fn print_row(axis: &Axis, width: usize, v: f64, s: &Summary) -> Vec<String> {
+    use std::fmt::Write as _;
+    let p = &s.pantographs[0];
+    let ev = p.contact_loss_events.iter().filter(|e| e.in_window).count();
+    let row = SWEEP_COLUMNS.map(|(st, _)| st.of_pantograph(p));
+    // the line-design figures at the run's speed (a `!` marks v/c above the design rule)
+    let (vc, gamma, warn) = s
+        .line_figures
+        .as_ref()
+        .map_or((f64::NAN, f64::NAN, ""), |l| {
+            let warn = if l.v_over_c_warning { "!" } else { "" };
+            (l.v_over_c, l.amplification, warn)
+        });
+    let mut line = format!("{:>width$}", axis.fmt(v));
+    for ((st, w), x) in SWEEP_COLUMNS.into_iter().zip(row) {
+        let _ = write!(line, " {x:>w$.p$}", p = st.decimals());
+    }
+    println!(
+        "{line} {ev:>7} {:>6} {gamma:>6.2}",
+        format!("{vc:.3}{warn}")
+    );
+    std::iter::once(v)
+        .chain(row)
+        .map(|x| x.to_string())
+        .chain([ev.to_string(), vc.to_string(), gamma.to_string()])
+        .collect()
+}
+
+/// The sweep's outcome from its counts: interrupted (130) if any run was stopped, else the
+/// first failure, else an error if any run diverged, else Ok.
+fn outcome(
+    runs: usize,
+    interrupted: usize,
+    failure: Option<&Error>,
+    diverged: usize,
+) -> Result<()> {
     if interrupted > 0 {
         return Err(Error::Interrupted(format!(
-            "{done} of {} runs done; the rows above are those",
-            rows.len()
+            "{} of {runs} runs done; the rows above are those",
+            runs - interrupted
         )));
     }
     if let Some(e) = failure {
@@ -446,8 +451,7 @@ fn print_and_write(
     }
     if diverged > 0 {
         return Err(Error::Run(format!(
-            "{diverged} of {} runs diverged (their rows cover what was computed)",
-            rows.len()
+            "{diverged} of {runs} runs diverged (their rows cover what was computed)"
         )));
     }
     Ok(())

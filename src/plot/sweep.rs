@@ -4,6 +4,7 @@
 //! the reference model at 250 and 300 km/h).
 
 use super::{DrawResult, Figure, font, padded};
+use crate::report::{PantographSummary, Statistic};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
@@ -20,17 +21,20 @@ const LOSS: RGBColor = RGBColor(110, 110, 110);
 pub struct SweepRow {
     /// The swept value (km/h for a speed sweep).
     pub x: f64,
-    pub mean_n: f64,
-    pub std_n: f64,
-    pub stat_min_n: f64,
-    pub max_n: f64,
+    /// The force statistics of [`SweepPlot::FORCES`] (N), in its order.
+    pub forces: [f64; 4],
+    /// Contact loss (%), on the right axis.
     pub loss_percent: f64,
 }
 
 impl SweepRow {
-    /// The four force statistics in the order of [`SweepPlot::SERIES`].
-    pub fn forces(&self) -> [f64; 4] {
-        [self.mean_n, self.std_n, self.stat_min_n, self.max_n]
+    /// The row of a pantograph's summary at `x`.
+    pub fn of(x: f64, p: &PantographSummary) -> SweepRow {
+        SweepRow {
+            x,
+            forces: SweepPlot::FORCES.map(|st| st.of_pantograph(p)),
+            loss_percent: Statistic::Loss.of_pantograph(p),
+        }
     }
 }
 
@@ -54,14 +58,26 @@ pub struct SweepPlot {
 }
 
 impl SweepPlot {
+    /// The force statistics drawn, on the left axis.
+    pub const FORCES: [Statistic; 4] = [
+        Statistic::Mean,
+        Statistic::Std,
+        Statistic::StatMin,
+        Statistic::Max,
+    ];
+    /// Their legend labels, in the order of [`SweepPlot::FORCES`].
     pub const SERIES: [&'static str; 4] = ["Fm", "σ", "Fm − 3σ", "actual max"];
 
     /// The EN 50318:2002 ranges at 250 and 300 km/h (reference notes §1), for a speed
     /// sweep of the reference model: those of the sweep's speeds at which they are given.
     pub fn en50318_ranges(speeds_kmh: &[f64]) -> Vec<RangeAt> {
-        use crate::report::EN50318_RANGES as R;
-        // EN50318_RANGES order: Fm, σ, Fm + 3σ, Fm − 3σ, max, min, uplift, loss
-        let pick = [0usize, 1, 3, 4];
+        use crate::report::{EN50318_RANGES as R, EN50318_STATISTICS};
+        let pick = Self::FORCES.map(|st| {
+            EN50318_STATISTICS
+                .iter()
+                .position(|&s| s == st)
+                .expect("every force statistic drawn has an EN 50318 range")
+        });
         [250.0, 300.0]
             .into_iter()
             .filter(|v| speeds_kmh.iter().any(|s| (s - v).abs() < 1e-9))
@@ -87,7 +103,7 @@ impl Figure for SweepPlot {
         let values = self
             .rows
             .iter()
-            .flat_map(|r| r.forces())
+            .flat_map(|r| r.forces)
             .chain(
                 self.ranges
                     .iter()
@@ -148,7 +164,7 @@ impl Figure for SweepPlot {
                 })
                 .collect();
             chart.draw_series(bars)?;
-            let pts: Vec<(f64, f64)> = self.rows.iter().map(|r| (r.x, r.forces()[k])).collect();
+            let pts: Vec<(f64, f64)> = self.rows.iter().map(|r| (r.x, r.forces[k])).collect();
             chart
                 .draw_series(LineSeries::new(pts.clone(), c.stroke_width(2)))?
                 .label(*name)

@@ -372,64 +372,75 @@ pub fn table(s: &Summary) -> String {
         let _ = writeln!(o, "STOPPED EARLY: {r}");
     }
     for (i, p) in s.pantographs.iter().enumerate() {
-        let f = &p.contact_force;
-        let _ = writeln!(
-            o,
-            "\npantograph {}: {} (static force {:.1} N)",
-            i + 1,
-            p.name,
-            p.static_contact_force_n
-        );
-        let _ = writeln!(
-            o,
-            "  {:<34}     value",
-            format!("contact force, 0-{} Hz filtered", s.filter_cutoff_hz)
-        );
-        let rows = [
-            ("mean Fm", f.mean_n, "N"),
-            ("standard deviation σ", f.std_n, "N"),
-            ("statistical max Fm + 3σ", f.stat_max_n, "N"),
-            ("statistical min Fm − 3σ", f.stat_min_n, "N"),
-            ("actual max", f.max_n, "N"),
-            ("actual min", f.min_n, "N"),
-            ("contact loss (raw F <= 0)", f.loss_percent, "%"),
-            (
-                "max uplift at a support it passes",
-                p.passing_uplift_max_mm,
-                "mm",
-            ),
-            ("max pan-head uplift", p.head_uplift_max_mm, "mm"),
-            ("raw force: std deviation", p.contact_force_raw.std_n, "N"),
-            ("raw force: max", p.contact_force_raw.max_n, "N"),
-        ];
-        for (name, v, unit) in rows {
-            let _ = writeln!(o, "  {name:<34}{v:>10.2} {unit}");
-        }
-        let n_in = p.contact_loss_events.iter().filter(|e| e.in_window).count();
-        let _ = writeln!(
-            o,
-            "  contact-loss events: {} in the run, {} in the window",
-            p.contact_loss_events.len(),
-            n_in
-        );
-        for e in p.contact_loss_events.iter().take(10) {
-            let _ = writeln!(
-                o,
-                "    t {:.4}-{:.4} s  x {:.2}-{:.2} m  ({:.1} ms){}",
-                e.start_s,
-                e.end_s,
-                e.start_m,
-                e.end_m,
-                e.duration_s * 1e3,
-                if e.in_window {
-                    ""
-                } else {
-                    "  (outside window)"
-                }
-            );
-        }
+        pantograph_rows(&mut o, i, p, s.filter_cutoff_hz);
     }
-    let c = &s.catenary;
+    catenary_rows(&mut o, &s.catenary);
+    if let Some(l) = &s.line_figures {
+        let _ = write!(o, "\nline design figures\n{}", l.text());
+    }
+    o
+}
+
+/// A pantograph's part of [`table`]: the force statistics (the rows of [`STATISTICS`] with a
+/// report label, then its own uplift and raw-force figures) and its contact-loss events.
+fn pantograph_rows(o: &mut String, i: usize, p: &PantographSummary, cutoff_hz: f64) {
+    let f = &p.contact_force;
+    let _ = writeln!(
+        o,
+        "\npantograph {}: {} (static force {:.1} N)",
+        i + 1,
+        p.name,
+        p.static_contact_force_n
+    );
+    let _ = writeln!(
+        o,
+        "  {:<34}     value",
+        format!("contact force, 0-{cutoff_hz} Hz filtered")
+    );
+    let statistics = STATISTICS.iter().filter_map(|st| {
+        st.report_label
+            .map(|l| (l, st.statistic.value(f, 0.0), st.unit))
+    });
+    let others = [
+        (
+            "max uplift at a support it passes",
+            p.passing_uplift_max_mm,
+            "mm",
+        ),
+        ("max pan-head uplift", p.head_uplift_max_mm, "mm"),
+        ("raw force: std deviation", p.contact_force_raw.std_n, "N"),
+        ("raw force: max", p.contact_force_raw.max_n, "N"),
+    ];
+    for (name, v, unit) in statistics.chain(others) {
+        let _ = writeln!(o, "  {name:<34}{v:>10.2} {unit}");
+    }
+    let n_in = p.contact_loss_events.iter().filter(|e| e.in_window).count();
+    let _ = writeln!(
+        o,
+        "  contact-loss events: {} in the run, {} in the window",
+        p.contact_loss_events.len(),
+        n_in
+    );
+    for e in p.contact_loss_events.iter().take(10) {
+        let _ = writeln!(
+            o,
+            "    t {:.4}-{:.4} s  x {:.2}-{:.2} m  ({:.1} ms){}",
+            e.start_s,
+            e.end_s,
+            e.start_m,
+            e.end_m,
+            e.duration_s * 1e3,
+            if e.in_window {
+                ""
+            } else {
+                "  (outside window)"
+            }
+        );
+    }
+}
+
+/// The catenary's part of [`table`]: uplift at the supports, dropper forces, stresses per span.
+fn catenary_rows(o: &mut String, c: &CatenarySummary) {
     let _ = writeln!(o, "\ncatenary");
     for u in &c.uplift_at_supports {
         let _ = writeln!(
@@ -474,10 +485,6 @@ pub fn table(s: &Summary) -> String {
             rg.messenger[i]
         );
     }
-    if let Some(l) = &s.line_figures {
-        let _ = write!(o, "\nline design figures\n{}", l.text());
-    }
-    o
 }
 
 /// The per-step CSV: pantograph 0 in the named columns, further pantographs after them.

@@ -1,8 +1,9 @@
 //! The statistics of one pantograph's contact force that the studies compare and the
 //! optimiser takes as its objective, in one table ([`STATISTICS`]: JSON key, unit, what it is,
-//! column headers, decimals). The sweep, influence and optimise tables, their CSV headers,
-//! the EN 50318 values, the objective names `--objective` takes and the assessment's columns
-//! are made from it; each table keeps only its own layout (column widths).
+//! column headers, the report's labels, decimals). The run's report, the sweep, influence and
+//! optimise tables, their CSV headers, the EN 50318 values, the objective names `--objective`
+//! takes and the assessment's columns are made from it; each table keeps only its own layout
+//! (column widths; the report prints every value with 2 decimals).
 
 use crate::metrics::ForceStatistics;
 use crate::quote::echo;
@@ -37,6 +38,10 @@ pub struct StatisticInfo {
     pub wide_header: &'static str,
     /// The header of a narrow column (the optimiser's table, the assessment's panels).
     pub header: &'static str,
+    /// Its row label in the run's report (`pantocat run`, [`crate::report::table`]), unit
+    /// after the value; `None`: not a row there (the report gives the uplift at the supports
+    /// the pantograph passes, a figure of its own).
+    pub report_label: Option<&'static str>,
     /// Decimals in the study tables.
     pub decimals: usize,
 }
@@ -50,6 +55,7 @@ pub static STATISTICS: [StatisticInfo; 8] = [
         describe: "mean Fm (N)",
         wide_header: "Fm N",
         header: "Fm N",
+        report_label: Some("mean Fm"),
         decimals: 2,
     },
     StatisticInfo {
@@ -59,6 +65,7 @@ pub static STATISTICS: [StatisticInfo; 8] = [
         describe: "standard deviation σ (N)",
         wide_header: "σ N",
         header: "σ N",
+        report_label: Some("standard deviation σ"),
         decimals: 2,
     },
     StatisticInfo {
@@ -68,6 +75,7 @@ pub static STATISTICS: [StatisticInfo; 8] = [
         describe: "Fm + 3σ (N)",
         wide_header: "Fm + 3σ N",
         header: "Fm+3σ N",
+        report_label: Some("statistical max Fm + 3σ"),
         decimals: 2,
     },
     StatisticInfo {
@@ -77,6 +85,7 @@ pub static STATISTICS: [StatisticInfo; 8] = [
         describe: "Fm − 3σ (N)",
         wide_header: "Fm − 3σ N",
         header: "Fm−3σ N",
+        report_label: Some("statistical min Fm − 3σ"),
         decimals: 2,
     },
     StatisticInfo {
@@ -86,6 +95,7 @@ pub static STATISTICS: [StatisticInfo; 8] = [
         describe: "actual maximum (N)",
         wide_header: "max N",
         header: "max N",
+        report_label: Some("actual max"),
         decimals: 2,
     },
     StatisticInfo {
@@ -95,6 +105,7 @@ pub static STATISTICS: [StatisticInfo; 8] = [
         describe: "actual minimum (N)",
         wide_header: "min N",
         header: "min N",
+        report_label: Some("actual min"),
         decimals: 2,
     },
     StatisticInfo {
@@ -104,6 +115,7 @@ pub static STATISTICS: [StatisticInfo; 8] = [
         describe: "contact loss (%)",
         wide_header: "loss %",
         header: "loss %",
+        report_label: Some("contact loss (raw F <= 0)"),
         decimals: 3,
     },
     StatisticInfo {
@@ -113,6 +125,7 @@ pub static STATISTICS: [StatisticInfo; 8] = [
         describe: "largest uplift at a support (mm)",
         wide_header: "uplift mm",
         header: "uplift mm",
+        report_label: None,
         decimals: 2,
     },
 ];
