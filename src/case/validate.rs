@@ -312,73 +312,10 @@ fn pantographs(c: &Case) -> Result<()> {
             ));
         }
         for (s, st) in pan.stages.iter().enumerate() {
-            let g = |k: &str| f(&format!("stages[{s}].{k}"));
-            positive(
-                &g("mass_kg"),
-                st.mass_kg,
-                200.0,
-                "kg",
-                "a pantograph head weighs 5–10 kg, a frame 5–30 kg",
-            )?;
-            const K_WHY: &str = "pantograph suspensions are 0.1–2e4 N/m";
-            if s + 1 < pan.stages.len() {
-                // the stages above the last are held only by their springs
-                positive(
-                    &g("stiffness_n_per_m"),
-                    st.stiffness_n_per_m,
-                    1e6,
-                    "N/m",
-                    K_WHY,
-                )?;
-            } else {
-                range(
-                    &g("stiffness_n_per_m"),
-                    st.stiffness_n_per_m,
-                    0.0,
-                    1e6,
-                    "N/m",
-                    K_WHY,
-                )?;
-            }
-            range(
-                &g("damping_ns_per_m"),
-                st.damping_ns_per_m,
-                0.0,
-                1e4,
-                "N s/m",
-                "pantograph dampers are 0–200 N s/m",
-            )?;
+            stage(&f(&format!("stages[{s}]")), st, s + 1 == pan.stages.len())?;
         }
         if let Some(a) = &pan.aerodynamic {
-            if a.stage < 1 || a.stage > pan.stages.len() {
-                return Err(err(
-                    f("aerodynamic.stage"),
-                    format!(
-                        "{} is not allowed: must be a stage number 1..={} (1 = head)",
-                        a.stage,
-                        pan.stages.len()
-                    ),
-                ));
-            }
-            for (k, v) in [("a", a.a), ("b", a.b), ("c", a.c)] {
-                if !v.is_finite() {
-                    return Err(err(
-                        f(&format!("aerodynamic.{k}")),
-                        format!("{} is not allowed: must be a finite number", fmt_num(v)),
-                    ));
-                }
-            }
-            let fa = c.aerodynamic_force_n(pan);
-            if !fa.is_finite() || fa.abs() > 1e6 {
-                return Err(err(
-                    f("aerodynamic"),
-                    format!(
-                        "the uplift a·v² + b·v + c is {} N at {} km/h: must be within ±1e6 N (real aerodynamic uplift is below 100 N; up to 1 MN is accepted for runaway studies)",
-                        fmt_num(fa),
-                        fmt_num(c.run.speed_kmh)
-                    ),
-                ));
-            }
+            aerodynamic(c, pan, a, &f("aerodynamic"))?;
         }
         let p0 = pan.static_force_n + c.aerodynamic_force_n(pan);
         if p0 <= 0.0 {
@@ -390,6 +327,88 @@ fn pantographs(c: &Case) -> Result<()> {
                 ),
             ));
         }
+    }
+    Ok(())
+}
+
+/// One stage of a pantograph (`at`: its path, `pantograph[p].stages[s]`); the last one
+/// (`last`) may have no ground spring.
+fn stage(at: &str, st: &crate::case::Stage, last: bool) -> Result<()> {
+    let g = |k: &str| format!("{at}.{k}");
+    positive(
+        &g("mass_kg"),
+        st.mass_kg,
+        200.0,
+        "kg",
+        "a pantograph head weighs 5–10 kg, a frame 5–30 kg",
+    )?;
+    const K_WHY: &str = "pantograph suspensions are 0.1–2e4 N/m";
+    if !last {
+        // the stages above the last are held only by their springs
+        positive(
+            &g("stiffness_n_per_m"),
+            st.stiffness_n_per_m,
+            1e6,
+            "N/m",
+            K_WHY,
+        )?;
+    } else {
+        range(
+            &g("stiffness_n_per_m"),
+            st.stiffness_n_per_m,
+            0.0,
+            1e6,
+            "N/m",
+            K_WHY,
+        )?;
+    }
+    range(
+        &g("damping_ns_per_m"),
+        st.damping_ns_per_m,
+        0.0,
+        1e4,
+        "N s/m",
+        "pantograph dampers are 0–200 N s/m",
+    )?;
+    Ok(())
+}
+
+/// A pantograph's aerodynamic uplift (`at`: its path, `pantograph[p].aerodynamic`): on one
+/// of its stages, finite coefficients, a finite uplift at the run's speed.
+fn aerodynamic(
+    c: &Case,
+    pan: &crate::case::Pantograph,
+    a: &crate::case::Aerodynamic,
+    at: &str,
+) -> Result<()> {
+    if a.stage < 1 || a.stage > pan.stages.len() {
+        return Err(err(
+            format!("{at}.stage"),
+            format!(
+                "{} is not allowed: must be a stage number 1..={} (1 = head)",
+                a.stage,
+                pan.stages.len()
+            ),
+        ));
+    }
+    for (k, v) in [("a", a.a), ("b", a.b), ("c", a.c)] {
+        if !v.is_finite() {
+            return Err(err(
+                format!("{at}.{k}"),
+                format!("{} is not allowed: must be a finite number", fmt_num(v)),
+            ));
+        }
+    }
+    let fa = c.aerodynamic_force_n(pan);
+    if !fa.is_finite() || fa.abs() > 1e6 {
+        return Err(err(
+            at,
+            format!(
+                "the uplift a·v² + b·v + c is {} N at {} km/h: must be within ±1e6 N (real aerodynamic uplift is below 100 N; up to 1 MN is accepted for runaway studies)",
+                fmt_num(fa),
+                fmt_num(c.run.speed_kmh)
+            ),
+        ));
     }
     Ok(())
 }

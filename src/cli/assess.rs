@@ -6,7 +6,7 @@
 use super::args::AssessArgs;
 use super::output;
 use super::signals;
-use super::sweep::{jobs_of, output_targets, parse_list};
+use super::study_args::{jobs_of, output_targets, parse_list};
 use pantocat::assess::{self, Assessment, Limits, UpliftSpace};
 use pantocat::case;
 use pantocat::plot::{

@@ -34,15 +34,21 @@ pub fn collect(args: CollectArgs) -> Result<()> {
         Command::Sweep(a) => {
             let setup = sweep::setup(&a, Some(d.case_text_and_files()?))?;
             let outcomes = gather(&d, &setup.study)?;
-            let (json, csv) =
-                sweep::json_csv_targets(&a.case.case, args.json.as_deref(), args.csv.as_deref())?;
+            let (json, csv) = super::study_args::json_csv_targets(
+                &a.case.case,
+                args.json.as_deref(),
+                args.csv.as_deref(),
+            )?;
             setup.finish(outcomes, csv.as_ref(), json.as_ref(), None)
         }
         Command::Influence(a) => {
             let setup = influence::setup(&a, Some(d.case_text_and_files()?))?;
             let outcomes = gather(&d, &setup.study)?;
-            let (json, csv) =
-                sweep::json_csv_targets(&a.case.case, args.json.as_deref(), args.csv.as_deref())?;
+            let (json, csv) = super::study_args::json_csv_targets(
+                &a.case.case,
+                args.json.as_deref(),
+                args.csv.as_deref(),
+            )?;
             setup.finish(&a, &outcomes, json.as_ref(), csv.as_ref(), None)
         }
         _ => Err(Error::input(

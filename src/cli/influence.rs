@@ -6,7 +6,7 @@
 use super::args::InfluenceArgs;
 use super::output;
 use super::signals;
-use super::sweep::{jobs_of, parse_list};
+use super::study_args::{jobs_of, parse_list};
 use pantocat::plot::{self, tornado::Stat, tornado::Tornado};
 use pantocat::study::influence::{self, Deltas, Influence, Parameter};
 use pantocat::study::{self, Study};
@@ -203,7 +203,7 @@ type Outputs = (
 );
 
 fn plan_outputs(args: &InfluenceArgs) -> Result<Outputs> {
-    super::sweep::output_targets(
+    super::study_args::output_targets(
         &args.case.case,
         args.json.as_deref(),
         args.csv.as_deref(),

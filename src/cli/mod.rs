@@ -27,6 +27,7 @@ mod run_plot;
 mod serve;
 mod show;
 mod signals;
+mod study_args;
 mod sweep;
 mod validate;
 

@@ -7,7 +7,7 @@ use super::args::OptimiseArgs;
 use super::case_args::input_file;
 use super::output;
 use super::signals;
-use super::sweep::{jobs_of, parse_list};
+use super::study_args::{jobs_of, parse_list};
 use pantocat::assess::{Limits, UpliftSpace};
 use pantocat::study::Study;
 use pantocat::study::optimise::{
@@ -293,6 +293,15 @@ pub fn table(p: &Problem, r: &Optimisation, wall_s: f64) -> String {
     );
     let feasible = r.history.iter().filter(|e| e.feasible).count();
     let _ = writeln!(out, "feasible points: {feasible} of {}", r.evaluations);
+    parameters(&mut out, r);
+    objective(&mut out, r);
+    per_speed(&mut out, r);
+    out
+}
+
+/// The table's parameter block: each bound, its baseline and best value.
+fn parameters(out: &mut String, r: &Optimisation) {
+    use std::fmt::Write as _;
     let w = r
         .bounds
         .iter()
@@ -342,6 +351,11 @@ pub fn table(p: &Problem, r: &Optimisation, wall_s: f64) -> String {
             r.bounds.len()
         );
     }
+}
+
+/// The objective line: baseline and best, and the change.
+fn objective(out: &mut String, r: &Optimisation) {
+    use std::fmt::Write as _;
     let obj = |o: Option<f64>| o.map(|v| format!("{v:.3}")).unwrap_or_else(|| "-".into());
     let _ = write!(
         out,
@@ -366,6 +380,11 @@ pub fn table(p: &Problem, r: &Optimisation, wall_s: f64) -> String {
             let _ = writeln!(out, " → no feasible variant");
         }
     }
+}
+
+/// The statistics of the baseline and the best point at every speed.
+fn per_speed(out: &mut String, r: &Optimisation) {
+    use std::fmt::Write as _;
     let _ = write!(out, "\n{:>6}  {:<8}", "km/h", "point");
     for (st, w) in Statistic::ALL.iter().zip(OPTIMISE_WIDTHS) {
         let _ = write!(out, " {:>w$}", st.header());
@@ -392,12 +411,11 @@ pub fn table(p: &Problem, r: &Optimisation, wall_s: f64) -> String {
     };
     for &v in &r.speeds_kmh {
         let at = |list: &[Stats]| list.iter().find(|s| s.speed_kmh == v).copied();
-        row(&mut out, v, "baseline", at(&r.baseline.per_speed).as_ref());
+        row(out, v, "baseline", at(&r.baseline.per_speed).as_ref());
         if let Some(b) = &r.best {
-            row(&mut out, v, "best", at(&b.per_speed).as_ref());
+            row(out, v, "best", at(&b.per_speed).as_ref());
         }
     }
-    out
 }
 
 /// Column widths of the optimiser's table (in the order of `Statistic::ALL`).

@@ -193,79 +193,21 @@ pub fn run(args: RunArgs) -> Result<()> {
     print!("{text}");
     // every output staged, then all put in place or none (each failure reported)
     let mut batch = output::Batch::default();
+    let data = RunData {
+        model: &model,
+        result: &result,
+        analysis: &analysis,
+        droppers,
+    };
+    let figures_dropped = stage_outputs(&args, &outputs, &data, &mut batch);
     // with a recording: the outcome of the files and the recording together
-    let mut with_recording: Option<Result<()>> = None;
-    #[cfg(not(feature = "record"))]
-    let _ = &mut with_recording;
-    let mut figures_dropped = false;
-    if let Some(t) = &outputs.csv {
-        batch.add_text(t, Ok(report::csv(&result, &analysis.filtered_force_n)));
-    }
-    if let Some(t) = &outputs.json {
-        let json = serde_json::to_string_pretty(&analysis.summary)
-            .map_err(|e| Error::Run(format!("the summary cannot be written as JSON: {e}")));
-        batch.add_text(t, json);
-    }
-    if let Some(planned) = &outputs.plot {
-        let data = RunData {
-            model: &model,
-            result: &result,
-            analysis: &analysis,
-            droppers,
-        };
-        signals::announce("drawing the figures");
-        // staged apart: a signal while they are drawn drops them all, the rest is written
-        let mut figures = output::Batch::default();
-        match run_plot::stage(planned, &data, &mut figures) {
-            Ok(()) => batch.absorb(figures),
-            Err(e) => {
-                figures_dropped = true;
-                eprintln!(
-                    "pantocat: {e}: --plot {} is not written",
-                    args.plot
-                        .as_deref()
-                        .unwrap_or(std::path::Path::new(""))
-                        .display()
-                );
-            }
-        }
-    }
     #[cfg(feature = "record")]
-    if let Some(rec) = recorder {
-        let fin = pantocat::frames::FinishedRun {
-            report_text: text.clone(),
-            filtered_force_n: analysis.filtered_force_n.clone(),
-            time_s: result.time_s.clone(),
-            stopped_early: result.end.reason().map(str::to_string),
-            summary: Some(Box::new(analysis.summary.clone())),
-            envelope: Some(Box::new(envelope(&result))),
-        };
-        let _ = rec.sender().send(Frame::Finished(Box::new(fin)));
-        // the files first (there while a run is served); the recording is a sink of its
-        // own: if it fails, the files written are named, and if both fail, both are reported
-        let files = std::mem::take(&mut batch).commit_named();
-        let recorded = super::recording::end(rec, result.end.reason(), args.record.serve);
-        with_recording = Some(match (files, recorded) {
-            (Err(a), Err(b)) => {
-                eprintln!("error: {a}");
-                Err(b)
-            }
-            (Ok(done), Err(b)) => {
-                if !done.is_empty() {
-                    eprintln!(
-                        "pantocat: written, though the recording failed: {}",
-                        done.join(", ")
-                    );
-                }
-                Err(b)
-            }
-            (files, Ok(())) => files.map(|_| ()),
-        });
-    }
-    let written = match with_recording {
-        Some(r) => r,
+    let written = match recorder {
+        Some(rec) => finish_recording(rec, &text, &data, batch, args.record.serve),
         None => batch.commit(),
     };
+    #[cfg(not(feature = "record"))]
+    let written = batch.commit();
     // a signal that came after the last step (while the outputs were written, or while a
     // stalled viewer was waited for) still means the user interrupted: 130, like one during
     // the run, whose message said the results were being written
@@ -277,7 +219,95 @@ pub fn run(args: RunArgs) -> Result<()> {
         Err(e) if interrupted => eprintln!("error: {e}"),
         other => other?,
     }
-    match &result.end {
+    exit_status(&result.end, signalled_after, figures_dropped)
+}
+
+/// Stages the run's `--csv`, `--json` and `--plot` outputs in `batch`; returns whether the
+/// figures were dropped (a signal while they were drawn, or a figure that failed).
+fn stage_outputs(
+    args: &RunArgs,
+    outputs: &Outputs,
+    data: &RunData,
+    batch: &mut output::Batch,
+) -> bool {
+    let (result, analysis) = (data.result, data.analysis);
+    if let Some(t) = &outputs.csv {
+        batch.add_text(t, Ok(report::csv(result, &analysis.filtered_force_n)));
+    }
+    if let Some(t) = &outputs.json {
+        let json = serde_json::to_string_pretty(&analysis.summary)
+            .map_err(|e| Error::Run(format!("the summary cannot be written as JSON: {e}")));
+        batch.add_text(t, json);
+    }
+    let Some(planned) = &outputs.plot else {
+        return false;
+    };
+    signals::announce("drawing the figures");
+    // staged apart: a signal while they are drawn drops them all, the rest is written
+    let mut figures = output::Batch::default();
+    match run_plot::stage(planned, data, &mut figures) {
+        Ok(()) => {
+            batch.absorb(figures);
+            false
+        }
+        Err(e) => {
+            eprintln!(
+                "pantocat: {e}: --plot {} is not written",
+                args.plot
+                    .as_deref()
+                    .unwrap_or(std::path::Path::new(""))
+                    .display()
+            );
+            true
+        }
+    }
+}
+
+/// Sends the finished run to the recorder, writes the files of `batch`, then ends the
+/// recording: the files first (there while a run is served); the recording is a sink of its
+/// own: if it fails, the files written are named, and if both fail, both are reported.
+#[cfg(feature = "record")]
+fn finish_recording(
+    rec: pantocat::record::Recorder,
+    text: &str,
+    data: &RunData,
+    batch: output::Batch,
+    serve: bool,
+) -> Result<()> {
+    let (result, analysis) = (data.result, data.analysis);
+    let fin = pantocat::frames::FinishedRun {
+        report_text: text.to_string(),
+        filtered_force_n: analysis.filtered_force_n.clone(),
+        time_s: result.time_s.clone(),
+        stopped_early: result.end.reason().map(str::to_string),
+        summary: Some(Box::new(analysis.summary.clone())),
+        envelope: Some(Box::new(envelope(result))),
+    };
+    let _ = rec.sender().send(Frame::Finished(Box::new(fin)));
+    let files = batch.commit_named();
+    let recorded = super::recording::end(rec, result.end.reason(), serve);
+    match (files, recorded) {
+        (Err(a), Err(b)) => {
+            eprintln!("error: {a}");
+            Err(b)
+        }
+        (Ok(done), Err(b)) => {
+            if !done.is_empty() {
+                eprintln!(
+                    "pantocat: written, though the recording failed: {}",
+                    done.join(", ")
+                );
+            }
+            Err(b)
+        }
+        (files, Ok(())) => files.map(|_| ()),
+    }
+}
+
+/// The command's outcome from how the run ended: a diverged run exits 1, a stopped one 130
+/// (also one signalled after its last step), with what the results above cover.
+fn exit_status(end: &RunEnd, signalled_after: bool, figures_dropped: bool) -> Result<()> {
+    match end {
         RunEnd::Diverged(msg) => Err(Error::Run(format!(
             "{msg}; the results above cover what was computed"
         ))),

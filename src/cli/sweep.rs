@@ -1,14 +1,14 @@
 //! `pantocat sweep`: one case run for several speeds, or for several values of one case
 //! field (an influence study), in parallel; one table row per run.
 //!
-//! The list is bounded ([`MAX_VALUES`]) and checked before anything runs (every value is loaded
+//! The list is bounded ([`MAX_VALUES`](super::study_args::MAX_VALUES)) and checked before anything runs (every value is loaded
 //! and validated as a case); each model is built by the worker that runs it, so memory holds
 //! at most one model per worker, not one per value.
 
 use super::args::SweepArgs;
-use super::case_args::input_file;
 use super::output;
 use super::signals;
+use super::study_args::{jobs_of, output_targets, parse_list};
 use pantocat::case;
 use pantocat::plot::{
     self,
@@ -17,12 +17,6 @@ use pantocat::plot::{
 use pantocat::report::{Statistic, Summary};
 use pantocat::study::{self, Study, Variant};
 use pantocat::{Error, Result};
-use std::path::Path;
-
-/// Most runs in one sweep: each value is a model build and a full run.
-pub const MAX_VALUES: usize = 1000;
-/// Most worker threads (`--jobs`).
-const MAX_JOBS: usize = 256;
 
 /// What a sweep varies: a case field (dotted path; `run.speed_kmh` for a speed sweep).
 struct Axis {
@@ -31,67 +25,6 @@ struct Axis {
     /// The table's column header: the path and its unit.
     label: String,
     unit: &'static str,
-}
-
-/// Parses a list (200,250,300) or a range (start:end:step, both ends included) of at most
-/// [`MAX_VALUES`] finite values.
-pub fn parse_list(s: &str, flag: &str) -> Result<Vec<f64>> {
-    let bad = |why: String| {
-        Error::input(
-            flag,
-            format!(
-                "`{}`: {why}; expected a list like 200,250,300 or a range start:end:step",
-                super::echo(s)
-            ),
-        )
-    };
-    let number = |x: &str| -> Result<f64> {
-        let v = x
-            .trim()
-            .parse::<f64>()
-            .map_err(|_| bad(format!("`{}` is not a number", super::echo(x.trim()))))?;
-        if v.is_finite() {
-            Ok(v)
-        } else {
-            Err(bad(format!("{v} is not a finite number")))
-        }
-    };
-    let values: Vec<f64> = if s.contains(':') {
-        let p: Vec<f64> = s.split(':').map(number).collect::<Result<_>>()?;
-        let [start, end, step] = p[..] else {
-            return Err(bad(format!("a range has 3 parts, not {}", p.len())));
-        };
-        if step <= 0.0 {
-            return Err(bad(format!("the step {} must be > 0", super::num(step))));
-        }
-        if end < start {
-            return Err(bad(format!(
-                "the end {} is below the start {}",
-                super::num(end),
-                super::num(start)
-            )));
-        }
-        // counted in floating point before anything is allocated
-        let count = ((end - start) / step + 1e-9).floor() + 1.0;
-        if count.is_nan() || count > MAX_VALUES as f64 {
-            return Err(bad(format!(
-                "the range gives {} values; at most {MAX_VALUES} are allowed (each is a model build and a run): use a coarser step",
-                super::num(count)
-            )));
-        }
-        (0..count as usize)
-            .map(|i| start + i as f64 * step)
-            .collect()
-    } else {
-        let n = s.split(',').count();
-        if n > MAX_VALUES {
-            return Err(bad(format!(
-                "{n} values; at most {MAX_VALUES} are allowed (each is a model build and a run)"
-            )));
-        }
-        s.split(',').map(number).collect::<Result<_>>()?
-    };
-    Ok(values)
 }
 
 /// The arguments of a sweep, refused where they would be ignored or contradict each other.
@@ -142,18 +75,6 @@ fn axis_and_values(args: &SweepArgs) -> Result<(Axis, Vec<f64>)> {
         case::readable_name(base.as_ref().map(|l| &l.case), &path)
     };
     Ok((Axis { key, label, unit }, values))
-}
-
-/// The worker threads for `--jobs`: default (or 0) one per core, at most [`MAX_JOBS`].
-pub fn jobs_of(jobs: Option<usize>) -> Result<usize> {
-    match jobs {
-        Some(0) | None => Ok(rayon::current_num_threads()),
-        Some(n) if n <= MAX_JOBS => Ok(n),
-        Some(n) => Err(Error::input(
-            "--jobs",
-            format!("{n} is not allowed: at most {MAX_JOBS} worker threads"),
-        )),
-    }
 }
 
 /// A sweep set up from its arguments, not yet run: what varies, its values, and the study
@@ -225,47 +146,6 @@ impl Setup {
         batch.commit()?;
         outcome
     }
-}
-
-/// The checked `--json`, `--csv` and `--plot` outputs of a study of `case` (each may be
-/// absent).
-pub(crate) type Targets = (
-    Option<output::Target>,
-    Option<output::Target>,
-    Option<(output::Target, plot::Format)>,
-);
-
-/// The `--json`, `--csv` and `--plot` outputs of a study of `case`, checked.
-pub(crate) fn output_targets(
-    case: &str,
-    json: Option<&Path>,
-    csv: Option<&Path>,
-    plot: Option<&Path>,
-) -> Result<Targets> {
-    let format = plot
-        .map(|p| plot::Format::of_path("--plot", p))
-        .transpose()?;
-    let input = input_file(case);
-    let mut planned = output::plan_given(
-        &[input.as_deref()],
-        &[("--json", json), ("--csv", csv), ("--plot", plot)],
-        |_| Vec::new(),
-    )?;
-    Ok((
-        planned.take("--json"),
-        planned.take("--csv"),
-        planned.take("--plot").zip(format),
-    ))
-}
-
-/// The `--json` and `--csv` outputs of a study of `case`, checked (each may be absent).
-pub(crate) fn json_csv_targets(
-    case: &str,
-    json: Option<&Path>,
-    csv: Option<&Path>,
-) -> Result<(Option<output::Target>, Option<output::Target>)> {
-    let (json, csv, _) = output_targets(case, json, csv, None)?;
-    Ok((json, csv))
 }
 
 pub fn sweep(args: SweepArgs) -> Result<()> {

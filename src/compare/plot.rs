@@ -67,6 +67,17 @@ fn draw<DB: DrawingBackend>(
 ) -> DrawResult<DB> {
     let root = root.titled(title, ("sans-serif", 22))?;
     let (top, bottom) = root.split_vertically(SIZE.1 * 55 / 100);
+    forces(&top, c, line)?;
+    spectra(&bottom, c)
+}
+
+/// The upper panel: the two filtered forces against the position, supports and droppers
+/// marked.
+fn forces<DB: DrawingBackend>(
+    top: &DrawingArea<DB, Shift>,
+    c: &Comparison,
+    line: &Line,
+) -> DrawResult<DB> {
     let (x0, x1) = (c.window_m[0], c.window_m[1]);
     let (y0, y1) = range(
         c.measured_filtered_n
@@ -74,7 +85,7 @@ fn draw<DB: DrawingBackend>(
             .chain(&c.simulated_filtered_n)
             .copied(),
     );
-    let mut chart = ChartBuilder::on(&top)
+    let mut chart = ChartBuilder::on(top)
         .margin(12)
         .caption(
             format!(
@@ -122,7 +133,12 @@ fn draw<DB: DrawingBackend>(
         .background_style(WHITE.mix(0.8))
         .border_style(BLACK)
         .draw()?;
+    Ok(())
+}
 
+/// The lower panel: both power spectral densities, the span- and dropper-passing
+/// frequencies marked.
+fn spectra<DB: DrawingBackend>(bottom: &DrawingArea<DB, Shift>, c: &Comparison) -> DrawResult<DB> {
     let sp = &c.spectra;
     let f1 = sp.frequency_hz.last().copied().unwrap_or(1.0).max(1e-6);
     let peak = sp
@@ -133,7 +149,7 @@ fn draw<DB: DrawingBackend>(
         .fold(0.0, f64::max)
         .max(1e-12);
     let floor = peak * 1e-6;
-    let mut chart = ChartBuilder::on(&bottom)
+    let mut chart = ChartBuilder::on(bottom)
         .margin(12)
         .caption("power spectral density (Welch, Hann)", ("sans-serif", 18))
         .x_label_area_size(40)

@@ -45,6 +45,22 @@ fn in_dir(dir: &Path, args: &[&str]) -> Running {
     )
 }
 
+/// Runs `args` in `dir`, sends it `sig` once its stderr says `phase` began (`None`: its
+/// first long phase, [`Running::wait_started`]), and returns its stderr after checking that
+/// it exited 130.
+fn signalled(dir: &Path, args: &[&str], phase: Option<&str>, sig: &str) -> String {
+    let mut c = in_dir(dir, args);
+    match phase {
+        Some(p) => c.wait_for(Stream::Stderr, p, LIMIT),
+        None => c.wait_started(),
+    };
+    c.signal(sig);
+    let out = c.finish(LIMIT);
+    let err = String::from_utf8_lossy(&out.stderr).into_owned();
+    assert_eq!(out.status.code(), Some(130), "{err}");
+    err
+}
+
 fn no_temporaries(dir: &Path) {
     for f in listing(dir) {
         assert!(
@@ -61,7 +77,7 @@ fn no_temporaries(dir: &Path) {
 fn an_interrupted_compare_says_it_writes_nothing() {
     let dir = tempfile::tempdir().unwrap();
     write_record(&dir.path().join("m.csv"));
-    let mut c = in_dir(
+    let err = signalled(
         dir.path(),
         &[
             "compare",
@@ -76,12 +92,9 @@ fn an_interrupted_compare_says_it_writes_nothing() {
             "--plot",
             "c.svg",
         ],
+        Some("pantocat: started stepping"),
+        "TERM",
     );
-    c.wait_for(Stream::Stderr, "pantocat: started stepping", LIMIT);
-    c.signal("TERM");
-    let out = c.finish(LIMIT);
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(130), "{err}");
     assert!(err.contains("nothing is written"), "{err}");
     assert!(!err.contains("results so far are being written"), "{err}");
     assert_eq!(listing(dir.path()), ["m.csv"], "{err}");
@@ -92,7 +105,7 @@ fn an_interrupted_compare_says_it_writes_nothing() {
 fn compare_signalled_while_aligning_writes_all_or_nothing() {
     let dir = tempfile::tempdir().unwrap();
     write_record(&dir.path().join("m.csv"));
-    let mut c = in_dir(
+    let err = signalled(
         dir.path(),
         &[
             "compare",
@@ -107,12 +120,9 @@ fn compare_signalled_while_aligning_writes_all_or_nothing() {
             "--plot",
             "c.png",
         ],
+        Some("pantocat: started aligning"),
+        "INT",
     );
-    c.wait_for(Stream::Stderr, "pantocat: started aligning", LIMIT);
-    c.signal("INT");
-    let out = c.finish(LIMIT);
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(130), "{err}");
     let files = listing(dir.path());
     let all = ["c.csv", "c.json", "c.png", "m.csv"];
     println!("compare signalled at the alignment: {files:?}");
@@ -125,7 +135,7 @@ fn compare_signalled_while_aligning_writes_all_or_nothing() {
 #[test]
 fn run_signalled_while_drawing_keeps_its_results_and_all_or_no_figures() {
     let dir = tempfile::tempdir().unwrap();
-    let mut c = in_dir(
+    let err = signalled(
         dir.path(),
         &[
             "run",
@@ -137,16 +147,9 @@ fn run_signalled_while_drawing_keeps_its_results_and_all_or_no_figures() {
             "--plot",
             "figs",
         ],
+        Some("pantocat: started drawing the figures"),
+        "INT",
     );
-    c.wait_for(
-        Stream::Stderr,
-        "pantocat: started drawing the figures",
-        LIMIT,
-    );
-    c.signal("INT");
-    let out = c.finish(LIMIT);
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(130), "{err}");
     assert!(dir.path().join("r.csv").is_file(), "{err}");
     let figs = dir.path().join("figs");
     let drawn = if figs.exists() {
@@ -167,7 +170,7 @@ fn run_signalled_while_drawing_keeps_its_results_and_all_or_no_figures() {
 #[test]
 fn an_interrupted_influence_study_says_it_writes_nothing() {
     let dir = tempfile::tempdir().unwrap();
-    let mut c = in_dir(
+    let err = signalled(
         dir.path(),
         &[
             "influence",
@@ -180,12 +183,9 @@ fn an_interrupted_influence_study_says_it_writes_nothing() {
             "--csv",
             "i.csv",
         ],
+        None,
+        "TERM",
     );
-    c.wait_started();
-    c.signal("TERM");
-    let out = c.finish(LIMIT);
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(130), "{err}");
     assert!(err.contains("writes nothing"), "{err}");
     assert!(err.contains("nothing is written"), "{err}");
     assert!(listing(dir.path()).is_empty(), "{:?}", listing(dir.path()));
@@ -195,7 +195,7 @@ fn an_interrupted_influence_study_says_it_writes_nothing() {
 #[test]
 fn an_interrupted_optimisation_says_it_writes_nothing() {
     let dir = tempfile::tempdir().unwrap();
-    let mut c = in_dir(
+    let err = signalled(
         dir.path(),
         &[
             "optimise",
@@ -208,12 +208,9 @@ fn an_interrupted_optimisation_says_it_writes_nothing() {
             "--json",
             "o.json",
         ],
+        None,
+        "INT",
     );
-    c.wait_started();
-    c.signal("INT");
-    let out = c.finish(LIMIT);
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(130), "{err}");
     assert!(err.contains("writes nothing"), "{err}");
     assert!(listing(dir.path()).is_empty(), "{:?}", listing(dir.path()));
 }
@@ -258,7 +255,7 @@ fn a_served_run_stopped_by_ctrl_c_still_writes_the_saved_recording() {
         }
     }
     let dir = tempfile::tempdir().unwrap();
-    let mut c = in_dir(
+    let err = signalled(
         dir.path(),
         &[
             "run",
@@ -274,12 +271,9 @@ fn a_served_run_stopped_by_ctrl_c_still_writes_the_saved_recording() {
             "--csv",
             "cs3.csv",
         ],
+        Some("still serving it"),
+        "INT",
     );
-    c.wait_for(Stream::Stderr, "still serving it", LIMIT);
-    c.signal("INT");
-    let out = c.finish(LIMIT);
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(out.status.code(), Some(130), "{err}");
     assert!(err.contains("recording: "), "{err}");
     no_temporaries(dir.path());
     let b = std::fs::read(dir.path().join("cs3.rrd")).expect("the saved recording");
