@@ -20,7 +20,7 @@ mod template;
 mod validate;
 
 pub use limits::{FILTER_ORDER, MAX_PANTOGRAPHS, MAX_STAGES, band_indices};
-pub use path::{FieldPath, Segment};
+pub use path::{FieldPath, SET_COMMENT, Segment};
 pub use source::{
     Loaded, MAX_CASE_FILE_BYTES, case_dir, describe, load, load_text, load_text_with, provenance,
     read_source,

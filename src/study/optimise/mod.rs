@@ -51,9 +51,9 @@ pub const FAILED_COST: f64 = 1e12;
 pub const MAX_BUDGET: usize = 100_000;
 /// Most parameters.
 pub const MAX_PARAMETERS: usize = 10;
-/// The comment `--set` gives a replaced value (`case::source::SET_COMMENT`); the case text
-/// written from a point replaces it on the optimised values.
-const SET_COMMENT: &str = "set on the command line";
+// The comment `--set` gives a replaced value: the case text written from a point replaces
+// it on the optimised values.
+use crate::case::SET_COMMENT;
 
 /// The optimisation method.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
