@@ -21,8 +21,8 @@ pub struct Extremes {
     /// The uplift envelope along the line: largest and smallest displacement from the static
     /// shape over the run at every node (m, upwards positive; 0 at fixed nodes), contact wire
     /// and messenger, checked every step; empty unless asked for
-    /// ([`Monitor::track_uplift_envelope`], `Observer::uplift_envelope`): it costs about 5 % of
-    /// a step.
+    /// ([`Monitor::track_uplift_envelope`], `Observer::uplift_envelope`); a single run takes
+    /// it as one contiguous max/min pass over the state vector per step.
     pub contact_wire_uplift_max_m: Vec<f64>,
     pub contact_wire_uplift_min_m: Vec<f64>,
     pub messenger_uplift_max_m: Vec<f64>,
@@ -71,8 +71,59 @@ pub struct Monitor {
     extremes: Extremes,
     /// The wire stresses (one lane).
     pub(crate) stresses: Stresses,
-    /// (node, free vertical DOF) of every node not fixed: contact wire, messenger.
+    /// (node, free vertical DOF) of every node not fixed: contact wire, messenger; the
+    /// envelope is mapped from DOFs to nodes through them when the run ends.
     vertical_dofs: [Vec<(usize, usize)>; 2],
+    /// The uplift envelope per free DOF of the catenary (largest, smallest displacement over
+    /// the run; every DOF, rotations included, so that a single run's update is one
+    /// contiguous pass that vectorises); empty unless tracked.
+    envelope: DofEnvelope,
+}
+
+/// The largest and smallest value over the run of every entry of a state vector.
+#[derive(Default)]
+struct DofEnvelope {
+    max: Vec<f64>,
+    min: Vec<f64>,
+    /// Whether this step's state is already in (a single run's, as one slice, in
+    /// [`Monitor::stresses`]); reset by [`Monitor::catenary`].
+    taken: bool,
+}
+
+impl DofEnvelope {
+    /// Takes the state `u` (one value per DOF, contiguous). Every entry goes through the same
+    /// `f64::max`/`f64::min` on the same values as in [`DofEnvelope::take_entries`], so the
+    /// envelope is the same to the bit.
+    fn take_slice(&mut self, u: &[f64]) {
+        if self.max.is_empty() {
+            return;
+        }
+        envelope_pass(&mut self.max, &mut self.min, u);
+        self.taken = true;
+    }
+
+    /// Takes the state given by its entries (a lane of a lock-step batch), unless this step's
+    /// is already in.
+    fn take_entries(&mut self, u: impl Fn(usize) -> f64) {
+        if !std::mem::take(&mut self.taken) {
+            for (d, (mx, mn)) in self.max.iter_mut().zip(self.min.iter_mut()).enumerate() {
+                let v = u(d);
+                *mx = mx.max(v);
+                *mn = mn.min(v);
+            }
+        }
+    }
+}
+
+avx2_or_portable! {
+    /// `max[d] = max(max[d], u[d])`, `min[d] = min(min[d], u[d])` over the whole vector in
+    /// one pass (vectorised: `f64::max` is `maxnum`).
+    fn envelope_pass(max: &mut [f64], min: &mut [f64], u: &[f64]) {
+        for ((mx, mn), &v) in max.iter_mut().zip(min.iter_mut()).zip(u) {
+            *mx = mx.max(v);
+            *mn = mn.min(v);
+        }
+    }
 }
 
 impl Monitor {
@@ -90,6 +141,7 @@ impl Monitor {
             },
             stresses: Stresses::new(case, cat),
             vertical_dofs: [Vec::new(), Vec::new()],
+            envelope: DofEnvelope::default(),
         }
     }
 
@@ -102,6 +154,11 @@ impl Monitor {
                 .collect::<Vec<_>>()
         };
         self.vertical_dofs = [vertical(CW_W), vertical(MW_W)];
+        self.envelope = DofEnvelope {
+            max: vec![0.0; cat.n_free],
+            min: vec![0.0; cat.n_free],
+            taken: false,
+        };
         let ex = &mut self.extremes;
         for v in [
             &mut ex.contact_wire_uplift_max_m,
@@ -120,9 +177,9 @@ impl Monitor {
     }
 
     /// Support uplift (also per pantograph, at the support nearest to each contact point
-    /// `heads_x_m`), the uplift envelope and dropper forces at the new state `u` (dynamic
-    /// displacement, given by its entries: a lane of a lock-step batch reads one column of a
-    /// row-major block).
+    /// `heads_x_m`), the uplift envelope (unless [`Monitor::stresses`] took this state as a
+    /// slice) and dropper forces at the new state `u` (dynamic displacement, given by its
+    /// entries: a lane of a lock-step batch reads one column of a row-major block).
     pub fn catenary(
         &mut self,
         cat: &Catenary,
@@ -142,6 +199,42 @@ impl Monitor {
                 passing[s] = passing[s].max(u(d));
             }
         }
+        self.envelope.take_entries(u);
+        for (j, d) in cat.droppers.iter().enumerate() {
+            let slack_lambda = dropper_lambda[j];
+            if slack_lambda > 0.0 {
+                ex.dropper_slack_steps[j] += 1;
+            }
+            let f = dropper_force_at(d, u, slack_lambda);
+            ex.dropper_force_max_n[j] = ex.dropper_force_max_n[j].max(f);
+            ex.dropper_force_min_n[j] = ex.dropper_force_min_n[j].min(f);
+        }
+    }
+
+    /// The wire stresses of the new state: `u` and `a` the dynamic displacement and the
+    /// acceleration, `heads` each contact point (m) and whether it is over the line,
+    /// `force_n` each head's contact force. A single run's state is one slice here, so the
+    /// uplift envelope (when tracked) takes it too, in one contiguous pass; the
+    /// [`Monitor::catenary`] that follows does not take it again.
+    pub fn stresses(
+        &mut self,
+        cat: &Catenary,
+        u: &[f64],
+        a: &[f64],
+        heads: &[(f64, bool)],
+        force_n: impl Fn(usize) -> f64,
+    ) {
+        self.envelope.take_slice(u);
+        let (u, a) = (u.as_chunks::<1>().0, a.as_chunks::<1>().0);
+        self.stresses
+            .update::<1>(cat, u, a, heads, |i| [force_n(i)]);
+    }
+
+    /// The extremes of the run, with the wire stresses per span.
+    pub fn finish(mut self, cat: &Catenary) -> Extremes {
+        let [c, m] = self.stresses.per_span(cat);
+        let ex = &mut self.extremes;
+        let env = &self.envelope;
         let [cw, mw] = &self.vertical_dofs;
         for (dofs, max, min) in [
             (
@@ -156,41 +249,10 @@ impl Monitor {
             ),
         ] {
             for &(i, d) in dofs {
-                max[i] = max[i].max(u(d));
-                min[i] = min[i].min(u(d));
+                max[i] = env.max[d];
+                min[i] = env.min[d];
             }
         }
-        for (j, d) in cat.droppers.iter().enumerate() {
-            let slack_lambda = dropper_lambda[j];
-            if slack_lambda > 0.0 {
-                ex.dropper_slack_steps[j] += 1;
-            }
-            let f = dropper_force_at(d, u, slack_lambda);
-            ex.dropper_force_max_n[j] = ex.dropper_force_max_n[j].max(f);
-            ex.dropper_force_min_n[j] = ex.dropper_force_min_n[j].min(f);
-        }
-    }
-
-    /// The wire stresses of the new state: `u` and `a` the dynamic displacement and the
-    /// acceleration, `heads` each contact point (m) and whether it is over the line,
-    /// `force_n` each head's contact force.
-    pub fn stresses(
-        &mut self,
-        cat: &Catenary,
-        u: &[f64],
-        a: &[f64],
-        heads: &[(f64, bool)],
-        force_n: impl Fn(usize) -> f64,
-    ) {
-        let (u, a) = (u.as_chunks::<1>().0, a.as_chunks::<1>().0);
-        self.stresses
-            .update::<1>(cat, u, a, heads, |i| [force_n(i)]);
-    }
-
-    /// The extremes of the run, with the wire stresses per span.
-    pub fn finish(mut self, cat: &Catenary) -> Extremes {
-        let [c, m] = self.stresses.per_span(cat);
-        let ex = &mut self.extremes;
         ex.contact_wire_stress_max_pa = c.max_pa;
         ex.contact_wire_stress_max_at_m = c.max_at_m;
         ex.contact_wire_stress_min_pa = c.min_pa;
@@ -215,4 +277,122 @@ pub fn runaway(force_n: f64, wire_m: f64, stages_m: &[f64]) -> bool {
             .iter()
             .any(|v| !v.is_finite() || v.abs() > RUNAWAY_M)
         || wire_m.abs() > RUNAWAY_M
+}
+
+#[cfg(test)]
+mod tests {
+    use super::DofEnvelope;
+    use crate::case::Case;
+    use crate::dynamics::simulation::{Model, Observer, try_run};
+    use crate::frames::Snapshot;
+
+    /// The envelope per node of both wires, the plain way: every step's snapshot (the
+    /// displacement of every node, 0 at fixed ones), node by node.
+    struct EveryStep {
+        max: [Vec<f64>; 2],
+        min: [Vec<f64>; 2],
+        snapshots: u64,
+    }
+
+    impl Observer for EveryStep {
+        fn snapshot_every(&self) -> Option<u64> {
+            Some(1)
+        }
+        fn snapshot(&mut self, s: &Snapshot) {
+            self.snapshots += 1;
+            for (w, v) in [&s.contact_wire_m, &s.messenger_m].into_iter().enumerate() {
+                for (i, &x) in v.iter().enumerate() {
+                    self.max[w][i] = self.max[w][i].max(x);
+                    self.min[w][i] = self.min[w][i].min(x);
+                }
+            }
+        }
+        fn uplift_envelope(&self) -> bool {
+            true
+        }
+    }
+
+    /// Over a whole run, the envelope taken per DOF in one pass and mapped to nodes at the
+    /// end is the node-by-node envelope of every step's snapshot, bit for bit, and not a
+    /// trivial one.
+    #[test]
+    fn envelope_per_dof_is_the_per_node_envelope_of_every_step() {
+        let (case, _) = Case::load("benchmark-55m").expect("case");
+        let model = Model::build(&case).expect("model");
+        let nodes = model.catenary.n_nodes();
+        let mut obs = EveryStep {
+            max: [vec![0.0; nodes], vec![0.0; nodes]],
+            min: [vec![0.0; nodes], vec![0.0; nodes]],
+            snapshots: 0,
+        };
+        let r = try_run(&model, &mut obs).expect("run");
+        assert!(!r.diverged);
+        assert_eq!(obs.snapshots, r.steps_done + 1);
+        let ex = &r.extremes;
+        for (w, (max, min)) in [
+            (&ex.contact_wire_uplift_max_m, &ex.contact_wire_uplift_min_m),
+            (&ex.messenger_uplift_max_m, &ex.messenger_uplift_min_m),
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            assert_eq!(max.len(), nodes);
+            assert_eq!(min.len(), nodes);
+            for i in 0..nodes {
+                assert_eq!(
+                    max[i].to_bits(),
+                    obs.max[w][i].to_bits(),
+                    "wire {w}, node {i}"
+                );
+                assert_eq!(
+                    min[i].to_bits(),
+                    obs.min[w][i].to_bits(),
+                    "wire {w}, node {i}"
+                );
+            }
+            let top = max.iter().fold(0.0f64, |a, &b| a.max(b));
+            let bottom = min.iter().fold(0.0f64, |a, &b| a.min(b));
+            // both wires lifted by more than a millimetre; the contact wire also below its
+            // static shape somewhere (it swings back behind the head)
+            assert!(top > 1e-3, "wire {w}: largest uplift {top} m");
+            assert!(w == 1 || bottom < 0.0, "wire {w}: smallest {bottom} m");
+        }
+    }
+
+    /// The slice pass and the entry-by-entry update give the same bits on any sequence,
+    /// signed zeros and NaN included (a NaN entry leaves the envelope as it was).
+    #[test]
+    fn slice_pass_and_entries_agree() {
+        let n = 37;
+        let fresh = || DofEnvelope {
+            max: vec![0.0; n],
+            min: vec![0.0; n],
+            taken: false,
+        };
+        let (mut by_slice, mut by_entry) = (fresh(), fresh());
+        let mut x = 0.123_f64;
+        for step in 0..200 {
+            let u: Vec<f64> = (0..n)
+                .map(|d| {
+                    x = (x * 3.7 + 0.31).fract();
+                    match (step + d) % 23 {
+                        0 => -0.0,
+                        1 => f64::NAN,
+                        _ => (x - 0.5) * 1e-2,
+                    }
+                })
+                .collect();
+            by_slice.take_slice(&u);
+            by_entry.take_entries(|d| u[d]);
+            // the slice's step is not taken again
+            let before = by_slice.max.clone();
+            by_slice.take_entries(|_| 1.0);
+            assert_eq!(before, by_slice.max);
+        }
+        for d in 0..n {
+            assert_eq!(by_slice.max[d].to_bits(), by_entry.max[d].to_bits(), "{d}");
+            assert_eq!(by_slice.min[d].to_bits(), by_entry.min[d].to_bits(), "{d}");
+            assert!(!by_slice.max[d].is_nan() && by_slice.max[d] > 0.0);
+        }
+    }
 }
