@@ -11,6 +11,7 @@ use rerun::{Boxes3D, Color, LineStrips3D, Points2D, Points3D, RecordingStream, S
 
 use crate::frames::{Frame, MAX_PANTOGRAPHS, StepFrame};
 
+use super::flat_strips::FlatStrips;
 use super::scene::*;
 use super::static_scene::check;
 use super::{SCALAR_BATCH_ROWS, TIMELINE_DISTANCE, TIMELINE_SIM_TIME};
@@ -187,9 +188,9 @@ impl Logger {
             b.head_mm.push(p.stage_displacement_m[0] * 1e3);
             let pose = scene.pantograph(i, p, WORLD);
             b.train.push([p.x_m as f32, 0.0, 0.0]);
-            b.bow.extend(super::demo_scene::pantograph_strips(
-                pose.head[2] + HEAD_HALF_SIZE[2],
-            ));
+            for strip in super::demo_scene::pantograph_strips(pose.head[2] + HEAD_HALF_SIZE[2]) {
+                b.bow.push(strip);
+            }
             b.world.push(&pose);
             b.close
                 .push(&scene.closeup_pantograph(i, p, Place::closeup(p.x_m)));
@@ -253,7 +254,7 @@ struct PanColumns {
     /// The demo scene: the train's position and the pantograph's arms and bow (4 strips a
     /// step, in the train's frame).
     train: Vec<[f32; 3]>,
-    bow: Vec<Vec<[f32; 3]>>,
+    bow: FlatStrips<3>,
 }
 
 impl PanColumns {
@@ -295,12 +296,12 @@ impl PanColumns {
                 .columns(std::iter::repeat_n(1, rows))?,
         )?;
         let per_row = self.bow.len() / rows.max(1);
+        let mut bow = LineStrips3D::update_fields();
+        bow.strips = Some(self.bow.into_batch(LineStrips3D::descriptor_strips())?);
         rec.send_columns(
             format!("world/trains/{p}/pantograph"),
             tc(),
-            LineStrips3D::update_fields()
-                .with_strips(self.bow)
-                .columns(std::iter::repeat_n(per_row, rows))?,
+            bow.columns(std::iter::repeat_n(per_row, rows))?,
         )
     }
 }
@@ -311,7 +312,7 @@ struct PoseColumns {
     head: Vec<[f32; 3]>,
     lower: Vec<[f32; 3]>,
     lower_len: Vec<usize>,
-    frame: Vec<Vec<[f32; 3]>>,
+    frame: FlatStrips<3>,
     contact: Vec<[f32; 3]>,
     contact_color: Vec<Color>,
 }
@@ -321,7 +322,7 @@ impl PoseColumns {
         self.head.push(pose.head);
         self.lower_len.push(pose.lower.len());
         self.lower.extend_from_slice(&pose.lower);
-        self.frame.push(pose.frame.clone());
+        self.frame.push(pose.frame.iter().copied());
         self.contact.push(pose.contact);
         self.contact_color.push(if pose.in_contact {
             COLOR_IN_CONTACT
@@ -354,12 +355,12 @@ impl PoseColumns {
                     .columns(self.lower_len.iter().copied())?,
             )?;
         }
+        let mut frame = LineStrips3D::update_fields();
+        frame.strips = Some(self.frame.into_batch(LineStrips3D::descriptor_strips())?);
         rec.send_columns(
             format!("{base}/frame"),
             times.clone(),
-            LineStrips3D::update_fields()
-                .with_strips(self.frame)
-                .columns(ones.clone())?,
+            frame.columns(ones.clone())?,
         )?;
         rec.send_columns(
             format!("{base}/contact_point"),

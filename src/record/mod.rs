@@ -102,7 +102,7 @@
 //!
 //! # Cost (measured, release, 2-core machine)
 //!
-//! See the README's "Cost of recording" table (en50318, whole process, measured alternately
+//! See docs/performance.md, "Cost of recording" (en50318, whole process, measured alternately
 //! with and without a recording). The recorder thread runs beside the simulation; the
 //! per-step pantograph poses (world, close-up, profile) are column batches, a few µs a step.
 //!
@@ -128,6 +128,7 @@ mod envelope;
 mod events;
 mod file_sink;
 mod finished;
+mod flat_strips;
 mod info;
 mod layout;
 mod logger;

@@ -10,30 +10,34 @@ use rerun::{BarChart, Color, LineStrips2D, LineStrips3D, RecordingStream, Scalar
 
 use crate::frames::{MAX_PANTOGRAPHS, Snapshot};
 
+use super::flat_strips::FlatStrips;
 use super::logger::{Logger, time_columns};
 use super::scene::*;
 
 /// Snapshots buffered before they are sent.
 pub const SNAPSHOT_BLOCK: usize = 16;
 
-/// Rows of strips of one entity: every row's strips, counted, and their colours / labels.
+/// Rows of strips of one entity: every row's strips (flat), counted, and their colours /
+/// labels.
 #[derive(Default)]
-struct Strips<P> {
-    strips: Vec<Vec<P>>,
+struct Strips<const D: usize> {
+    strips: FlatStrips<D>,
     per_row: Vec<usize>,
     colors: Vec<Color>,
     labels: Vec<String>,
 }
 
-impl<P> Strips<P> {
-    fn push(&mut self, strips: impl IntoIterator<Item = Vec<P>>) {
+impl<const D: usize> Strips<D> {
+    fn push<S: IntoIterator<Item = [f32; D]>>(&mut self, strips: impl IntoIterator<Item = S>) {
         let before = self.strips.len();
-        self.strips.extend(strips);
+        for s in strips {
+            self.strips.push(s);
+        }
         self.per_row.push(self.strips.len() - before);
     }
 }
 
-impl Strips<[f32; 3]> {
+impl Strips<3> {
     fn send(
         self,
         rec: &RecordingStream,
@@ -43,7 +47,8 @@ impl Strips<[f32; 3]> {
         if self.per_row.is_empty() {
             return Ok(());
         }
-        let mut a = LineStrips3D::update_fields().with_strips(self.strips);
+        let mut a = LineStrips3D::update_fields();
+        a.strips = Some(self.strips.into_batch(LineStrips3D::descriptor_strips())?);
         if !self.colors.is_empty() {
             a = a.with_colors(self.colors);
         }
@@ -54,7 +59,7 @@ impl Strips<[f32; 3]> {
     }
 }
 
-impl Strips<[f32; 2]> {
+impl Strips<2> {
     fn send(
         self,
         rec: &RecordingStream,
@@ -64,7 +69,8 @@ impl Strips<[f32; 2]> {
         if self.per_row.is_empty() {
             return Ok(());
         }
-        let mut a = LineStrips2D::update_fields().with_strips(self.strips);
+        let mut a = LineStrips2D::update_fields();
+        a.strips = Some(self.strips.into_batch(LineStrips2D::descriptor_strips())?);
         if !self.colors.is_empty() {
             a = a.with_colors(self.colors);
         }
@@ -75,11 +81,11 @@ impl Strips<[f32; 2]> {
 /// The close-up of one pantograph, row by row.
 #[derive(Default)]
 struct Closeup {
-    contact_wire: Strips<[f32; 3]>,
-    messenger: Strips<[f32; 3]>,
-    droppers: Strips<[f32; 3]>,
-    undeformed: Strips<[f32; 3]>,
-    supports: Strips<[f32; 3]>,
+    contact_wire: Strips<3>,
+    messenger: Strips<3>,
+    droppers: Strips<3>,
+    undeformed: Strips<3>,
+    supports: Strips<3>,
     /// The rows' times (a close-up has a row only while its pantograph has a step).
     times: Vec<i64>,
     dists: Vec<i64>,
@@ -90,12 +96,12 @@ struct Closeup {
 pub(super) struct SnapshotRows {
     times: Vec<i64>,
     dists: Vec<i64>,
-    contact_wire: Strips<[f32; 3]>,
-    messenger: Strips<[f32; 3]>,
-    droppers: Strips<[f32; 3]>,
-    profile_contact_wire: Strips<[f32; 2]>,
-    profile_messenger: Strips<[f32; 2]>,
-    profile_droppers: Strips<[f32; 2]>,
+    contact_wire: Strips<3>,
+    messenger: Strips<3>,
+    droppers: Strips<3>,
+    profile_contact_wire: Strips<2>,
+    profile_messenger: Strips<2>,
+    profile_droppers: Strips<2>,
     dropper_forces: Vec<Vec<f64>>,
     /// Per support, its uplift at every snapshot (mm).
     uplift_mm: Vec<Vec<f64>>,
@@ -206,7 +212,7 @@ impl Logger {
             WORLD,
         )]);
         let (strips, colors) = scene.droppers(Some(s), &all, WORLD);
-        rows.droppers.push(strips.into_iter().map(|s| s.to_vec()));
+        rows.droppers.push(strips);
         rows.droppers.colors.extend(colors);
         rows.profile_contact_wire
             .push([prof(&g.contact_wire_z_m, &s.contact_wire_m)]);
@@ -214,7 +220,7 @@ impl Logger {
             .push([prof(&g.messenger_z_m, &s.messenger_m)]);
         rows.profile_droppers.push(g.dropper_node.iter().map(|&n| {
             let w = |v: &[f64]| v.get(n).copied().unwrap_or(0.0);
-            vec![
+            [
                 profile_xy(g.node_x_m[n], g.messenger_z_m[n] + pk * w(&s.messenger_m)),
                 profile_xy(
                     g.node_x_m[n],
@@ -275,7 +281,7 @@ impl Logger {
         c.messenger
             .push([scene.wire(&g.messenger_z_m, Some(&s.messenger_m), range.clone(), near)]);
         let (strips, colors) = scene.droppers(Some(s), &range, near);
-        c.droppers.push(strips.into_iter().map(|s| s.to_vec()));
+        c.droppers.push(strips);
         c.droppers.colors.extend(colors);
         c.undeformed.push([
             scene.wire(&g.contact_wire_z_m, None, range.clone(), near),
