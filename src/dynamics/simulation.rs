@@ -153,7 +153,8 @@ pub trait Observer {
     fn snapshot(&mut self, _snapshot: &Snapshot) {}
     fn contact_loss(&mut self, _event: &ContactLossEvent) {}
     /// Whether the run tracks the uplift envelope of both wires at every node
-    /// (`Extremes::{contact_wire,messenger}_uplift_{max,min}_m`; about 5 % of a step).
+    /// (`Extremes::{contact_wire,messenger}_uplift_{max,min}_m`): one max/min pass over the
+    /// state vector a step, 4–5 % of en50318's step (sampled, docs/performance.md).
     fn uplift_envelope(&self) -> bool {
         false
     }

@@ -93,7 +93,7 @@ fn camera_rotation() -> [[f32; 3]; 3] {
 /// `head_z` (m above rail): a hinge on the roof frame, the knee found from the two arm
 /// lengths (it folds behind, as a single-arm pantograph's does), the bow across the track
 /// with its horns, two collector strips.
-pub(super) fn pantograph_strips(head_z: f32) -> [Vec<[f32; 3]>; 4] {
+pub(super) fn pantograph_strips(head_z: f32) -> DemoPantograph {
     let top = [0.0f32, head_z - 0.12];
     let (dx, dz) = (top[0] - HINGE[0], top[1] - HINGE[1]);
     let d = (dx * dx + dz * dz).sqrt().clamp(
@@ -105,25 +105,47 @@ pub(super) fn pantograph_strips(head_z: f32) -> [Vec<[f32; 3]>; 4] {
     let h = (LOWER_ARM_M * LOWER_ARM_M - a * a).max(0.0).sqrt();
     // the knee: off the hinge–head line on its rear, upper side
     let knee = [HINGE[0] + a * ux - h * uz, HINGE[1] + a * uz + h * ux];
-    let arm = vec![
+    let arm = [
         [HINGE[0], 0.0, HINGE[1]],
         [knee[0], 0.0, knee[1]],
         [top[0], 0.0, top[1]],
     ];
     let bow = |x: f32| {
-        vec![
+        [
             [x, HORN_HALF_M, head_z - 0.22],
             [x, BOW_HALF_M + 0.05, head_z - 0.02],
             [x, -BOW_HALF_M - 0.05, head_z - 0.02],
             [x, -HORN_HALF_M, head_z - 0.22],
         ]
     };
-    let support = vec![
+    let support = [
         [0.0, 0.55, head_z - 0.04],
         [top[0], 0.0, top[1]],
         [0.0, -0.55, head_z - 0.04],
     ];
-    [arm, bow(0.14), bow(-0.14), support]
+    DemoPantograph {
+        arm,
+        bows: [bow(0.14), bow(-0.14)],
+        support,
+    }
+}
+
+/// The demo pantograph's strips at one step, in the train's frame (arrays: no allocation a
+/// step).
+pub(super) struct DemoPantograph {
+    /// Hinge, knee, head: the lower and upper arm.
+    pub(super) arm: [[f32; 3]; 3],
+    /// The two bows (front, rear), horn to horn.
+    pub(super) bows: [[[f32; 3]; 4]; 2],
+    /// The head's support: a V across the track, from the head's two sides to the arm's top.
+    pub(super) support: [[f32; 3]; 3],
+}
+
+impl DemoPantograph {
+    /// The four strips in the order they are logged: arm, front bow, rear bow, support.
+    pub(super) fn strips(&self) -> [&[[f32; 3]]; 4] {
+        [&self.arm, &self.bows[0], &self.bows[1], &self.support]
+    }
 }
 
 /// The static scene: scenery along the line, and per pantograph its car, the pantograph's
@@ -364,7 +386,7 @@ mod tests {
     #[test]
     fn arms_keep_their_lengths() {
         for head_z in [4.9f32, 5.3, 6.0, 7.0] {
-            let [arm, ..] = pantograph_strips(head_z);
+            let arm = pantograph_strips(head_z).arm;
             let len =
                 |a: [f32; 3], b: [f32; 3]| ((a[0] - b[0]).powi(2) + (a[2] - b[2]).powi(2)).sqrt();
             assert!((len(arm[0], arm[1]) - LOWER_ARM_M).abs() < 1e-4, "{head_z}");

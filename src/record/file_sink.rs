@@ -103,9 +103,11 @@ impl<W: Durable> FileSink<W> {
             inner: out,
             state: Arc::clone(&state),
         };
-        // The same version and options as Rerun's own file sink.
+        // Rerun's own file sink's version and framing, without its LZ4: compressing every
+        // chunk was the largest single cost of a saved run (docs/performance.md) for a file
+        // half the size; `rerun rrd optimize` recompresses a file that is kept.
         let encoder =
-            Encoder::new_eager(CrateVersion::LOCAL, EncodingOptions::PROTOBUF_COMPRESSED, w)
+            Encoder::new_eager(CrateVersion::LOCAL, EncodingOptions::PROTOBUF_UNCOMPRESSED, w)
                 .map_err(|e| Error::Record(format!("cannot start the .rrd stream: {e}")))?;
         Ok((
             FileSink {

@@ -30,6 +30,15 @@ impl<const D: usize> FlatStrips<D> {
         self.lengths.push((self.coords.len() - before) / D);
     }
 
+    /// No strips, with room for as many points and strips as `self` holds (the next block
+    /// of rows grows no buffer).
+    pub(super) fn empty_like(&self) -> Self {
+        FlatStrips {
+            coords: Vec::with_capacity(self.coords.len()),
+            lengths: Vec::with_capacity(self.lengths.len()),
+        }
+    }
+
     /// Number of strips.
     pub(super) fn len(&self) -> usize {
         self.lengths.len()

@@ -188,8 +188,9 @@ impl Logger {
             b.head_mm.push(p.stage_displacement_m[0] * 1e3);
             let pose = scene.pantograph(i, p, WORLD);
             b.train.push([p.x_m as f32, 0.0, 0.0]);
-            for strip in super::demo_scene::pantograph_strips(pose.head[2] + HEAD_HALF_SIZE[2]) {
-                b.bow.push(strip);
+            let demo = super::demo_scene::pantograph_strips(pose.head[2] + HEAD_HALF_SIZE[2]);
+            for strip in demo.strips() {
+                b.bow.push(strip.iter().copied());
             }
             b.world.push(&pose);
             b.close
@@ -219,7 +220,8 @@ impl Logger {
             if self.pans[i].times.is_empty() {
                 continue;
             }
-            let b = std::mem::take(&mut self.pans[i]);
+            let next = self.pans[i].empty_like();
+            let b = std::mem::replace(&mut self.pans[i], next);
             let r = b.send(&self.rec, i);
             self.check(r, "per-step columns");
         }
@@ -257,7 +259,28 @@ struct PanColumns {
     bow: FlatStrips<3>,
 }
 
+/// An empty `Vec` with room for as many items as `v` holds.
+fn room_for<T, U>(v: &[U]) -> Vec<T> {
+    Vec::with_capacity(v.len())
+}
+
 impl PanColumns {
+    /// No rows, with room for a block as large as `self` (the next block grows no buffer).
+    fn empty_like(&self) -> Self {
+        PanColumns {
+            times: room_for(&self.times),
+            dists: room_for(&self.dists),
+            raw: room_for(&self.raw),
+            head_mm: room_for(&self.head_mm),
+            world: self.world.empty_like(),
+            close: self.close.empty_like(),
+            profile: room_for(&self.profile),
+            profile_color: room_for(&self.profile_color),
+            train: room_for(&self.train),
+            bow: self.bow.empty_like(),
+        }
+    }
+
     fn send(self, rec: &RecordingStream, i: usize) -> rerun::RecordingStreamResult<()> {
         let p = pan_path(i);
         let tc = || time_columns(&self.times, &self.dists);
@@ -318,11 +341,22 @@ struct PoseColumns {
 }
 
 impl PoseColumns {
+    fn empty_like(&self) -> Self {
+        PoseColumns {
+            head: room_for(&self.head),
+            lower: room_for(&self.lower),
+            lower_len: room_for(&self.lower_len),
+            frame: self.frame.empty_like(),
+            contact: room_for(&self.contact),
+            contact_color: room_for(&self.contact_color),
+        }
+    }
+
     fn push(&mut self, pose: &PantographPose) {
         self.head.push(pose.head);
-        self.lower_len.push(pose.lower.len());
-        self.lower.extend_from_slice(&pose.lower);
-        self.frame.push(pose.frame.iter().copied());
+        self.lower_len.push(pose.lower().len());
+        self.lower.extend_from_slice(pose.lower());
+        self.frame.push(pose.frame().iter().copied());
         self.contact.push(pose.contact);
         self.contact_color.push(if pose.in_contact {
             COLOR_IN_CONTACT

@@ -265,21 +265,24 @@ impl Scene {
         };
         let head = [x, 0.0, (head_top - half as f64) as f32];
         // Lower stages zig-zag along x like the knees of a pantograph arm.
-        let lower: Vec<[f32; 3]> = (1..stages)
-            .map(|j| {
-                let z = z0 - STAGE_OFFSET_M * j as f64 + k * rel(j);
-                let off = if j % 2 == 1 { 0.35 } else { -0.35 };
-                [x + off, 0.0, z as f32]
-            })
-            .collect();
+        let mut lower = [[0.0f32; 3]; MAX_STAGES - 1];
+        for j in 1..stages {
+            let z = z0 - STAGE_OFFSET_M * j as f64 + k * rel(j);
+            let off = if j % 2 == 1 { 0.35 } else { -0.35 };
+            lower[j - 1] = [x + off, 0.0, z as f32];
+        }
         let roof = z0 - STAGE_OFFSET_M * stages as f64 - 0.1;
-        let mut frame = Vec::with_capacity(stages + 1);
-        frame.push([x - 0.9, 0.0, roof as f32]);
-        frame.extend(lower.iter().rev().copied());
-        frame.push([x, 0.0, head[2] - half]);
+        // The frame: roof, the lower stages from the bottom up, the head's underside.
+        let mut frame = [[0.0f32; 3]; MAX_STAGES + 1];
+        frame[0] = [x - 0.9, 0.0, roof as f32];
+        for (f, l) in frame[1..stages].iter_mut().zip(lower[..stages - 1].iter().rev()) {
+            *f = *l;
+        }
+        frame[stages] = [x, 0.0, head[2] - half];
         let contact = [x, 0.0, (z0 + k * p.wire_displacement_m) as f32];
         PantographPose {
             head,
+            stages,
             lower,
             frame,
             contact,
@@ -310,12 +313,28 @@ impl Place {
     }
 }
 
+/// One pantograph drawn at one step: fixed-size arrays (no allocation a step), the first
+/// `stages - 1` lower stages and `stages + 1` frame points in use.
 pub(super) struct PantographPose {
     pub(super) head: [f32; 3],
-    pub(super) lower: Vec<[f32; 3]>,
-    pub(super) frame: Vec<[f32; 3]>,
+    /// Stages drawn (1..=[`MAX_STAGES`]): the head and `stages - 1` lower ones.
+    stages: usize,
+    lower: [[f32; 3]; MAX_STAGES - 1],
+    frame: [[f32; 3]; MAX_STAGES + 1],
     pub(super) contact: [f32; 3],
     pub(super) in_contact: bool,
+}
+
+impl PantographPose {
+    /// The lower stages' centres, top down.
+    pub(super) fn lower(&self) -> &[[f32; 3]] {
+        &self.lower[..self.stages - 1]
+    }
+
+    /// The frame strip: roof, the lower stages from the bottom up, the head's underside.
+    pub(super) fn frame(&self) -> &[[f32; 3]] {
+        &self.frame[..self.stages + 1]
+    }
 }
 
 pub(super) fn ns(t_s: f64) -> i64 {
@@ -397,7 +416,9 @@ mod tests {
         let pose = s.pantograph(0, &p, WORLD);
         let top = pose.head[2] + HEAD_HALF_SIZE[2];
         assert!((top - 5.3).abs() < 1e-5);
-        assert_eq!(pose.lower.len(), 2);
+        assert_eq!(pose.lower().len(), 2);
+        assert_eq!(pose.frame().len(), 4);
+        assert_eq!(pose.frame()[1], pose.lower()[1], "the frame climbs from the lowest stage");
         let near = Place::closeup(10.0);
         assert_eq!(near.x(10.0), 0.0);
         assert!((near.x(40.0) - (30.0 * CLOSEUP_X_SCALE) as f32).abs() < 1e-6);
