@@ -284,7 +284,7 @@ mod tests {
     use super::DofEnvelope;
     use crate::case::Case;
     use crate::dynamics::simulation::{Model, Observer, try_run};
-    use crate::frames::Snapshot;
+    use crate::dynamics::output::Snapshot;
 
     /// The envelope per node of both wires, the plain way: every step's snapshot (the
     /// displacement of every node, 0 at fixed ones), node by node.
