@@ -14,13 +14,12 @@
 use rerun::external::re_sdk_types::blueprint::components::Corner2D;
 
 use super::demo_scene::{CAMERA_HEIGHT_PX, CAMERA_WIDTH_PX, demo_camera_path};
-use super::finished::FORCE_X_SCALE_PER_N;
 use super::info::RecordingInfo;
 use super::layout::{Container, Item, Layout, Playback, View};
 use super::rrd_file::LossRow;
 use super::scene::{
-    CLOSEUP_HALF_WIDTH_M, CLOSEUP_X_SCALE, GAP_SCALE, PROFILE_DISP_SCALE, PROFILE_X_SCALE,
-    PROFILE_Z_SCALE, fmt_k, ns, pan_label, pan_path,
+    CLOSEUP_HALF_WIDTH_M, CLOSEUP_X_SCALE, FORCE_X_SCALE_PER_N, GAP_SCALE, PROFILE_DISP_SCALE,
+    PROFILE_X_SCALE, PROFILE_Z_SCALE, fmt_k, ns, pan_label, pan_path,
 };
 use crate::report::EventSummary;
 

@@ -14,15 +14,13 @@
 //! The 3-D line view leaves `world/scenery` and the cameras out; the demo's camera view
 //! leaves out the engineering drawing of the pantograph and the thin display lines.
 
-use rerun::{
-    Boxes3D, Color, LineStrips3D, Pinhole, Points2D, Radius, RecordingStream, Transform3D,
-};
+use rerun::{Boxes3D, Color, LineStrips3D, Pinhole, Points2D, Radius, Transform3D};
 
 use crate::frames::ContactLossEvent;
 
+use super::demo_pantograph::ROOF_Z_M;
 use super::logger::Logger;
 use super::scene::*;
-use super::static_scene::check;
 
 /// Size of the demo camera's picture (px).
 pub const CAMERA_WIDTH_PX: u32 = 1280;
@@ -32,15 +30,6 @@ const CAMERA_FOCAL_PX: f32 = 900.0;
 /// Camera and the point it looks at, in the train's frame (m).
 const CAMERA_EYE: [f32; 3] = [-11.0, 1.6, 6.5];
 const CAMERA_TARGET: [f32; 3] = [22.0, -0.4, 4.9];
-/// Car roof above rail (m), and the car body's extent in the train frame.
-const ROOF_Z_M: f32 = 3.9;
-/// Pantograph arms (m): hinge on the roof frame, lower and upper arm lengths.
-const HINGE: [f32; 2] = [-0.35, ROOF_Z_M + 0.28];
-const LOWER_ARM_M: f32 = 1.85;
-const UPPER_ARM_M: f32 = 2.05;
-/// Half width of the bow's collector strip and of the bow with its horns (m).
-const BOW_HALF_M: f32 = 0.8;
-const HORN_HALF_M: f32 = 1.0;
 /// How long the camera's "contact lost" note stays after a loss ends (simulated s).
 const ALERT_HOLD_S: f64 = 0.25;
 
@@ -89,128 +78,54 @@ fn camera_rotation() -> [[f32; 3]; 3] {
     [right, down, forward]
 }
 
-/// The pantograph's arms and bow in the train frame for a head whose top is drawn at
-/// `head_z` (m above rail): a hinge on the roof frame, the knee found from the two arm
-/// lengths (it folds behind, as a single-arm pantograph's does), the bow across the track
-/// with its horns, two collector strips.
-pub(super) fn pantograph_strips(head_z: f32) -> DemoPantograph {
-    let top = [0.0f32, head_z - 0.12];
-    let (dx, dz) = (top[0] - HINGE[0], top[1] - HINGE[1]);
-    let d = (dx * dx + dz * dz).sqrt().clamp(
-        (UPPER_ARM_M - LOWER_ARM_M).abs() + 1e-3,
-        LOWER_ARM_M + UPPER_ARM_M - 1e-3,
-    );
-    let (ux, uz) = (dx / d.max(1e-6), dz / d.max(1e-6));
-    let a = (LOWER_ARM_M * LOWER_ARM_M - UPPER_ARM_M * UPPER_ARM_M + d * d) / (2.0 * d);
-    let h = (LOWER_ARM_M * LOWER_ARM_M - a * a).max(0.0).sqrt();
-    // the knee: off the hinge–head line on its rear, upper side
-    let knee = [HINGE[0] + a * ux - h * uz, HINGE[1] + a * uz + h * ux];
-    let arm = [
-        [HINGE[0], 0.0, HINGE[1]],
-        [knee[0], 0.0, knee[1]],
-        [top[0], 0.0, top[1]],
-    ];
-    let bow = |x: f32| {
-        [
-            [x, HORN_HALF_M, head_z - 0.22],
-            [x, BOW_HALF_M + 0.05, head_z - 0.02],
-            [x, -BOW_HALF_M - 0.05, head_z - 0.02],
-            [x, -HORN_HALF_M, head_z - 0.22],
-        ]
-    };
-    let support = [
-        [0.0, 0.55, head_z - 0.04],
-        [top[0], 0.0, top[1]],
-        [0.0, -0.55, head_z - 0.04],
-    ];
-    DemoPantograph {
-        arm,
-        bows: [bow(0.14), bow(-0.14)],
-        support,
-    }
-}
-
-/// The demo pantograph's strips at one step, in the train's frame (arrays: no allocation a
-/// step).
-pub(super) struct DemoPantograph {
-    /// Hinge, knee, head: the lower and upper arm.
-    pub(super) arm: [[f32; 3]; 3],
-    /// The two bows (front, rear), horn to horn.
-    pub(super) bows: [[[f32; 3]; 4]; 2],
-    /// The head's support: a V across the track, from the head's two sides to the arm's top.
-    pub(super) support: [[f32; 3]; 3],
-}
-
-impl DemoPantograph {
-    /// The four strips in the order they are logged: arm, front bow, rear bow, support.
-    pub(super) fn strips(&self) -> [&[[f32; 3]]; 4] {
-        [&self.arm, &self.bows[0], &self.bows[1], &self.support]
-    }
-}
-
 /// The static scene: scenery along the line, and per pantograph its car, the pantograph's
 /// base, the scale bar and the camera.
-pub(super) fn log_static_demo_scene(rec: &RecordingStream, s: &Scene, e: &mut u64) {
+pub(super) fn log_static_demo_scene(lg: &mut Logger, s: &Scene) {
     let g = &s.g;
     let (x0, x1) = (
         g.node_x_m[0] as f32,
         g.node_x_m[g.node_x_m.len() - 1] as f32,
     );
     let (xm, hl) = (0.5 * (x0 + x1), 0.5 * (x1 - x0) + 80.0);
-    check(
-        rec.log_static(
-            "world/scenery/ground",
-            &Boxes3D::from_centers_and_half_sizes([[xm, 0.0, -0.06]], [[hl, 60.0, 0.05]])
-                .with_colors([rgb(116, 140, 92)])
-                .with_fill_mode(rerun::FillMode::Solid),
-        ),
+    lg.log_static(
+        "world/scenery/ground",
+        &Boxes3D::from_centers_and_half_sizes([[xm, 0.0, -0.06]], [[hl, 60.0, 0.05]])
+            .with_colors([rgb(116, 140, 92)])
+            .with_fill_mode(rerun::FillMode::Solid),
         "ground",
-        e,
     );
-    check(
-        rec.log_static(
-            "world/scenery/ballast",
-            &Boxes3D::from_centers_and_half_sizes([[xm, 0.0, 0.1]], [[hl, 1.9, 0.1]])
-                .with_colors([rgb(150, 140, 128)])
-                .with_fill_mode(rerun::FillMode::Solid),
-        ),
+    lg.log_static(
+        "world/scenery/ballast",
+        &Boxes3D::from_centers_and_half_sizes([[xm, 0.0, 0.1]], [[hl, 1.9, 0.1]])
+            .with_colors([rgb(150, 140, 128)])
+            .with_fill_mode(rerun::FillMode::Solid),
         "ballast",
-        e,
     );
     let n_sleepers = ((x1 - x0) / 0.6).floor() as usize + 1;
-    check(
-        rec.log_static(
-            "world/scenery/sleepers",
-            &Boxes3D::from_centers_and_half_sizes(
-                (0..n_sleepers).map(|k| [x0 + 0.6 * k as f32, 0.0, 0.23]),
-                std::iter::repeat_n([0.12, 1.3, 0.04], n_sleepers),
-            )
-            .with_colors([rgb(105, 96, 88)])
-            .with_fill_mode(rerun::FillMode::Solid),
-        ),
+    lg.log_static(
+        "world/scenery/sleepers",
+        &Boxes3D::from_centers_and_half_sizes(
+            (0..n_sleepers).map(|k| [x0 + 0.6 * k as f32, 0.0, 0.23]),
+            std::iter::repeat_n([0.12, 1.3, 0.04], n_sleepers),
+        )
+        .with_colors([rgb(105, 96, 88)])
+        .with_fill_mode(rerun::FillMode::Solid),
         "sleepers",
-        e,
     );
     let r = RAIL_HALF_GAUGE_M as f32;
-    check(
-        rec.log_static(
-            "world/scenery/rails",
-            &LineStrips3D::new([[[x0, -r, 0.3], [x1, -r, 0.3]], [[x0, r, 0.3], [x1, r, 0.3]]])
-                .with_colors([rgb(190, 192, 196)])
-                .with_radii([Radius::new_scene_units(0.04)]),
-        ),
+    lg.log_static(
+        "world/scenery/rails",
+        &LineStrips3D::new([[[x0, -r, 0.3], [x1, -r, 0.3]], [[x0, r, 0.3], [x1, r, 0.3]]])
+            .with_colors([rgb(190, 192, 196)])
+            .with_radii([Radius::new_scene_units(0.04)]),
         "rails",
-        e,
     );
-    check(
-        rec.log_static(
-            "world/scenery/masts",
-            &LineStrips3D::new(g.support_x_m.iter().map(|&x| s.support(x, WORLD)))
-                .with_colors([rgb(120, 124, 130)])
-                .with_radii([Radius::new_scene_units(0.09)]),
-        ),
+    lg.log_static(
+        "world/scenery/masts",
+        &LineStrips3D::new(g.support_x_m.iter().map(|&x| s.support(x, WORLD)))
+            .with_colors([rgb(120, 124, 130)])
+            .with_radii([Radius::new_scene_units(0.09)]),
         "masts",
-        e,
     );
     let [zc, k] = [
         g.contact_wire_z_m.iter().copied().fold(f64::MIN, f64::max) as f32,
@@ -219,133 +134,109 @@ pub(super) fn log_static_demo_scene(rec: &RecordingStream, s: &Scene, e: &mut u6
     let (rot, wide) = (camera_rotation(), CAMERA_WIDTH_PX as f32);
     for i in 0..s.pantograph_count() {
         let t = train_path(i);
-        check(
-            rec.log_static(
-                format!("{t}/car"),
-                &Boxes3D::from_centers_and_half_sizes(
-                    [
-                        [-4.0, 0.0, 2.45], // body
-                        [-4.0, 0.0, 3.82], // roof
-                        [-4.0, 0.0, 2.65], // window band
-                        [-4.0, 0.0, 1.45], // stripe
-                        [-12.0, 0.0, 0.7], // bogies
-                        [4.0, 0.0, 0.7],
-                    ],
-                    [
-                        [12.5, 1.45, 1.35],
-                        [12.3, 1.2, 0.08],
-                        [11.0, 1.47, 0.3],
-                        [12.3, 1.47, 0.08],
-                        [1.4, 1.2, 0.35],
-                        [1.4, 1.2, 0.35],
-                    ],
-                )
-                .with_colors([
-                    COLOR_CAR,
-                    rgb(190, 192, 198),
-                    COLOR_WINDOW_BAND,
-                    COLOR_CAR_STRIPE,
-                    rgb(50, 50, 55),
-                    rgb(50, 50, 55),
-                ])
-                .with_fill_mode(rerun::FillMode::Solid),
-            ),
+        lg.log_static(
+            format!("{t}/car"),
+            &Boxes3D::from_centers_and_half_sizes(
+                [
+                    [-4.0, 0.0, 2.45], // body
+                    [-4.0, 0.0, 3.82], // roof
+                    [-4.0, 0.0, 2.65], // window band
+                    [-4.0, 0.0, 1.45], // stripe
+                    [-12.0, 0.0, 0.7], // bogies
+                    [4.0, 0.0, 0.7],
+                ],
+                [
+                    [12.5, 1.45, 1.35],
+                    [12.3, 1.2, 0.08],
+                    [11.0, 1.47, 0.3],
+                    [12.3, 1.47, 0.08],
+                    [1.4, 1.2, 0.35],
+                    [1.4, 1.2, 0.35],
+                ],
+            )
+            .with_colors([
+                COLOR_CAR,
+                rgb(190, 192, 198),
+                COLOR_WINDOW_BAND,
+                COLOR_CAR_STRIPE,
+                rgb(50, 50, 55),
+                rgb(50, 50, 55),
+            ])
+            .with_fill_mode(rerun::FillMode::Solid),
             "train car",
-            e,
         );
-        check(
-            rec.log_static(
-                format!("{t}/base"),
-                &Boxes3D::from_centers_and_half_sizes(
-                    [[-0.6, 0.0, ROOF_Z_M + 0.12], [-0.35, 0.0, ROOF_Z_M + 0.26]],
-                    [[1.0, 0.55, 0.08], [0.12, 0.4, 0.06]],
-                )
-                .with_colors([COLOR_ARM])
-                .with_fill_mode(rerun::FillMode::Solid),
-            ),
+        lg.log_static(
+            format!("{t}/base"),
+            &Boxes3D::from_centers_and_half_sizes(
+                [[-0.6, 0.0, ROOF_Z_M + 0.12], [-0.35, 0.0, ROOF_Z_M + 0.26]],
+                [[1.0, 0.55, 0.08], [0.12, 0.4, 0.06]],
+            )
+            .with_colors([COLOR_ARM])
+            .with_fill_mode(rerun::FillMode::Solid),
             "pantograph base",
-            e,
         );
-        check(
-            rec.log_static(
-                format!("{t}/pantograph"),
-                &LineStrips3D::update_fields()
-                    .with_colors([COLOR_ARM, COLOR_BOW, COLOR_BOW, COLOR_ARM])
-                    .with_radii([
-                        Radius::new_scene_units(0.05),
-                        Radius::new_scene_units(0.035),
-                        Radius::new_scene_units(0.035),
-                        Radius::new_scene_units(0.03),
-                    ]),
-            ),
+        lg.log_static(
+            format!("{t}/pantograph"),
+            &LineStrips3D::update_fields()
+                .with_colors([COLOR_ARM, COLOR_BOW, COLOR_BOW, COLOR_ARM])
+                .with_radii([
+                    Radius::new_scene_units(0.05),
+                    Radius::new_scene_units(0.035),
+                    Radius::new_scene_units(0.035),
+                    Radius::new_scene_units(0.03),
+                ]),
             "pantograph style",
-            e,
         );
         // 10 cm of real uplift as drawn (× K), beside the pantograph
         let (bx, by, top) = (1.2f32, -1.25f32, zc + k * 0.1);
-        check(
-            rec.log_static(
-                format!("{t}/scale_bar"),
-                &LineStrips3D::new([
-                    vec![[bx, by, zc], [bx, by, top]],
-                    vec![[bx - 0.15, by, zc], [bx + 0.15, by, zc]],
-                    vec![[bx - 0.15, by, top], [bx + 0.15, by, top]],
-                ])
-                .with_colors([Color::WHITE])
-                .with_radii([Radius::new_scene_units(0.025)]),
-            ),
+        lg.log_static(
+            format!("{t}/scale_bar"),
+            &LineStrips3D::new([
+                vec![[bx, by, zc], [bx, by, top]],
+                vec![[bx - 0.15, by, zc], [bx + 0.15, by, zc]],
+                vec![[bx - 0.15, by, top], [bx + 0.15, by, top]],
+            ])
+            .with_colors([Color::WHITE])
+            .with_radii([Radius::new_scene_units(0.025)]),
             "scale bar",
-            e,
         );
         let cam = format!("{t}/camera");
-        check(
-            rec.log_static(
-                cam.as_str(),
-                &Transform3D::from_translation(CAMERA_EYE).with_mat3x3(rot),
-            ),
+        lg.log_static(
+            cam.as_str(),
+            &Transform3D::from_translation(CAMERA_EYE).with_mat3x3(rot),
             "camera pose",
-            e,
         );
-        check(
-            rec.log_static(
-                cam.as_str(),
-                &Pinhole::from_focal_length_and_resolution(
-                    [CAMERA_FOCAL_PX, CAMERA_FOCAL_PX],
-                    [wide, CAMERA_HEIGHT_PX as f32],
-                )
-                .with_camera_xyz(rerun::components::ViewCoordinates::RDF)
-                .with_image_plane_distance(0.5),
-            ),
+        lg.log_static(
+            cam.as_str(),
+            &Pinhole::from_focal_length_and_resolution(
+                [CAMERA_FOCAL_PX, CAMERA_FOCAL_PX],
+                [wide, CAMERA_HEIGHT_PX as f32],
+            )
+            .with_camera_xyz(rerun::components::ViewCoordinates::RDF)
+            .with_image_plane_distance(0.5),
             "camera",
-            e,
         );
         // what the picture's scales are, in its bottom-left corner
-        check(
-            rec.log_static(
-                format!("{cam}/key"),
-                &Points2D::new([[340.0, CAMERA_HEIGHT_PX as f32 - 30.0]])
-                    .with_radii([Radius::new_ui_points(0.1)])
-                    .with_colors([Color::WHITE])
-                    .with_labels([format!(
-                        "white bar: 10 cm of real uplift · masts {:.0} m apart · wire movement ×{}",
-                        span_m(s),
-                        fmt_k(s.k)
-                    )])
-                    .with_show_labels(true),
-            ),
+        lg.log_static(
+            format!("{cam}/key"),
+            &Points2D::new([[340.0, CAMERA_HEIGHT_PX as f32 - 30.0]])
+                .with_radii([Radius::new_ui_points(0.1)])
+                .with_colors([Color::WHITE])
+                .with_labels([format!(
+                    "white bar: 10 cm of real uplift · masts {:.0} m apart · wire movement ×{}",
+                    span_m(s),
+                    fmt_k(s.k)
+                )])
+                .with_show_labels(true),
             "camera key",
-            e,
         );
-        check(
-            rec.log_static(
-                format!("{cam}/alert"),
-                &Points2D::update_fields()
-                    .with_colors([COLOR_LOSS])
-                    .with_radii([Radius::new_ui_points(9.0)])
-                    .with_show_labels(true),
-            ),
+        lg.log_static(
+            format!("{cam}/alert"),
+            &Points2D::update_fields()
+                .with_colors([COLOR_LOSS])
+                .with_radii([Radius::new_ui_points(9.0)])
+                .with_show_labels(true),
             "alert style",
-            e,
         );
     }
 }
@@ -364,36 +255,26 @@ impl Logger {
         );
         let t = ns(ev.start_s);
         self.set_time(t, self.distance_at(t));
-        let r = self.rec.log(
+        self.log(
             cam.as_str(),
             &Points2D::update_fields()
                 .with_positions([[CAMERA_WIDTH_PX as f32 * 0.5, 48.0]])
                 .with_labels([text]),
+            "loss alert",
         );
-        self.check(r, "loss alert");
         let t = ns(ev.end_s + ALERT_HOLD_S);
         self.set_time(t, self.distance_at(t));
-        let r = self.rec.log(cam.as_str(), &Points2D::clear_fields());
-        self.check(r, "loss alert cleared");
+        self.log(
+            cam.as_str(),
+            &Points2D::clear_fields(),
+            "loss alert cleared",
+        );
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    /// The arms keep their lengths whatever the head height, and the knee folds behind.
-    #[test]
-    fn arms_keep_their_lengths() {
-        for head_z in [4.9f32, 5.3, 6.0, 7.0] {
-            let arm = pantograph_strips(head_z).arm;
-            let len =
-                |a: [f32; 3], b: [f32; 3]| ((a[0] - b[0]).powi(2) + (a[2] - b[2]).powi(2)).sqrt();
-            assert!((len(arm[0], arm[1]) - LOWER_ARM_M).abs() < 1e-4, "{head_z}");
-            assert!((len(arm[1], arm[2]) - UPPER_ARM_M).abs() < 1e-4, "{head_z}");
-            assert!(arm[1][0] < arm[0][0], "knee behind the hinge at {head_z}");
-        }
-    }
 
     /// The camera's axes are orthonormal and it looks forward along the track.
     #[test]

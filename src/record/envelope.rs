@@ -72,15 +72,15 @@ impl Logger {
                 "messenger, smallest",
             ),
         ] {
-            let r = self.rec.log_static(
+            self.log_static(
                 path,
                 &LineStrips2D::new([strip(v)])
                     .with_colors([color])
                     .with_radii([Radius::new_ui_points(width)])
                     .with_labels([label])
                     .with_show_labels(false),
+                "uplift envelope",
             );
-            self.check(r, "uplift envelope");
         }
         // grid: every 20 mm over the range, masts with their labels
         let mm = |v: &Vec<f64>, f: fn(f64, f64) -> f64, init: f64| {
@@ -92,48 +92,48 @@ impl Logger {
             .map(|k| k as f64 * 20.0)
             .collect();
         let grid = Color::from_unmultiplied_rgba(150, 150, 150, 90);
-        let r = self.rec.log_static(
+        self.log_static(
             "uplift_envelope/grid/levels",
             &LineStrips2D::new(levels.iter().map(|&v| [uxy(x0, v), uxy(x1, v)]))
                 .with_colors([grid])
                 .with_radii([Radius::new_ui_points(0.5)])
                 .with_labels(levels.iter().map(|v| format!("{v:.0} mm"))),
+            "uplift grid",
         );
-        self.check(r, "uplift grid");
         let (lo, hi) = (
             levels.first().copied().unwrap_or(0.0),
             levels.last().copied().unwrap_or(0.0),
         );
-        let r = self.rec.log_static(
+        self.log_static(
             "uplift_envelope/grid/supports",
             &LineStrips2D::new(g.support_x_m.iter().map(|&x| [uxy(x, lo), uxy(x, hi)]))
                 .with_colors([Color::from_rgb(140, 140, 150)])
                 .with_radii([Radius::new_ui_points(0.75)])
                 .with_labels((1..=g.support_x_m.len()).map(|j| format!("M{j}"))),
+            "uplift supports",
         );
-        self.check(r, "uplift supports");
         // the largest contact-wire uplift at each support, as the report gives it
         let nodes = scene.support_nodes();
         let at: Vec<f64> = nodes
             .iter()
             .map(|&i| env.contact_wire_max_m[i] * 1e3)
             .collect();
-        let r = self.rec.log_static(
+        self.log_static(
             "uplift_envelope/at_supports_mm",
             &Points2D::new(nodes.iter().zip(&at).map(|(&i, &u)| uxy(xs[i], u)))
                 .with_colors([COLOR_WINDOW])
                 .with_radii([Radius::new_ui_points(4.0)])
                 .with_labels(at.iter().map(|u| format!("{u:.1} mm"))),
+            "uplift at supports",
         );
-        self.check(r, "uplift at supports");
         let [a, b] = g.analysis_window_m;
-        let r = self.rec.log_static(
+        self.log_static(
             "uplift_envelope/analysis_window",
             &LineStrips2D::new([[uxy(a, lo - 5.0), uxy(b, lo - 5.0)]])
                 .with_colors([COLOR_WINDOW])
                 .with_radii([Radius::new_ui_points(3.0)])
                 .with_labels([format!("analysis window {a:.0}–{b:.0} m")]),
+            "uplift window",
         );
-        self.check(r, "uplift window");
     }
 }

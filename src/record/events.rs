@@ -7,7 +7,7 @@ use rerun::{Points2D, Points3D, Scalars, TextLog, TextLogLevel};
 
 use crate::frames::{ContactLossEvent, LinePlace, MAX_PANTOGRAPHS};
 
-use super::logger::Logger;
+use super::logger::{Logger, LossMarker};
 use super::scene::*;
 
 /// Where an event is on the line, for its text and columns.
@@ -110,23 +110,23 @@ impl Logger {
             .with_component_from_data("dropper", arrow_u32(l.dropper as u32))
             .with_component_from_data("dropper_offset_m", arrow_f64(l.dropper_offset_m))
             .with_component_from_data("max_gap_mm", arrow_f64(max_gap_m * 1e3));
-        let r = self.rec.log(
+        self.log(
             "events/contact_loss",
             &[
                 &TextLog::new(event_text(ev, &at, max_gap_m)).with_level(level)
                     as &dyn rerun::AsComponents,
                 &values,
             ],
+            "contact-loss event",
         );
-        self.check(r, "contact-loss event");
 
         // On the force plot: a marker at 0 N at the start of the loss.
         let p = pan_path(ev.pantograph);
-        let r = self.rec.log(
+        self.log(
             format!("plots/contact_force/{p}/losses"),
             &Scalars::single(0.0),
+            "contact-loss marker on the force plot",
         );
-        self.check(r, "contact-loss marker on the force plot");
 
         // Marker on the deformed contact wire where the loss started.
         let w = seen
@@ -199,22 +199,14 @@ impl Logger {
             ),
         ];
         for (prefix, w, p) in logs {
-            let r = self.rec.log(format!("world/{prefix}"), &w);
-            self.check(r, "contact-loss markers");
-            let r = self.rec.log(format!("profile/{prefix}"), &p);
-            self.check(r, "profile contact-loss markers");
+            self.log(format!("world/{prefix}"), &w, "contact-loss markers");
+            self.log(
+                format!("profile/{prefix}"),
+                &p,
+                "profile contact-loss markers",
+            );
         }
     }
-}
-
-/// A contact-loss marker on the line and the side profile.
-pub(super) struct LossMarker {
-    pub(super) start_s: f64,
-    pub(super) duration_s: f64,
-    pub(super) span: usize,
-    pub(super) world: [f32; 3],
-    pub(super) profile: [f32; 2],
-    pub(super) label: String,
 }
 
 #[cfg(test)]

@@ -106,9 +106,12 @@ impl<W: Durable> FileSink<W> {
         // Rerun's own file sink's version and framing, without its LZ4: compressing every
         // chunk was the largest single cost of a saved run (docs/performance.md) for a file
         // half the size; `rerun rrd optimize` recompresses a file that is kept.
-        let encoder =
-            Encoder::new_eager(CrateVersion::LOCAL, EncodingOptions::PROTOBUF_UNCOMPRESSED, w)
-                .map_err(|e| Error::Record(format!("cannot start the .rrd stream: {e}")))?;
+        let encoder = Encoder::new_eager(
+            CrateVersion::LOCAL,
+            EncodingOptions::PROTOBUF_UNCOMPRESSED,
+            w,
+        )
+        .map_err(|e| Error::Record(format!("cannot start the .rrd stream: {e}")))?;
         Ok((
             FileSink {
                 encoder: Mutex::new(Some(encoder)),

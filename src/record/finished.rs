@@ -8,14 +8,9 @@ use crate::frames::{FinishedRun, MAX_PANTOGRAPHS};
 use crate::report::Summary;
 
 use super::blueprint;
-use super::logger::{Logger, send_scalar_columns};
+use super::columns::send_scalar_columns;
+use super::logger::Logger;
 use super::scene::*;
-
-/// Force against position (2-D view `force_x`): x' = x × [`PROFILE_X_SCALE`] (the side
-/// profile's x), y' = −F × this (per N; y points down in 2-D views). 300 N are then as tall as
-/// 90 m are long: the analysis window and a span either side fill a plot three times as wide
-/// as it is high (a 2-D view keeps its aspect ratio).
-pub const FORCE_X_SCALE_PER_N: f64 = 0.03;
 
 fn fxy(x_m: f64, f_n: f64) -> [f32; 2] {
     [
@@ -54,21 +49,21 @@ impl Logger {
             self.uplift_envelope(env);
         }
         self.end_layouts(f);
-        let r = self.rec.log_static(
+        self.log_static(
             "report",
             &TextDocument::from_markdown(format!("```text\n{}\n```\n", f.report_text)),
+            "report",
         );
-        self.check(r, "report");
         if let Some(reason) = &f.stopped_early {
             if let Some(t) = self.outcome.last_time_ns {
                 self.set_time(t, self.outcome.last_distance_mm);
             }
-            let r = self.rec.log(
+            self.log(
                 "events/run",
                 &TextLog::new(format!("run stopped early: {reason}"))
                     .with_level(rerun::TextLogLevel::ERROR),
+                "stopped-early message",
             );
-            self.check(r, "stopped-early message");
         }
     }
 
@@ -92,9 +87,11 @@ impl Logger {
             window_s: self.window_s[0],
         });
         let (info, salt, live) = (state.info.clone(), state.salt, state.live);
-        let mut errors = 0;
-        super::info::log_info(&self.rec, &info, &mut errors);
-        self.outcome.log_errors += errors;
+        self.log_static(
+            super::info::INFO_PATH,
+            &super::info::values(&info),
+            "the recording's description",
+        );
         let losses: Vec<super::rrd_file::LossRow> = f
             .summary
             .iter()
@@ -107,14 +104,14 @@ impl Logger {
             blueprint::DEMO_BEFORE_S,
             blueprint::DEMO_AFTER_S,
         );
-        let r = self.rec.log_static(
+        self.log_static(
             "demo/caption",
             &TextDocument::from_markdown(blueprint::demo_caption(
                 &info,
                 demo.loss.as_ref().map(|(_, e)| e),
             )),
+            "demo caption",
         );
-        self.check(r, "demo caption");
         let sent =
             blueprint::line_layout_paused(&info, salt.wrapping_add(1)).send(&self.rec, live, true);
         if let Err(e) = sent {
@@ -188,14 +185,14 @@ impl Logger {
             ),
         ] {
             let spans: Vec<f64> = (1..=values.len()).map(|j| j as f64 + dx).collect();
-            let r = self.rec.log_static(
+            self.log_static(
                 path,
                 &BarChart::new(values.clone())
                     .with_abscissa(spans)
                     .with_widths([0.38f32])
                     .with_color(color),
+                "stress per span",
             );
-            self.check(r, "stress per span");
         }
     }
 
@@ -244,20 +241,21 @@ impl Logger {
             rerun::datatypes::TensorBuffer::F64(data.into()),
         )
         .with_dim_names(["dropper", "snapshot"]);
-        let r = self
-            .rec
-            .log_static("droppers/force_map_n", &Tensor::new(tensor));
-        self.check(r, "dropper-force map");
+        self.log_static(
+            "droppers/force_map_n",
+            &Tensor::new(tensor),
+            "dropper-force map",
+        );
         let (w, h) = (ns_ as f32, nd as f32);
-        let r = self.rec.log_static(
+        self.log_static(
             "droppers/map",
             &rerun::Image::from_rgb24(rgb, [ns_ as u32, nd as u32]),
+            "dropper-force map image",
         );
-        self.check(r, "dropper-force map image");
         // colour bar right of the map: 0 N at the bottom, the largest force at the top
         let (bx, bw, levels) = (w * 1.04 + 2.0, (w * 0.03).max(2.0), 32);
         let step = h / levels as f32;
-        let r = self.rec.log_static(
+        self.log_static(
             "droppers/colour_bar",
             &rerun::Boxes2D::from_mins_and_sizes(
                 (0..levels).map(|l| [bx, h - (l + 1) as f32 * step]),
@@ -267,10 +265,10 @@ impl Logger {
                 let c = crate::plot::droppers::viridis((l as f64 + 0.5) / levels as f64);
                 Color::from_rgb(c.0, c.1, c.2)
             })),
+            "colour bar",
         );
-        self.check(r, "colour bar");
         let ticks = [0.0, 0.5 * top, top];
-        let r = self.rec.log_static(
+        self.log_static(
             "droppers/colour_bar/labels",
             &Points2D::new(
                 ticks
@@ -286,17 +284,17 @@ impl Logger {
                     .chain(["red: slack".to_owned()]),
             )
             .with_show_labels(true),
+            "colour bar labels",
         );
-        self.check(r, "colour bar labels");
-        let r = self.rec.log_static(
+        self.log_static(
             "droppers/colour_bar/slack",
             &rerun::Boxes2D::from_mins_and_sizes([[bx, -0.09 * h]], [[bw, 0.05 * h]])
                 .with_colors([COLOR_SLACK]),
+            "slack swatch",
         );
-        self.check(r, "slack swatch");
         // axes: D1 at the top, the last dropper at the bottom; the time under the columns
         let t = |k: usize| times.get(k).copied().unwrap_or(0) as f64 * 1e-9;
-        let r = self.rec.log_static(
+        self.log_static(
             "droppers/axes",
             &Points2D::new([
                 [-1.0, 0.5],
@@ -312,8 +310,8 @@ impl Logger {
                 format!("{:.2} s", t(ns_ - 1)),
             ])
             .with_show_labels(true),
+            "dropper map axes",
         );
-        self.check(r, "dropper map axes");
     }
 
     /// Force against position in a 2-D view, with supports, droppers, the window and the
@@ -333,13 +331,13 @@ impl Logger {
             .map(|k| k as f64 * 100.0)
             .collect();
         let grid_color = Color::from_unmultiplied_rgba(150, 150, 150, 90);
-        let r = self.rec.log_static(
+        self.log_static(
             "force_x/grid/force",
             &LineStrips2D::new(levels.iter().map(|&v| [fxy(x0, v), fxy(x1, v)]))
                 .with_colors([grid_color])
                 .with_radii([Radius::new_ui_points(0.5)]),
+            "force grid",
         );
-        self.check(r, "force grid");
         // the grid's values at the left of the view (see blueprint.rs), not in its middle
         // where the reference lines' labels are
         let [a, b] = g.analysis_window_m;
@@ -350,7 +348,7 @@ impl Logger {
             .map(|w| w[1] - w[0])
             .fold(0.0, f64::max);
         let left = (a - span).max(x0);
-        let r = self.rec.log_static(
+        self.log_static(
             "force_x/grid/force_labels",
             &Points2D::new(levels.iter().map(|&v| {
                 let [x, y] = fxy(left, v);
@@ -359,17 +357,17 @@ impl Logger {
             .with_radii([Radius::new_ui_points(0.1)])
             .with_labels(levels.iter().map(|v| format!("{v:.0} N")))
             .with_show_labels(true),
+            "force grid labels",
         );
-        self.check(r, "force grid labels");
         let fmax = levels.last().copied().unwrap_or(200.0);
-        let r = self.rec.log_static(
+        self.log_static(
             "force_x/grid/supports",
             &LineStrips2D::new(g.support_x_m.iter().map(|&x| [fxy(x, 0.0), fxy(x, fmax)]))
                 .with_colors([Color::from_rgb(140, 140, 150)])
                 .with_radii([Radius::new_ui_points(0.75)]),
+            "force supports",
         );
-        self.check(r, "force supports");
-        let r = self.rec.log_static(
+        self.log_static(
             "force_x/grid/support_labels",
             &Points2D::new(g.support_x_m.iter().map(|&x| fxy(x, fmax + 15.0)))
                 .with_radii([Radius::new_ui_points(0.1)])
@@ -379,9 +377,9 @@ impl Logger {
                         .enumerate()
                         .map(|(j, _)| format!("M{}", j + 1)),
                 ),
+            "force support labels",
         );
-        self.check(r, "force support labels");
-        let r = self.rec.log_static(
+        self.log_static(
             "force_x/grid/droppers",
             &LineStrips2D::new(g.dropper_node.iter().map(|&n| {
                 let x = g.node_x_m[n];
@@ -389,16 +387,16 @@ impl Logger {
             }))
             .with_colors([COLOR_DROPPER])
             .with_radii([Radius::new_ui_points(0.5)]),
+            "force droppers",
         );
-        self.check(r, "force droppers");
-        let r = self.rec.log_static(
+        self.log_static(
             "force_x/analysis_window",
             &LineStrips2D::new([[fxy(a, -20.0), fxy(b, -20.0)]])
                 .with_colors([COLOR_WINDOW])
                 .with_radii([Radius::new_ui_points(3.0)])
                 .with_labels([format!("analysis window {a:.0}–{b:.0} m")]),
+            "force window",
         );
-        self.check(r, "force window");
         // Per pantograph: the filtered force along its own position, and the references.
         for (i, series) in f.filtered_force_n.iter().take(MAX_PANTOGRAPHS).enumerate() {
             let Some(xs) = self.pan_x.get(i) else {
@@ -410,15 +408,15 @@ impl Logger {
             }
             let p = pan_path(i);
             let strip: Vec<[f32; 2]> = (0..n).map(|k| fxy(xs[k], series[k])).collect();
-            let r = self.rec.log_static(
+            self.log_static(
                 format!("force_x/{p}/filtered_n"),
                 &LineStrips2D::new([strip])
                     .with_colors([FILTERED_COLORS[i % MAX_PANTOGRAPHS]])
                     .with_radii([Radius::new_ui_points(1.0)])
                     .with_labels([format!("{} filtered", pan_label(i))])
                     .with_show_labels(false),
+                "force against position",
             );
-            self.check(r, "force against position");
             if let Some(s) = &f.summary
                 && let Some(ps) = s.pantographs.get(i)
             {
@@ -431,15 +429,15 @@ impl Logger {
                 .into_iter()
                 .filter(|(v, _)| v.is_finite())
                 .collect();
-                let r = self.rec.log_static(
+                self.log_static(
                     format!("force_x/{p}/reference"),
                     &LineStrips2D::new(lines.iter().map(|(v, _)| [fxy(a, *v), fxy(b, *v)]))
                         .with_colors([COLOR_REFERENCE])
                         .with_radii([Radius::new_ui_points(1.0)]),
+                    "force references",
                 );
-                self.check(r, "force references");
                 // their labels just right of the window's end, one under the other
-                let r = self.rec.log_static(
+                self.log_static(
                     format!("force_x/{p}/reference_labels"),
                     &Points2D::new(lines.iter().map(|(v, _)| {
                         let [x, y] = fxy(b, *v);
@@ -448,8 +446,8 @@ impl Logger {
                     .with_radii([Radius::new_ui_points(0.1)])
                     .with_labels(lines.iter().map(|(_, l)| l.clone()))
                     .with_show_labels(true),
+                    "force reference labels",
                 );
-                self.check(r, "force reference labels");
                 // every loss a red dot (its duration on hover); the longest of each span
                 // labelled, so that neighbours do not write over each other
                 let events = &ps.contact_loss_events;
@@ -465,24 +463,24 @@ impl Logger {
                     .collect();
                 let label =
                     |e: &crate::report::EventSummary| format!("{:.1} ms", e.duration_s * 1e3);
-                let r = self.rec.log_static(
+                self.log_static(
                     format!("force_x/{p}/losses"),
                     &Points2D::new(events.iter().map(|e| fxy(e.start_m, 0.0)))
                         .with_colors([COLOR_LOSS])
                         .with_radii([Radius::new_ui_points(5.0)])
                         .with_labels(events.iter().map(label))
                         .with_show_labels(false),
+                    "force losses",
                 );
-                self.check(r, "force losses");
-                let r = self.rec.log_static(
+                self.log_static(
                     format!("force_x/{p}/worst_per_span"),
                     &Points2D::new(worst.iter().map(|e| fxy(e.start_m, 0.0)))
                         .with_colors([COLOR_LOSS])
                         .with_radii([Radius::new_ui_points(5.0)])
                         .with_labels(worst.iter().map(|e| label(e)))
                         .with_show_labels(true),
+                    "force losses",
                 );
-                self.check(r, "force losses");
             }
         }
     }

@@ -87,16 +87,12 @@ pub(super) fn info_of(scene: &super::scene::Scene, o: &super::RecordOptions) -> 
     }
 }
 
-/// Logs `info` (static, at [`INFO_PATH`]: the last one logged is the one read back).
-pub(super) fn log_info(rec: &rerun::RecordingStream, info: &RecordingInfo, errors: &mut u64) {
+/// `info` as logged (static, at [`INFO_PATH`]: the last one logged is the one read back): its
+/// JSON in one `json` column.
+pub(super) fn values(info: &RecordingInfo) -> rerun::AnyValues {
     let json = serde_json::to_string(info).unwrap_or_default();
-    let values = rerun::AnyValues::default().with_component_from_data(
+    rerun::AnyValues::default().with_component_from_data(
         INFO_COMPONENT,
         std::sync::Arc::new(rerun::external::arrow::array::StringArray::from(vec![json])),
-    );
-    super::static_scene::check(
-        rec.log_static(INFO_PATH, &values),
-        "the recording's description",
-        errors,
-    );
+    )
 }

@@ -1,19 +1,27 @@
-//! The recorder thread: turns [`Frame`]s into Rerun calls (per-step columns, per-snapshot
-//! wire shapes, events, the end-of-run series and report).
+//! The recorder's state ([`Logger`]): the recording stream, the one way everything is logged
+//! ([`Logger::log`] / [`Logger::log_static`] record and check: a refusal is counted and said,
+//! never silently lost), and the per-step columns, buffered and sent in blocks.
 //!
-//! Contact-loss events are in `events.rs`, the end-of-run plots in `finished.rs`, the
-//! 2-D side profile in `profile.rs`.
+//! The other parts of the recording add to the `Logger` from the files above it: the static
+//! scene (`static_scene.rs`, `profile.rs`, `demo_scene.rs`), the wire snapshots
+//! (`snapshot.rs`), contact-loss events (`events.rs`), the end of the run (`finished.rs`,
+//! `envelope.rs`); `thread.rs` hands each frame to them. None of them is imported here.
 
 use std::sync::Arc;
 
-use crossbeam_channel::Receiver;
-use rerun::{Boxes3D, Color, LineStrips3D, Points2D, Points3D, RecordingStream, Scalars, TimeCell};
+use rerun::{
+    AsComponents, Boxes3D, Color, EntityPath, LineStrips3D, Points2D, Points3D, RecordingStream,
+    TimeCell,
+};
 
-use crate::frames::{Frame, MAX_PANTOGRAPHS, StepFrame};
+use crate::frames::{MAX_PANTOGRAPHS, StepFrame};
 
+use super::columns::{send_scalar_columns, time_columns};
+use super::demo_pantograph::pantograph_strips;
 use super::flat_strips::FlatStrips;
+use super::info::RecordingInfo;
 use super::scene::*;
-use super::static_scene::check;
+use super::snapshot_rows::SnapshotRows;
 use super::{SCALAR_BATCH_ROWS, TIMELINE_DISTANCE, TIMELINE_SIM_TIME};
 
 /// What the recorder thread hands back.
@@ -44,7 +52,7 @@ pub(super) struct Logger {
     /// window (the report's window of samples).
     pub(super) window_s: [Option<[f64; 2]>; MAX_PANTOGRAPHS],
     /// Contact-loss markers logged so far (the 3-D line and the side profile).
-    pub(super) markers: Vec<super::events::LossMarker>,
+    pub(super) markers: Vec<LossMarker>,
     /// Node of every support, for the uplift series.
     pub(super) support_nodes: Vec<usize>,
     /// Dropper force at every snapshot (N, row = snapshot), and the snapshot times (ns).
@@ -60,12 +68,12 @@ pub(super) struct Logger {
     /// What the layouts sent when the run ends are made from.
     pub(super) layout: Option<LayoutState>,
     /// Snapshots not sent yet (`snapshot.rs`).
-    pub(super) snapshot_rows: super::snapshot::SnapshotRows,
+    pub(super) snapshot_rows: SnapshotRows,
 }
 
 /// The recording's description and layout salt, for the layouts sent when the run ends.
 pub(super) struct LayoutState {
-    pub(super) info: super::info::RecordingInfo,
+    pub(super) info: RecordingInfo,
     pub(super) salt: u64,
     /// A live sink (the layouts are made active) rather than a file (default only).
     pub(super) live: bool,
@@ -98,22 +106,37 @@ impl Logger {
         }
     }
 
-    pub(super) fn run(mut self, rx: Receiver<Frame>, stop_rx: Receiver<()>) -> Outcome {
-        loop {
-            crossbeam_channel::select! {
-                recv(rx) -> msg => match msg {
-                    Ok(frame) => self.frame(frame),
-                    Err(_) => break, // all senders dropped and the channel is drained
-                },
-                recv(stop_rx) -> _ => break,
-            }
-        }
-        self.flush_columns();
-        self.outcome
+    /// Logs `archetype` at `path` on the current time and checks the outcome: a refusal is
+    /// counted and, for the first few, said on stderr naming `what`.
+    pub(super) fn log(
+        &mut self,
+        path: impl Into<EntityPath>,
+        archetype: &impl AsComponents,
+        what: &str,
+    ) {
+        let r = self.rec.log(path, archetype);
+        self.check(r, what);
     }
 
+    /// Logs `archetype` at `path` as static data (on no timeline), checked as [`Logger::log`].
+    pub(super) fn log_static(
+        &mut self,
+        path: impl Into<EntityPath>,
+        archetype: &impl AsComponents,
+        what: &str,
+    ) {
+        let r = self.rec.log_static(path, archetype);
+        self.check(r, what);
+    }
+
+    /// Checks the outcome of a call that sent several things at once (column batches).
     pub(super) fn check(&mut self, res: rerun::RecordingStreamResult<()>, what: &str) {
-        check(res, what, &mut self.outcome.log_errors);
+        if let Err(e) = res {
+            if self.outcome.log_errors < 5 {
+                eprintln!("pantocat: recording: cannot log {what}: {e}");
+            }
+            self.outcome.log_errors += 1;
+        }
     }
 
     pub(super) fn set_time(&self, time_ns: i64, distance_mm: Option<i64>) {
@@ -133,21 +156,7 @@ impl Logger {
         Some(self.history[i.saturating_sub(1)].1)
     }
 
-    fn frame(&mut self, frame: Frame) {
-        match frame {
-            Frame::Step(step) => self.step(step),
-            Frame::Steps(steps) => {
-                for step in steps {
-                    self.step(step);
-                }
-            }
-            Frame::Snapshot(snap) => self.snapshot(&snap),
-            Frame::ContactLoss(ev) => self.contact_loss(&ev),
-            Frame::Finished(f) => self.finished(&f),
-        }
-    }
-
-    fn step(&mut self, f: StepFrame) {
+    pub(super) fn step(&mut self, f: StepFrame) {
         self.outcome.frames += 1;
         let count = f
             .pantograph_count
@@ -188,7 +197,7 @@ impl Logger {
             b.head_mm.push(p.stage_displacement_m[0] * 1e3);
             let pose = scene.pantograph(i, p, WORLD);
             b.train.push([p.x_m as f32, 0.0, 0.0]);
-            let demo = super::demo_scene::pantograph_strips(pose.head[2] + HEAD_HALF_SIZE[2]);
+            let demo = pantograph_strips(pose.head[2] + HEAD_HALF_SIZE[2]);
             for strip in demo.strips() {
                 b.bow.push(strip.iter().copied());
             }
@@ -210,6 +219,16 @@ impl Logger {
         {
             self.flush_columns();
         }
+    }
+
+    /// Sends the snapshots kept so far.
+    pub(super) fn flush_snapshots(&mut self) {
+        if self.snapshot_rows.len() == 0 {
+            return;
+        }
+        let rows = std::mem::take(&mut self.snapshot_rows);
+        let r = rows.send(&self.rec);
+        self.check(r, "wire snapshots");
     }
 
     /// Sends the buffered per-step columns (scalars and poses) of every pantograph, and the
@@ -407,23 +426,12 @@ impl PoseColumns {
     }
 }
 
-pub(super) fn time_columns(times_ns: &[i64], dists_mm: &[i64]) -> [rerun::TimeColumn; 2] {
-    [
-        rerun::TimeColumn::new_duration_nanos(TIMELINE_SIM_TIME, times_ns.iter().copied()),
-        rerun::TimeColumn::new_sequence(TIMELINE_DISTANCE, dists_mm.iter().copied()),
-    ]
-}
-
-/// One chunk of one scalar per row, on both timelines.
-pub(super) fn send_scalar_columns(
-    rec: &RecordingStream,
-    path: &str,
-    times_ns: &[i64],
-    dists_mm: &[i64],
-    values: Vec<f64>,
-) -> rerun::RecordingStreamResult<()> {
-    let rows = times_ns.len();
-    debug_assert_eq!(values.len(), rows);
-    let columns = Scalars::new(values).columns(std::iter::repeat_n(1, rows))?;
-    rec.send_columns(path, time_columns(times_ns, dists_mm), columns)
+/// A contact-loss marker on the line and the side profile.
+pub(super) struct LossMarker {
+    pub(super) start_s: f64,
+    pub(super) duration_s: f64,
+    pub(super) span: usize,
+    pub(super) world: [f32; 3],
+    pub(super) profile: [f32; 2],
+    pub(super) label: String,
 }

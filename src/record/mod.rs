@@ -123,6 +123,8 @@
 //! process alive (before calling `finish`) for as long as the page should stay live.
 
 mod blueprint;
+mod columns;
+mod demo_pantograph;
 mod demo_scene;
 mod envelope;
 mod events;
@@ -138,8 +140,10 @@ mod scene;
 #[cfg(feature = "web")]
 mod serve;
 mod snapshot;
+mod snapshot_rows;
 mod static_scene;
 mod studies;
+mod thread;
 mod viewer;
 
 use std::path::PathBuf;
@@ -163,12 +167,11 @@ pub use blueprint::{
 };
 pub use demo_scene::{CAMERA_HEIGHT_PX, CAMERA_WIDTH_PX, demo_camera_path};
 pub use envelope::UPLIFT_SCALE_PER_MM;
-pub use finished::FORCE_X_SCALE_PER_N;
 pub use info::{INFO_PATH, RecordingInfo, RunEnd};
 pub use rrd_file::{LossRow, MAX_FILE_BYTES, RrdFile};
 pub use scene::{
-    CLOSEUP_HALF_WIDTH_M, CLOSEUP_X_SCALE, GAP_SCALE, PROFILE_DISP_SCALE, PROFILE_X_SCALE,
-    PROFILE_Z_SCALE, PROFILE_Z0_M, STAGE_OFFSET_M,
+    CLOSEUP_HALF_WIDTH_M, CLOSEUP_X_SCALE, FORCE_X_SCALE_PER_N, GAP_SCALE, PROFILE_DISP_SCALE,
+    PROFILE_X_SCALE, PROFILE_Z_SCALE, PROFILE_Z0_M, STAGE_OFFSET_M,
 };
 #[cfg(feature = "web")]
 pub use serve::{ServeLayout, ServeOptions, Served, check_port, serve_file, viewer_url};
@@ -434,10 +437,15 @@ impl Recorder {
         // again, refined, when the run ends.
         blueprint::line_layout_paused(&info, salt).send(&rec, is_live, true)?;
 
-        let mut static_errors = 0;
-        log_static_scene(&rec, &scene, &options, &mut static_errors);
-        info::log_info(&rec, &info, &mut static_errors);
-        if static_errors > 0 {
+        let mut logger = Logger::new(rec.clone(), scene);
+        log_static_scene(&mut logger, &options);
+        logger.log_static(
+            INFO_PATH,
+            &info::values(&info),
+            "the recording's description",
+        );
+        if logger.outcome.log_errors > 0 {
+            drop(logger);
             drop(rec);
             drop(save); // removes the temporary file
             return Err(Error::Record(
@@ -447,7 +455,6 @@ impl Recorder {
 
         let (tx, rx) = crossbeam_channel::bounded::<Frame>(CHANNEL_CAPACITY);
         let (stop_tx, stop_rx) = crossbeam_channel::bounded::<()>(1);
-        let mut logger = Logger::new(rec.clone(), scene);
         logger.demo = options.demo;
         logger.layout = Some(logger::LayoutState {
             info,

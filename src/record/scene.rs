@@ -31,6 +31,11 @@ pub const PROFILE_DISP_SCALE: f64 = 10.0;
 pub const PROFILE_MAX_POINTS: usize = 800;
 /// Lowest height drawn in the side profile (m above rail).
 pub const PROFILE_Z0_M: f64 = 4.0;
+/// Force against position (2-D view `force_x`): x' = x × [`PROFILE_X_SCALE`] (the side
+/// profile's x), y' = −F × this (per N; y points down in 2-D views). 300 N are then as tall as
+/// 90 m are long: the analysis window and a span either side fill a plot three times as wide
+/// as it is high (a 2-D view keeps its aspect ratio).
+pub const FORCE_X_SCALE_PER_N: f64 = 0.03;
 
 pub(super) const HEAD_HALF_SIZE: [f32; 3] = [0.15, 0.95, 0.04];
 pub(super) const STAGE_HALF_SIZE: [f32; 3] = [0.25, 0.45, 0.05];
@@ -275,7 +280,10 @@ impl Scene {
         // The frame: roof, the lower stages from the bottom up, the head's underside.
         let mut frame = [[0.0f32; 3]; MAX_STAGES + 1];
         frame[0] = [x - 0.9, 0.0, roof as f32];
-        for (f, l) in frame[1..stages].iter_mut().zip(lower[..stages - 1].iter().rev()) {
+        for (f, l) in frame[1..stages]
+            .iter_mut()
+            .zip(lower[..stages - 1].iter().rev())
+        {
             *f = *l;
         }
         frame[stages] = [x, 0.0, head[2] - half];
@@ -418,7 +426,11 @@ mod tests {
         assert!((top - 5.3).abs() < 1e-5);
         assert_eq!(pose.lower().len(), 2);
         assert_eq!(pose.frame().len(), 4);
-        assert_eq!(pose.frame()[1], pose.lower()[1], "the frame climbs from the lowest stage");
+        assert_eq!(
+            pose.frame()[1],
+            pose.lower()[1],
+            "the frame climbs from the lowest stage"
+        );
         let near = Place::closeup(10.0);
         assert_eq!(near.x(10.0), 0.0);
         assert!((near.x(40.0) - (30.0 * CLOSEUP_X_SCALE) as f32).abs() < 1e-6);

@@ -3,43 +3,32 @@
 //! document.
 
 use rerun::{
-    Boxes3D, Color, LineStrips3D, Points2D, Points3D, Radius, RecordingStream, SeriesLines,
-    SeriesPoints, TextDocument, ViewCoordinates,
+    Boxes3D, Color, LineStrips3D, Points2D, Points3D, Radius, SeriesLines, SeriesPoints,
+    TextDocument, ViewCoordinates,
 };
 
 use crate::frames::MAX_PANTOGRAPHS;
 
+use super::logger::Logger;
 use super::profile::log_static_profile;
 use super::scene::*;
 use super::{RecordOptions, TIMELINE_DISTANCE, TIMELINE_SIM_TIME};
 
-pub(super) fn check(res: rerun::RecordingStreamResult<()>, what: &str, errors: &mut u64) {
-    if let Err(e) = res {
-        if *errors < 5 {
-            eprintln!("pantocat: recording: cannot log {what}: {e}");
-        }
-        *errors += 1;
-    }
-}
-
-pub(super) fn log_static_scene(
-    rec: &RecordingStream,
-    s: &Scene,
-    o: &RecordOptions,
-    errors: &mut u64,
-) {
-    log_static_world(rec, s, errors);
-    super::demo_scene::log_static_demo_scene(rec, s, errors);
-    log_snapshot_styles(rec, s, errors);
-    log_pantograph_styles(rec, s, errors);
-    log_static_profile(rec, s, errors);
-    log_plot_styles(rec, s, errors);
-    log_case_document(rec, s, o, errors);
+/// Logs the static scene through `lg` (its scene); refusals are counted in its outcome.
+pub(super) fn log_static_scene(lg: &mut Logger, o: &RecordOptions) {
+    let s = std::sync::Arc::clone(&lg.scene);
+    log_static_world(lg, &s);
+    super::demo_scene::log_static_demo_scene(lg, &s);
+    log_snapshot_styles(lg, &s);
+    log_pantograph_styles(lg, &s);
+    log_static_profile(lg, &s);
+    log_plot_styles(lg, &s);
+    log_case_document(lg, &s, o);
 }
 
 /// The view coordinates of the 3-D views, and the line as built: undeformed wires and
 /// droppers, masts, track and analysis window.
-fn log_static_world(rec: &RecordingStream, s: &Scene, e: &mut u64) {
+fn log_static_world(lg: &mut Logger, s: &Scene) {
     let g = &s.g;
     let n = g.node_x_m.len();
     let all = 0..n;
@@ -49,83 +38,61 @@ fn log_static_world(rec: &RecordingStream, s: &Scene, e: &mut u64) {
     let mut origins = vec!["world".to_owned()];
     origins.extend((0..np).map(|i| format!("closeup/{}", pan_path(i))));
     for origin in &origins {
-        check(
-            rec.log_static(origin.as_str(), &ViewCoordinates::RIGHT_HAND_Z_UP()),
-            origin,
-            e,
-        );
+        lg.log_static(origin.as_str(), &ViewCoordinates::RIGHT_HAND_Z_UP(), origin);
     }
-    check(
-        rec.log_static(
-            "world/catenary/undeformed/contact_wire",
-            &LineStrips3D::new([s.wire(&g.contact_wire_z_m, None, all.clone(), WORLD)])
-                .with_colors([faint])
-                .with_radii([Radius::new_ui_points(0.75)]),
-        ),
+    lg.log_static(
+        "world/catenary/undeformed/contact_wire",
+        &LineStrips3D::new([s.wire(&g.contact_wire_z_m, None, all.clone(), WORLD)])
+            .with_colors([faint])
+            .with_radii([Radius::new_ui_points(0.75)]),
         "undeformed contact wire",
-        e,
     );
-    check(
-        rec.log_static(
-            "world/catenary/undeformed/messenger_wire",
-            &LineStrips3D::new([s.wire(&g.messenger_z_m, None, all.clone(), WORLD)])
-                .with_colors([faint])
-                .with_radii([Radius::new_ui_points(0.75)]),
-        ),
+    lg.log_static(
+        "world/catenary/undeformed/messenger_wire",
+        &LineStrips3D::new([s.wire(&g.messenger_z_m, None, all.clone(), WORLD)])
+            .with_colors([faint])
+            .with_radii([Radius::new_ui_points(0.75)]),
         "undeformed messenger wire",
-        e,
     );
     let (strips, _) = s.droppers(None, &all, WORLD);
-    check(
-        rec.log_static(
-            "world/catenary/undeformed/droppers",
-            &LineStrips3D::new(strips)
-                .with_colors([faint])
-                .with_radii([Radius::new_ui_points(0.5)]),
-        ),
+    lg.log_static(
+        "world/catenary/undeformed/droppers",
+        &LineStrips3D::new(strips)
+            .with_colors([faint])
+            .with_radii([Radius::new_ui_points(0.5)]),
         "undeformed droppers",
-        e,
     );
-    check(
-        rec.log_static(
-            "world/supports",
-            &LineStrips3D::new(g.support_x_m.iter().map(|&x| s.support(x, WORLD)))
-                .with_colors([Color::from_rgb(140, 140, 150)])
-                .with_radii([Radius::new_ui_points(1.5)])
-                .with_labels((1..=g.support_x_m.len()).map(|i| format!("M{i}"))),
-        ),
+    lg.log_static(
+        "world/supports",
+        &LineStrips3D::new(g.support_x_m.iter().map(|&x| s.support(x, WORLD)))
+            .with_colors([Color::from_rgb(140, 140, 150)])
+            .with_radii([Radius::new_ui_points(1.5)])
+            .with_labels((1..=g.support_x_m.len()).map(|i| format!("M{i}"))),
         "supports",
-        e,
     );
     let (x0, x1) = (g.node_x_m[0] as f32, g.node_x_m[n - 1] as f32);
     let r = RAIL_HALF_GAUGE_M as f32;
-    check(
-        rec.log_static(
-            "world/track",
-            &LineStrips3D::new([[[x0, -r, 0.0], [x1, -r, 0.0]], [[x0, r, 0.0], [x1, r, 0.0]]])
-                .with_colors([Color::from_rgb(90, 90, 90)])
-                .with_radii([Radius::new_ui_points(1.0)]),
-        ),
+    lg.log_static(
+        "world/track",
+        &LineStrips3D::new([[[x0, -r, 0.0], [x1, -r, 0.0]], [[x0, r, 0.0], [x1, r, 0.0]]])
+            .with_colors([Color::from_rgb(90, 90, 90)])
+            .with_radii([Radius::new_ui_points(1.0)]),
         "track",
-        e,
     );
     let [w0, w1] = g.analysis_window_m;
-    check(
-        rec.log_static(
-            "world/analysis_window",
-            &LineStrips3D::new([[[w0 as f32, 0.0, 0.0], [w1 as f32, 0.0, 0.0]]])
-                .with_colors([Color::from_rgb(60, 200, 90)])
-                .with_radii([Radius::new_ui_points(2.5)])
-                .with_labels([format!("analysis window {w0:.0}–{w1:.0} m")]),
-        ),
+    lg.log_static(
+        "world/analysis_window",
+        &LineStrips3D::new([[[w0 as f32, 0.0, 0.0], [w1 as f32, 0.0, 0.0]]])
+            .with_colors([Color::from_rgb(60, 200, 90)])
+            .with_radii([Radius::new_ui_points(2.5)])
+            .with_labels([format!("analysis window {w0:.0}–{w1:.0} m")]),
         "analysis window",
-        e,
     );
 }
 
 /// Styling of the per-snapshot entities (static; per snapshot only the strips change), in the
 /// 3-D line and in every close-up.
-fn log_snapshot_styles(rec: &RecordingStream, s: &Scene, e: &mut u64) {
+fn log_snapshot_styles(lg: &mut Logger, s: &Scene) {
     let k = fmt_k(s.k);
     let faint = Color::from_unmultiplied_rgba(150, 150, 150, 110);
     let np = s.pantograph_count();
@@ -141,58 +108,46 @@ fn log_snapshot_styles(rec: &RecordingStream, s: &Scene, e: &mut u64) {
         } else {
             cw
         };
-        check(
-            rec.log_static(format!("{prefix}/catenary/contact_wire"), &cw),
+        lg.log_static(
+            format!("{prefix}/catenary/contact_wire"),
+            &cw,
             "contact wire style",
-            e,
         );
-        check(
-            rec.log_static(
-                format!("{prefix}/catenary/messenger_wire"),
-                &LineStrips3D::update_fields()
-                    .with_colors([COLOR_MESSENGER])
-                    .with_radii([Radius::new_ui_points(1.5)]),
-            ),
+        lg.log_static(
+            format!("{prefix}/catenary/messenger_wire"),
+            &LineStrips3D::update_fields()
+                .with_colors([COLOR_MESSENGER])
+                .with_radii([Radius::new_ui_points(1.5)]),
             "messenger style",
-            e,
         );
-        check(
-            rec.log_static(
-                format!("{prefix}/catenary/droppers"),
-                &LineStrips3D::update_fields().with_radii([Radius::new_ui_points(1.0)]),
-            ),
+        lg.log_static(
+            format!("{prefix}/catenary/droppers"),
+            &LineStrips3D::update_fields().with_radii([Radius::new_ui_points(1.0)]),
             "dropper style",
-            e,
         );
         if *label {
             continue;
         }
-        check(
-            rec.log_static(
-                format!("{prefix}/catenary/undeformed"),
-                &LineStrips3D::update_fields()
-                    .with_colors([faint])
-                    .with_radii([Radius::new_ui_points(0.75)]),
-            ),
+        lg.log_static(
+            format!("{prefix}/catenary/undeformed"),
+            &LineStrips3D::update_fields()
+                .with_colors([faint])
+                .with_radii([Radius::new_ui_points(0.75)]),
             "close-up undeformed style",
-            e,
         );
-        check(
-            rec.log_static(
-                format!("{prefix}/supports"),
-                &LineStrips3D::update_fields()
-                    .with_colors([Color::from_rgb(140, 140, 150)])
-                    .with_radii([Radius::new_ui_points(1.5)]),
-            ),
+        lg.log_static(
+            format!("{prefix}/supports"),
+            &LineStrips3D::update_fields()
+                .with_colors([Color::from_rgb(140, 140, 150)])
+                .with_radii([Radius::new_ui_points(1.5)]),
             "close-up supports style",
-            e,
         );
     }
 }
 
 /// Pantographs: sizes, colours and labels are static; per step only the centres change. And
 /// the contact-loss markers' style.
-fn log_pantograph_styles(rec: &RecordingStream, s: &Scene, e: &mut u64) {
+fn log_pantograph_styles(lg: &mut Logger, s: &Scene) {
     let g = &s.g;
     let np = s.pantograph_count();
     for i in 0..np {
@@ -227,72 +182,53 @@ fn log_pantograph_styles(rec: &RecordingStream, s: &Scene, e: &mut u64) {
                 .with_colors([pc])
                 .with_fill_mode(rerun::FillMode::Solid)
                 .with_labels([pan_label(i)]);
-            check(
-                rec.log_static(format!("{prefix}/head"), &head),
-                "pantograph head style",
-                e,
-            );
+            lg.log_static(format!("{prefix}/head"), &head, "pantograph head style");
             if stages > 1 {
-                check(
-                    rec.log_static(
-                        format!("{prefix}/stages"),
-                        &Boxes3D::update_fields()
-                            .with_half_sizes(vec![*stage_size; stages - 1])
-                            .with_colors([COLOR_STAGE])
-                            .with_fill_mode(rerun::FillMode::Solid)
-                            .with_labels(names.clone())
-                            .with_show_labels(false),
-                    ),
+                lg.log_static(
+                    format!("{prefix}/stages"),
+                    &Boxes3D::update_fields()
+                        .with_half_sizes(vec![*stage_size; stages - 1])
+                        .with_colors([COLOR_STAGE])
+                        .with_fill_mode(rerun::FillMode::Solid)
+                        .with_labels(names.clone())
+                        .with_show_labels(false),
                     "pantograph stage style",
-                    e,
                 );
             }
-            check(
-                rec.log_static(
-                    format!("{prefix}/frame"),
-                    &LineStrips3D::update_fields()
-                        .with_colors([COLOR_STAGE])
-                        .with_radii([Radius::new_ui_points(2.0)]),
-                ),
+            lg.log_static(
+                format!("{prefix}/frame"),
+                &LineStrips3D::update_fields()
+                    .with_colors([COLOR_STAGE])
+                    .with_radii([Radius::new_ui_points(2.0)]),
                 "pantograph frame style",
-                e,
             );
-            check(
-                rec.log_static(
-                    format!("{prefix}/contact_point"),
-                    &Points3D::update_fields().with_radii([Radius::new_ui_points(4.0)]),
-                ),
+            lg.log_static(
+                format!("{prefix}/contact_point"),
+                &Points3D::update_fields().with_radii([Radius::new_ui_points(4.0)]),
                 "contact point style",
-                e,
             );
         }
-        check(
-            rec.log_static(
-                format!("profile/pantograph/{pp}"),
-                &Points2D::update_fields()
-                    .with_radii([Radius::new_ui_points(6.0)])
-                    .with_labels([pan_label(i)]),
-            ),
+        lg.log_static(
+            format!("profile/pantograph/{pp}"),
+            &Points2D::update_fields()
+                .with_radii([Radius::new_ui_points(6.0)])
+                .with_labels([pan_label(i)]),
             "profile pantograph style",
-            e,
         );
     }
     for leaf in ["contact_loss", "worst_per_span"] {
-        check(
-            rec.log_static(
-                format!("world/events/{leaf}"),
-                &Points3D::update_fields()
-                    .with_colors([COLOR_LOSS])
-                    .with_radii([Radius::new_ui_points(6.0)]),
-            ),
+        lg.log_static(
+            format!("world/events/{leaf}"),
+            &Points3D::update_fields()
+                .with_colors([COLOR_LOSS])
+                .with_radii([Radius::new_ui_points(6.0)]),
             "contact-loss marker style",
-            e,
         );
     }
 }
 
 /// The `case` document: display scales, timelines, then the case with its provenance.
-fn log_case_document(rec: &RecordingStream, s: &Scene, o: &RecordOptions, e: &mut u64) {
+fn log_case_document(lg: &mut Logger, s: &Scene, o: &RecordOptions) {
     let k = fmt_k(s.k);
     let mut md = String::new();
     md.push_str(&format!("# {}\n\n", o.recording_name));
@@ -308,15 +244,11 @@ fn log_case_document(rec: &RecordingStream, s: &Scene, o: &RecordOptions, e: &mu
          (position of pantograph 1 along the track in millimetres).\n\n---\n\n"
     ));
     md.push_str(&o.case_markdown);
-    check(
-        rec.log_static("case", &TextDocument::from_markdown(md)),
-        "case document",
-        e,
-    );
+    lg.log_static("case", &TextDocument::from_markdown(md), "case document");
 }
 
 /// Names, colours and widths of every plotted series (static), and the legend document.
-fn log_plot_styles(rec: &RecordingStream, s: &Scene, e: &mut u64) {
+fn log_plot_styles(lg: &mut Logger, s: &Scene) {
     let np = s.pantograph_count();
     let line = |name: String, color: Color, width: f32| {
         SeriesLines::new()
@@ -359,44 +291,31 @@ fn log_plot_styles(rec: &RecordingStream, s: &Scene, e: &mut u64) {
             ),
         ];
         for (leaf, style) in styles {
-            check(
-                rec.log_static(format!("{base}/{leaf}"), &style),
-                "series style",
-                e,
-            );
+            lg.log_static(format!("{base}/{leaf}"), &style, "series style");
         }
-        check(
-            rec.log_static(
-                format!("{base}/losses"),
-                &SeriesPoints::new()
-                    .with_names([format!("{pl} contact loss (start)")])
-                    .with_colors([COLOR_LOSS])
-                    .with_markers([rerun::components::MarkerShape::Down])
-                    .with_marker_sizes([8.0]),
-            ),
+        lg.log_static(
+            format!("{base}/losses"),
+            &SeriesPoints::new()
+                .with_names([format!("{pl} contact loss (start)")])
+                .with_colors([COLOR_LOSS])
+                .with_markers([rerun::components::MarkerShape::Down])
+                .with_marker_sizes([8.0]),
             "loss marker style",
-            e,
         );
-        check(
-            rec.log_static(
-                format!("plots/head/{pp}/displacement_mm"),
-                &line(
-                    format!("{pl} head displacement (mm)"),
-                    SERIES_COLORS[i % MAX_PANTOGRAPHS],
-                    1.5,
-                ),
+        lg.log_static(
+            format!("plots/head/{pp}/displacement_mm"),
+            &line(
+                format!("{pl} head displacement (mm)"),
+                SERIES_COLORS[i % MAX_PANTOGRAPHS],
+                1.5,
             ),
             "series style",
-            e,
         );
     }
-    check(
-        rec.log_static(
-            "plots/contact_force/zero_n",
-            &line("0 N".into(), Color::from_rgb(120, 120, 120), 1.0),
-        ),
+    lg.log_static(
+        "plots/contact_force/zero_n",
+        &line("0 N".into(), Color::from_rgb(120, 120, 120), 1.0),
         "series style",
-        e,
     );
     let g = &s.g;
     let ns = g.support_x_m.len().max(1);
@@ -404,28 +323,18 @@ fn log_plot_styles(rec: &RecordingStream, s: &Scene, e: &mut u64) {
         // a hue wheel over the supports, so neighbours differ
         let h = j as f32 / ns as f32;
         let c = hue(h);
-        check(
-            rec.log_static(
-                format!("plots/uplift/m{}_mm", j + 1),
-                &line(format!("M{} at {x:.0} m (mm)", j + 1), c, 1.25),
-            ),
+        lg.log_static(
+            format!("plots/uplift/m{}_mm", j + 1),
+            &line(format!("M{} at {x:.0} m (mm)", j + 1), c, 1.25),
             "uplift style",
-            e,
         );
     }
-    check(
-        rec.log_static(
-            "plots/droppers/force_n",
-            &rerun::BarChart::update_fields().with_color(COLOR_DROPPER_BAR),
-        ),
+    lg.log_static(
+        "plots/droppers/force_n",
+        &rerun::BarChart::update_fields().with_color(COLOR_DROPPER_BAR),
         "dropper bar style",
-        e,
     );
-    check(
-        rec.log_static("legend", &TextDocument::from_markdown(legend(s))),
-        "legend",
-        e,
-    );
+    lg.log_static("legend", &TextDocument::from_markdown(legend(s)), "legend");
 }
 
 /// A saturated colour of hue h ∈ [0, 1).
@@ -467,6 +376,6 @@ fn legend(s: &Scene) -> String {
         px = fmt_k(PROFILE_X_SCALE),
         pz = fmt_k(PROFILE_Z_SCALE / PROFILE_X_SCALE),
         pk = fmt_k(PROFILE_DISP_SCALE),
-        fx = fmt_k(super::finished::FORCE_X_SCALE_PER_N),
+        fx = fmt_k(FORCE_X_SCALE_PER_N),
     )
 }

@@ -182,12 +182,6 @@ fn crate_paths_reads_grouped_and_plain_paths() {
     assert!(layer_of("dynamics") < layer_of("metrics"));
 }
 
-/// Modules whose files still import each other in a cycle, each with why it waits.
-const CYCLES_LEFT: &[(&str, &str)] = &[(
-    "record",
-    "finished → logger → static_scene → finished/profile: issue 29, left while record/ is reworked",
-)];
-
 /// Inside one module, the files (submodules) do not import each other in a cycle (test code
 /// aside: a test may drive the module from above).
 #[test]
@@ -202,7 +196,7 @@ fn no_submodules_import_each_other_in_a_cycle() {
     dirs.sort();
     for dir in dirs {
         let top = dir.file_name().unwrap().to_string_lossy().to_string();
-        if top == "cli" || CYCLES_LEFT.iter().any(|(m, _)| *m == top) {
+        if top == "cli" {
             continue;
         }
         let subs: BTreeSet<String> = std::fs::read_dir(&dir)
