@@ -283,8 +283,8 @@ pub fn runaway(force_n: f64, wire_m: f64, stages_m: &[f64]) -> bool {
 mod tests {
     use super::DofEnvelope;
     use crate::case::Case;
-    use crate::dynamics::simulation::{Model, Observer, try_run};
     use crate::dynamics::output::Snapshot;
+    use crate::dynamics::simulation::{Model, Observer, try_run};
 
     /// The envelope per node of both wires, the plain way: every step's snapshot (the
     /// displacement of every node, 0 at fixed ones), node by node.
