@@ -326,7 +326,7 @@ mod tests {
             snapshots: 0,
         };
         let r = try_run(&model, &mut obs).expect("run");
-        assert!(!r.diverged);
+        assert!(r.end.is_completed());
         assert_eq!(obs.snapshots, r.steps_done + 1);
         let ex = &r.extremes;
         for (w, (max, min)) in [
