@@ -4,23 +4,27 @@
 //!
 //! Everything here is linear in the number of elements: matrices are kept as triplets.
 
-use super::{CW_T, CW_W, Dropper, FIXED, MW_T, MW_W, Support};
+use super::{
+    CONTACT_WIRE, CW_W, Dropper, FIXED, MESSENGER, MW_W, MeshWire, Support, WireEnds, WireRole,
+};
 use crate::case::{Case, Damping, GRAVITY, Wire};
 use crate::catenary::MassDamping;
 use crate::catenary::element::{self as fem, Mat4};
 use crate::linalg::Triplets;
 use crate::{Error, Result};
 
-/// Nodes at `x = i·h` shared by both wires, four DOFs per node (see `CW_W` …), `w` fixed at
-/// both anchored ends.
+/// Nodes at `x = i·h` shared by every wire; each wire is a beam over a node range with two
+/// DOFs (w, θ) per node, numbered station by station and, within a station, wire by wire in
+/// the order of [`Mesh::wires`] (see [`number_dofs`]).
 pub(super) struct Mesh {
     pub h: f64,
     /// Node of every support, the anchors included (`spans + 1`, from node 0).
     pub support_nodes: Vec<usize>,
     pub n_el: usize,
     pub node_x_m: Vec<f64>,
-    /// Full DOF (4 per node) → free DOF, or `FIXED`.
-    pub dof_map: Vec<u32>,
+    /// The wires: the contact wire (index [`CONTACT_WIRE`]) and the messenger
+    /// ([`MESSENGER`]) over the whole line, then any others.
+    pub wires: Vec<MeshWire>,
     pub n_free: usize,
 }
 
@@ -49,47 +53,45 @@ impl Mesh {
             support_nodes.push(n_el.unwrap_or(0));
         }
         let n_nodes = n_el.and_then(|n| n.checked_add(1));
+        let too_many = || {
+            Error::Statics(format!(
+                "{} spans: too many DOFs to number (line.spans, line.element_length_m)",
+                span_elements.len()
+            ))
+        };
         let (n_el, n_nodes) = match (n_el, n_nodes) {
             (Some(e), Some(n)) if n.checked_mul(4).is_some_and(|d| d < FIXED as usize) => (e, n),
-            _ => {
-                return Err(Error::Statics(format!(
-                    "{} spans: too many DOFs to number (line.spans, line.element_length_m)",
-                    span_elements.len()
-                )));
-            }
+            _ => return Err(too_many()),
         };
         let node_x_m: Vec<f64> = (0..n_nodes).map(|i| i as f64 * h).collect();
-        let mut dof_map = vec![0u32; 4 * n_nodes];
-        let mut next = 0u32;
-        for node in 0..n_nodes {
-            for local in 0..4 {
-                let fixed = (node == 0 || node == n_el) && (local == CW_W || local == MW_W);
-                if fixed {
-                    dof_map[4 * node + local] = FIXED;
-                } else {
-                    dof_map[4 * node + local] = next;
-                    next += 1;
-                }
-            }
-        }
+        let whole = |role: WireRole, wire: &Wire| MeshWire {
+            role,
+            section: 0,
+            first_node: 0,
+            last_node: n_el,
+            ends: WireEnds::Anchored,
+            wire: wire.clone(),
+            dofs: Vec::new(),
+        };
+        let mut wires = vec![
+            whole(WireRole::ContactWire, &case.contact_wire),
+            whole(WireRole::Messenger, &case.messenger_wire),
+        ];
+        let n_free = number_dofs(&mut wires, n_nodes).ok_or_else(too_many)?;
         Ok(Mesh {
             h,
             support_nodes,
             n_el,
             node_x_m,
-            dof_map,
-            n_free: next as usize,
+            wires,
+            n_free,
         })
     }
 
-    pub fn n_nodes(&self) -> usize {
-        self.node_x_m.len()
-    }
-
-    /// Free index of (node, local DOF), or None where fixed.
+    /// Free index of (node, local DOF) of the contact wire or messenger (`CW_W` …), or None
+    /// where fixed.
     pub fn dof(&self, node: usize, local: usize) -> Option<usize> {
-        let d = self.dof_map[4 * node + local];
-        (d != FIXED).then_some(d as usize)
+        self.wires[local / 2].dof(node, local % 2)
     }
 
     /// Free DOFs of the contact wire and messenger `w` at an interior node.
@@ -104,14 +106,74 @@ impl Mesh {
     }
 }
 
-/// Supports at the span ends (the first and last are the anchors); reactions filled later.
+/// Numbers the DOFs station by station and, at each station, wire by wire (w before θ) in
+/// a fixed order: contact wires, then stitch wires, then messengers, each group in the order
+/// of `wires`. A wire's w at an anchored end is fixed; at a clamped end it is the DOF of the
+/// wire it is clamped to (filled in a second pass). A simple catenary (contact wire,
+/// messenger) so gets (cw w, θ; mw w, θ) per station, half-bandwidth 5; each further wire at
+/// the busiest station widens the band by 2 (a stitch wire between the two keeps its clamp,
+/// the messenger's w, within that band). Returns the number of free DOFs (None: more than a
+/// `u32` numbers).
+fn number_dofs(wires: &mut [MeshWire], n_nodes: usize) -> Option<usize> {
+    for w in wires.iter_mut() {
+        w.dofs = vec![[FIXED; 2]; w.last_node - w.first_node + 1];
+    }
+    let rank = |r: WireRole| match r {
+        WireRole::ContactWire => 0,
+        WireRole::Stitch { .. } => 1,
+        WireRole::Messenger => 2,
+    };
+    let mut order: Vec<usize> = (0..wires.len()).collect();
+    order.sort_by_key(|&i| rank(wires[i].role));
+    let mut next = 0u32;
+    let mut take = || {
+        next = next.checked_add(1)?;
+        Some(next - 1)
+    };
+    for node in 0..n_nodes {
+        for &i in &order {
+            let w = &mut wires[i];
+            if !w.covers(node) {
+                continue;
+            }
+            let end = node == w.first_node || node == w.last_node;
+            let k = node - w.first_node;
+            // an end's w stays FIXED (anchored) or is filled below (clamped)
+            if !end {
+                w.dofs[k][0] = take()?;
+            }
+            w.dofs[k][1] = take()?;
+        }
+    }
+    for i in 0..wires.len() {
+        let WireEnds::ClampedTo(other) = wires[i].ends else {
+            continue;
+        };
+        for node in [wires[i].first_node, wires[i].last_node] {
+            let to = wires.get(other)?;
+            let d = to.dofs.get(node.checked_sub(to.first_node)?)?[0];
+            if d == FIXED || other == i {
+                return None;
+            }
+            let k = node - wires[i].first_node;
+            wires[i].dofs[k][0] = d;
+        }
+    }
+    (next < FIXED).then_some(next as usize)
+}
+
+/// Supports at the span ends (the first and last are the anchors): the cantilever holds the
+/// messenger and the steady arm the contact wire at the support's node; reactions filled later.
 pub(super) fn supports(mesh: &Mesh) -> Vec<Support> {
     mesh.support_nodes
         .iter()
         .map(|&node| Support {
             node,
             x_m: mesh.node_x_m[node],
+            contact_wire: CONTACT_WIRE,
+            messenger: MESSENGER,
             cw_dof: mesh.dof(node, CW_W),
+            mw_dof: mesh.dof(node, MW_W),
             messenger_reaction_n: 0.0,
             contact_reaction_n: 0.0,
         })
@@ -172,6 +234,7 @@ pub(super) fn droppers(case: &Case, mesh: &Mesh) -> Result<(Vec<Dropper>, Vec<f6
             droppers.push(Dropper {
                 node,
                 x_m: mesh.node_x_m[node],
+                hangs_from: MESSENGER,
                 cw_dof,
                 mw_dof,
                 stiffness_n_per_m: case.droppers.stiffness_n_per_m,
@@ -191,28 +254,27 @@ pub(super) fn droppers(case: &Case, mesh: &Mesh) -> Result<(Vec<Dropper>, Vec<f6
     Ok((droppers, targets))
 }
 
-/// Element matrices of one wire: local DOFs (w, θ), stiffness, mass, consistent weight load.
+/// Element matrices of one wire: stiffness, mass, consistent weight load.
 pub(super) struct WireElement {
-    pub w: usize,
-    pub t: usize,
     pub stiffness: Mat4,
     pub mass: Mat4,
     pub load: [f64; 4],
 }
 
-/// The contact wire's and the messenger's element matrices for elements of length `h`.
-pub(super) fn wire_elements(case: &Case, h: f64) -> [WireElement; 2] {
-    let element = |w: usize, t: usize, wire: &Wire| WireElement {
-        w,
-        t,
-        stiffness: fem::beam_stiffness(wire.bending_stiffness_nm2, wire.tension_n, h),
-        mass: fem::beam_mass(wire.linear_density_kg_per_m, h),
-        load: fem::uniform_load(-wire.linear_density_kg_per_m * GRAVITY, h),
-    };
-    [
-        element(CW_W, CW_T, &case.contact_wire),
-        element(MW_W, MW_T, &case.messenger_wire),
-    ]
+/// The element matrices of every wire of `mesh` (one per wire, elements of length `h`).
+pub(super) fn wire_elements(mesh: &Mesh) -> Vec<WireElement> {
+    let h = mesh.h;
+    mesh.wires
+        .iter()
+        .map(|mw| {
+            let wire = &mw.wire;
+            WireElement {
+                stiffness: fem::beam_stiffness(wire.bending_stiffness_nm2, wire.tension_n, h),
+                mass: fem::beam_mass(wire.linear_density_kg_per_m, h),
+                load: fem::uniform_load(-wire.linear_density_kg_per_m * GRAVITY, h),
+            }
+        })
+        .collect()
 }
 
 /// The assembled linear model before shape finding.
@@ -236,18 +298,16 @@ pub(super) fn assemble(
     let n = mesh.n_free;
     let mut stiffness = Triplets::new(n);
     // One mass per wire, joined below: the entry order (and so every sum) is that of the
-    // element loop, element by element for K.
-    let mut wire_mass = [Triplets::new(n), Triplets::new(n)];
+    // element loop, element by element (wire by wire within one) for K.
+    let mut wire_mass: Vec<Triplets> = mesh.wires.iter().map(|_| Triplets::new(n)).collect();
     let mut wire_load = vec![0.0; n];
-    let elements = wire_elements(case, mesh.h);
+    let elements = wire_elements(mesh);
     for e in 0..mesh.n_el {
-        for (el, mass) in elements.iter().zip(wire_mass.iter_mut()) {
-            let dofs = [
-                mesh.dof(e, el.w),
-                mesh.dof(e, el.t),
-                mesh.dof(e + 1, el.w),
-                mesh.dof(e + 1, el.t),
-            ];
+        for ((wire, el), mass) in mesh.wires.iter().zip(&elements).zip(wire_mass.iter_mut()) {
+            if !wire.covers_element(e) {
+                continue;
+            }
+            let dofs = wire.element_dofs(e);
             for a in 0..4 {
                 let Some(da) = dofs[a] else { continue };
                 wire_load[da] += el.load[a];
@@ -264,7 +324,12 @@ pub(super) fn assemble(
     let sup = &case.supports;
     let mut lumped_fixed = vec![0.0; n];
     for s in supports.iter().filter(|s| s.cw_dof.is_some()) {
-        let (c, m) = mesh.interior(s.node)?;
+        let (Some(c), Some(m)) = (s.cw_dof, s.mw_dof) else {
+            return Err(Error::Statics(format!(
+                "the support at x = {} m holds an anchored wire end",
+                s.x_m
+            )));
+        };
         stiffness.add_sym(c, c, sup.steady_arm_stiffness_n_per_m);
         stiffness.add_sym(m, m, sup.messenger_stiffness_n_per_m);
         lumped_fixed[c] += sup.steady_arm_mass_kg;
@@ -278,8 +343,11 @@ pub(super) fn assemble(
         lumped_fixed[d.cw_dof] += case.droppers.contact_clamp_mass_kg;
         lumped_fixed[d.mw_dof] += case.droppers.messenger_clamp_mass_kg;
     }
-    let [mut wire_mass, mass_mw] = wire_mass;
-    wire_mass.entries.extend_from_slice(&mass_mw.entries);
+    let mut parts = wire_mass.into_iter();
+    let mut wire_mass = parts.next().unwrap_or_else(|| Triplets::new(n));
+    for more in parts {
+        wire_mass.entries.extend_from_slice(&more.entries);
+    }
     Ok(Assembly {
         stiffness,
         wire_mass,
@@ -288,31 +356,31 @@ pub(super) fn assemble(
     })
 }
 
-/// Reactions at the two anchors: the end forces of the first and last element of each wire
-/// from the element equilibrium (residual of the unconstrained element equations).
-pub(super) fn anchor_reactions(case: &Case, mesh: &Mesh, u: &[f64], supports: &mut [Support]) {
-    let elements = wire_elements(case, mesh.h);
+/// Reactions at the anchors: the end force of each anchored wire's first and last element
+/// from the element equilibrium (residual of the unconstrained element equations), added to
+/// the reaction of its role (contact wire or messenger) at the anchor's node.
+pub(super) fn anchor_reactions(mesh: &Mesh, u: &[f64], supports: &mut [Support]) {
+    let elements = wire_elements(mesh);
     for s in supports.iter_mut().filter(|s| s.cw_dof.is_none()) {
-        let (e, a) = if s.node == 0 {
-            (0, 0)
-        } else {
-            (mesh.n_el - 1, 2)
-        };
-        for el in &elements {
-            let dofs = [
-                mesh.dof(e, el.w),
-                mesh.dof(e, el.t),
-                mesh.dof(e + 1, el.w),
-                mesh.dof(e + 1, el.t),
-            ];
+        for (wire, el) in mesh.wires.iter().zip(&elements) {
+            if wire.ends != WireEnds::Anchored {
+                continue;
+            }
+            let (e, a) = if s.node == wire.first_node {
+                (wire.first_node, 0)
+            } else if s.node == wire.last_node {
+                (wire.last_node - 1, 2)
+            } else {
+                continue;
+            };
+            let dofs = wire.element_dofs(e);
             let internal: f64 = (0..4)
                 .map(|b| el.stiffness[a][b] * dofs[b].map_or(0.0, |d| u[d]))
                 .sum();
             let reaction = internal - el.load[a];
-            if el.w == CW_W {
-                s.contact_reaction_n = reaction;
-            } else {
-                s.messenger_reaction_n = reaction;
+            match wire.role {
+                WireRole::ContactWire => s.contact_reaction_n += reaction,
+                _ => s.messenger_reaction_n += reaction,
             }
         }
     }
@@ -340,14 +408,16 @@ pub(super) fn mass_and_damping(
             coefficient_ns_per_m2,
             beta_s,
         } => {
-            // c (N s/m²) on a wire of ρ (kg/m) is (c/ρ)·M_wire; lumped masses undamped.
-            let rho_c = case.contact_wire.linear_density_kg_per_m;
-            let rho_m = case.messenger_wire.linear_density_kg_per_m;
+            // c (N s/m²) on a wire of ρ (kg/m) is (c/ρ)·M_wire; lumped masses undamped. A
+            // clamped wire end shares its DOF with the wire it is clamped to, whose ρ holds.
             let mut scale = vec![0.0; n];
-            for node in 0..mesh.n_nodes() {
-                for (local, rho) in [(CW_W, rho_c), (CW_T, rho_c), (MW_W, rho_m), (MW_T, rho_m)] {
-                    if let Some(d) = mesh.dof(node, local) {
-                        scale[d] = coefficient_ns_per_m2 / rho;
+            for wire in &mesh.wires {
+                let rho = wire.wire.linear_density_kg_per_m;
+                for node in wire.first_node..=wire.last_node {
+                    for k in 0..2 {
+                        if let Some(d) = wire.own_dof(node, k) {
+                            scale[d] = coefficient_ns_per_m2 / rho;
+                        }
                     }
                 }
             }
@@ -361,4 +431,86 @@ pub(super) fn mass_and_damping(
         }
     };
     (mass, damping, beta_s)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn wire(role: WireRole, first: usize, last: usize, ends: WireEnds) -> MeshWire {
+        let (case, _) = Case::load("en50318").unwrap();
+        MeshWire {
+            role,
+            section: 0,
+            first_node: first,
+            last_node: last,
+            ends,
+            wire: case.messenger_wire,
+            dofs: Vec::new(),
+        }
+    }
+
+    /// The simple catenary keeps the interleaved numbering (cw w, θ; mw w, θ per station,
+    /// both w fixed at the anchors), so its band and every result stay as they were.
+    #[test]
+    fn a_simple_catenary_is_numbered_station_by_station() {
+        let (case, _) = Case::load("en50318").unwrap();
+        let mesh = Mesh::new(&case).unwrap();
+        let n = mesh.node_x_m.len();
+        assert_eq!(mesh.n_free, 4 * n - 4);
+        for node in 1..n - 1 {
+            for local in 0..4 {
+                assert_eq!(mesh.dof(node, local), Some(4 * node - 2 + local));
+            }
+        }
+        assert_eq!(mesh.dof(0, CW_W), None);
+        assert_eq!(mesh.dof(0, 1), Some(0));
+        assert_eq!(mesh.dof(n - 1, MW_W), None);
+    }
+
+    /// A wire clamped at both ends to the messenger: its end w is the messenger's DOF, its
+    /// own DOFs are numbered after the messenger's at each station, and the widest coupling
+    /// of one element is 2·3 + 1 = 7 at a station with three wires.
+    #[test]
+    fn a_clamped_wire_shares_its_end_dofs_and_widens_the_band_by_two() {
+        let mut wires = vec![
+            wire(WireRole::ContactWire, 0, 10, WireEnds::Anchored),
+            wire(WireRole::Messenger, 0, 10, WireEnds::Anchored),
+            wire(
+                WireRole::Stitch { support: 1 },
+                3,
+                7,
+                WireEnds::ClampedTo(MESSENGER),
+            ),
+        ];
+        let n = number_dofs(&mut wires, 11).unwrap();
+        // 11 stations × 4 − 4 fixed, plus the stitch wire's 5 θ and 3 interior w
+        assert_eq!(n, 44 - 4 + 5 + 3);
+        assert_eq!(wires[2].dof(3, 0), wires[1].dof(3, 0));
+        assert_eq!(wires[2].dof(7, 0), wires[1].dof(7, 0));
+        assert_eq!(wires[2].own_dof(3, 0), None);
+        assert!(wires[2].own_dof(4, 0).is_some());
+        let mut band = 0;
+        for w in &wires {
+            for e in w.first_node..w.last_node {
+                let d: Vec<usize> = w.element_dofs(e).iter().flatten().copied().collect();
+                band = band.max(d.iter().max().unwrap() - d.iter().min().unwrap());
+            }
+        }
+        assert_eq!(band, 7);
+        // stations 0 … 3 hold 2 + 4 + 4 + 5 DOFs; at 4: cw w, θ, stitch w, θ, then mw w
+        assert_eq!(wires[1].dof(4, 0), Some(15 + 4));
+        // every free DOF numbered exactly once
+        let mut seen = vec![0; n];
+        for w in &wires {
+            for node in w.first_node..=w.last_node {
+                for k in 0..2 {
+                    if let Some(d) = w.own_dof(node, k) {
+                        seen[d] += 1;
+                    }
+                }
+            }
+        }
+        assert!(seen.iter().all(|&c| c == 1), "{seen:?}");
+    }
 }

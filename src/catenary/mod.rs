@@ -1,11 +1,15 @@
 //! The catenary: mesh, assembly of mass, damping and stiffness, and the static shape finding
 //! that gives the contact wire its designed heights.
 //!
-//! Both wires share one mesh of nodes at `x = i·h`. The DOFs of one station are interleaved
-//! (contact wire w, θ; messenger w, θ), which keeps the matrix banded (half-bandwidth 5) and the
-//! Cholesky factor thin. Both wire ends are anchored (w = 0, θ free). Interior supports carry the
-//! messenger on a spring (the cantilever) and the contact wire on a spring (the steady arm);
-//! droppers are springs between the two wires at one station, tension only.
+//! Every wire is a beam over a range of one common mesh of nodes at `x = i·h` ([`MeshWire`]:
+//! its role, its nodes, its own tension, density, bending stiffness and section). The DOFs are
+//! numbered station by station and, at a station, wire by wire in a fixed order (w, θ each),
+//! which keeps the matrix banded with half-bandwidth `2·(wires at the busiest station) + 1`
+//! and the Cholesky factor thin: a simple catenary (contact wire w, θ; messenger w, θ) has
+//! half-bandwidth 5. The contact wire and the messenger are anchored at their ends (w = 0,
+//! θ free). Interior supports carry the messenger on a spring (the cantilever) and the contact
+//! wire on a spring (the steady arm); droppers are springs between the contact wire and the
+//! wire they hang from at one station, tension only.
 //!
 //! Displacements are measured from a reference state in which both wires are straight: the
 //! contact wire at the support height, the messenger one encumbrance above it.
@@ -33,18 +37,106 @@ use crate::linalg::Triplets;
 use assembly::Mesh;
 use element as fem;
 
-/// DOF within a station: contact wire (w, θ), messenger (w, θ).
+/// DOF of the contact wire and the messenger at a node, for [`Catenary::dof`]: contact wire
+/// (w, θ), messenger (w, θ). In a simple catenary these are also the DOFs' order within a
+/// station.
 pub const CW_W: usize = 0;
 pub const CW_T: usize = 1;
 pub const MW_W: usize = 2;
 pub const MW_T: usize = 3;
 const FIXED: u32 = u32::MAX;
 
+/// Index in [`Catenary::wires`] of the contact wire and the messenger.
+pub const CONTACT_WIRE: usize = 0;
+pub const MESSENGER: usize = 1;
+
+/// What a wire of the mesh is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum WireRole {
+    ContactWire,
+    Messenger,
+    /// A stitch wire (Y-line) at the support of index `support` in [`Catenary::supports`].
+    Stitch {
+        support: usize,
+    },
+}
+
+/// How a wire's two ends are held.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum WireEnds {
+    /// w = 0 (θ free): the wire is anchored there.
+    Anchored,
+    /// w is the w of the wire of that index at the same node (one shared DOF; θ free).
+    ClampedTo(usize),
+}
+
+/// One wire of the mesh: a beam over the nodes `first_node ..= last_node`.
+#[derive(Clone, Debug)]
+pub struct MeshWire {
+    pub role: WireRole,
+    /// The tension section the wire belongs to (0: a line of one section).
+    pub section: usize,
+    pub first_node: usize,
+    pub last_node: usize,
+    pub ends: WireEnds,
+    /// Tension, density, bending stiffness and section.
+    pub wire: crate::case::Wire,
+    /// Per node of the range, the free (w, θ) DOFs, or `FIXED`.
+    dofs: Vec<[u32; 2]>,
+}
+
+impl MeshWire {
+    pub fn covers(&self, node: usize) -> bool {
+        (self.first_node..=self.last_node).contains(&node)
+    }
+
+    /// Whether element `e` (nodes e, e + 1) is one of the wire's.
+    pub fn covers_element(&self, e: usize) -> bool {
+        e >= self.first_node && e < self.last_node
+    }
+
+    /// Free DOF of w (`k = 0`) or θ (`k = 1`) at `node`, or None where fixed or off the wire.
+    pub fn dof(&self, node: usize, k: usize) -> Option<usize> {
+        let d = *node
+            .checked_sub(self.first_node)
+            .and_then(|i| self.dofs.get(i))?
+            .get(k)?;
+        (d != FIXED).then_some(d as usize)
+    }
+
+    /// The DOF if it is the wire's own: not fixed, and not a clamped end's w (shared).
+    pub fn own_dof(&self, node: usize, k: usize) -> Option<usize> {
+        let end = node == self.first_node || node == self.last_node;
+        match self.ends {
+            WireEnds::ClampedTo(_) if end && k == 0 => None,
+            _ => self.dof(node, k),
+        }
+    }
+
+    /// DOFs (w, θ at e; w, θ at e + 1) of element `e`.
+    pub fn element_dofs(&self, e: usize) -> [Option<usize>; 4] {
+        [
+            self.dof(e, 0),
+            self.dof(e, 1),
+            self.dof(e + 1, 0),
+            self.dof(e + 1, 1),
+        ]
+    }
+
+    /// Length of the wire (m) on elements of `h`.
+    pub fn length_m(&self, h: f64) -> f64 {
+        (self.last_node - self.first_node) as f64 * h
+    }
+}
+
 #[derive(Clone, Debug)]
 pub struct Dropper {
     pub node: usize,
     pub x_m: f64,
-    /// Free DOF of the contact-wire and messenger w at this station.
+    /// The wire it hangs from (index in [`Catenary::wires`]): the messenger or a stitch wire.
+    pub hangs_from: usize,
+    /// Free DOF of the contact-wire w and of the w of the wire it hangs from (`mw_dof`: the
+    /// messenger's or a stitch wire's) at this station.
     pub cw_dof: usize,
     pub mw_dof: usize,
     pub stiffness_n_per_m: f64,
@@ -71,8 +163,13 @@ impl Dropper {
 pub struct Support {
     pub node: usize,
     pub x_m: f64,
-    /// Free DOF of the contact wire w (None at the anchored ends).
+    /// The wire the steady arm holds and the one the cantilever holds (indices in
+    /// [`Catenary::wires`]).
+    pub contact_wire: usize,
+    pub messenger: usize,
+    /// Free DOF of the contact wire's and the messenger's w (None at the anchored ends).
     pub cw_dof: Option<usize>,
+    pub mw_dof: Option<usize>,
     /// Static reaction of the messenger support and the steady arm (N, upwards); at the
     /// anchors the reactions of the anchored wire ends.
     pub messenger_reaction_n: f64,
@@ -110,8 +207,8 @@ impl WireSection {
 pub struct Catenary {
     pub element_length_m: f64,
     pub node_x_m: Vec<f64>,
-    /// Full DOF (4 per station) → free DOF, or `u32::MAX` where fixed.
-    dof_map: Vec<u32>,
+    /// The wires, each with its DOFs: [`CONTACT_WIRE`] and [`MESSENGER`] first.
+    pub wires: Vec<MeshWire>,
     pub n_free: usize,
     /// Mass and stiffness `K` (all droppers taut), free DOFs, full symmetric triplets.
     /// Damping is `C = D + beta_s·K` with the mass-like `D = S·(M − E)`.
@@ -136,10 +233,21 @@ impl Catenary {
         self.node_x_m.len()
     }
 
-    /// Free index of (node, local DOF), or None where fixed.
+    /// Free index of (node, local DOF) of the contact wire or messenger (`CW_W` …), or None
+    /// where fixed.
     pub fn dof(&self, node: usize, local: usize) -> Option<usize> {
-        let d = self.dof_map[4 * node + local];
-        (d != FIXED).then_some(d as usize)
+        self.wires[local / 2].dof(node, local % 2)
+    }
+
+    /// Half-bandwidth of the stiffness in this DOF numbering: the largest distance between
+    /// two DOFs of one element of one wire, or of a dropper or clamp.
+    pub fn half_bandwidth(&self) -> usize {
+        self.stiffness
+            .entries
+            .iter()
+            .map(|e| e.row.abs_diff(e.col) as usize)
+            .max()
+            .unwrap_or(0)
     }
 
     /// Value of a free-DOF vector at (node, local DOF); 0 where fixed.
@@ -188,7 +296,7 @@ impl Catenary {
             &dropper_target,
             &mut supports,
         )?;
-        assembly::anchor_reactions(case, &mesh, &state.u, &mut supports);
+        assembly::anchor_reactions(&mesh, &state.u, &mut supports);
 
         let cw = &case.contact_wire;
         let mw = &case.messenger_wire;
@@ -202,7 +310,7 @@ impl Catenary {
             element_length_m: mesh.h,
             n_free: mesh.n_free,
             node_x_m: mesh.node_x_m,
-            dof_map: mesh.dof_map,
+            wires: mesh.wires,
             mass,
             damping,
             stiffness: asm.stiffness,

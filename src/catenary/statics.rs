@@ -31,7 +31,7 @@
 //! that only changes the load `f`, so the one factor is reused for every iteration.
 
 use super::assembly::{Assembly, Mesh};
-use super::{Dropper, MW_W, Support};
+use super::{Dropper, Support};
 use crate::case::{Case, GRAVITY};
 use crate::linalg::Triplets;
 use crate::{Error, Result};
@@ -201,7 +201,7 @@ pub(super) fn find_shape(
         });
     }
     for s in supports.iter() {
-        if let (Some(c), Some(m)) = (s.cw_dof, mesh.dof(s.node, MW_W)) {
+        if let (Some(c), Some(m)) = (s.cw_dof, s.mw_dof) {
             targets.push(Target::Support { dof: m });
             targets.push(Target::Support { dof: c });
         }
@@ -264,7 +264,7 @@ pub(super) fn find_shape(
     // k·p = r at the support's DOF, so the reaction k(p − u) = r − k·u (u = 0 there).
     let sup = &case.supports;
     for s in supports.iter_mut() {
-        if let (Some(c), Some(m)) = (s.cw_dof, mesh.dof(s.node, MW_W)) {
+        if let (Some(c), Some(m)) = (s.cw_dof, s.mw_dof) {
             s.messenger_reaction_n = r[m] - sup.messenger_stiffness_n_per_m * u[m];
             s.contact_reaction_n = r[c] - sup.steady_arm_stiffness_n_per_m * u[c];
         }
@@ -436,7 +436,7 @@ impl BandLu {
 
 #[cfg(test)]
 mod tests {
-    use super::super::{CW_W, assembly};
+    use super::super::{CW_W, MW_W, assembly};
     use super::*;
     use crate::linalg::{Factor, combine_upper};
     use nalgebra::{DMatrix, DVector};
