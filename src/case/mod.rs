@@ -47,6 +47,11 @@ pub const BUILTIN: &[(&str, &str)] = &[
         "cn-simple-irregular",
         include_str!("../../assets/cases/cn-simple-irregular.toml"),
     ),
+    ("system25", include_str!("../../assets/cases/system25.toml")),
+    (
+        "system25-unstitched",
+        include_str!("../../assets/cases/system25-unstitched.toml"),
+    ),
 ];
 
 /// The files a case refers to (its `irregularity.profile_file`), given by their text instead
@@ -79,6 +84,46 @@ pub struct Case {
     /// Irregularities of a real line (none: the line as designed).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub irregularity: Option<Irregularity>,
+    /// Stitch wires (Y-lines) at the supports (none: a simple catenary).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stitch_wire: Option<StitchWire>,
+}
+
+/// A stitch wire (Y-line) at interior supports: a short wire centred on the support, clamped
+/// to the messenger at both ends; the droppers within its length hang from it instead of the
+/// messenger, and the steady arm stays at the support. Stitched catenaries (Re250/Re330,
+/// Bane NOR System 25) use it to even out the elasticity at the supports.
+#[derive(Deserialize, Serialize, Clone, Debug, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct StitchWire {
+    /// Length (m), centred on the support: its clamps sit at ±length/2 (typically 14–18 m).
+    pub length_m: f64,
+    pub tension_n: f64,
+    pub linear_density_kg_per_m: f64,
+    pub bending_stiffness_nm2: f64,
+    /// Cross-section (m²), for the stresses.
+    pub cross_section_m2: f64,
+    /// The supports that have one, counted from 0 at the first anchor (interior supports
+    /// 1 ..= spans − 1); empty: every interior support.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub supports: Vec<usize>,
+    /// A dropper from the stitch wire to the contact wire at the support itself (the steady
+    /// arm then carries no static vertical load: the dropper holds the wire's height).
+    #[serde(default)]
+    pub support_dropper: bool,
+}
+
+impl StitchWire {
+    /// Its properties as a wire (solid section: its bending stress is not reported).
+    pub fn wire(&self) -> Wire {
+        Wire {
+            linear_density_kg_per_m: self.linear_density_kg_per_m,
+            bending_stiffness_nm2: self.bending_stiffness_nm2,
+            tension_n: self.tension_n,
+            cross_section_m2: self.cross_section_m2,
+            strand_diameter_m: None,
+        }
+    }
 }
 
 /// Irregularities of a real line, which line tests contain and a designed line does not:
@@ -519,6 +564,20 @@ impl Case {
             out.push(x);
         }
         out
+    }
+
+    /// The supports with a stitch wire (indices from 0 at the first anchor, increasing).
+    pub fn stitched_supports(&self) -> Vec<usize> {
+        let Some(st) = &self.stitch_wire else {
+            return Vec::new();
+        };
+        if st.supports.is_empty() {
+            (1..self.span_count()).collect()
+        } else {
+            let mut s = st.supports.clone();
+            s.sort_unstable();
+            s
+        }
     }
 
     pub fn line_length_m(&self) -> f64 {

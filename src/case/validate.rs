@@ -12,6 +12,7 @@ use crate::{Error, Result};
 mod irregularity;
 mod line;
 mod run;
+mod stitch;
 use run::{filter, run_range, speed, step_count, time_step, window};
 
 /// A number for a message: scientific notation when very large or very small (the crate's
@@ -80,6 +81,7 @@ pub fn validate(c: &Case) -> Result<()> {
     line::line(c)?;
     wire("contact_wire", &c.contact_wire)?;
     wire("messenger_wire", &c.messenger_wire)?;
+    stitch::stitch_wire(c)?;
     droppers(c)?;
     supports(c)?;
     damping(c)?;
@@ -102,7 +104,7 @@ pub fn validate(c: &Case) -> Result<()> {
     irregularity::irregularity(c)
 }
 
-fn wire(name: &str, w: &Wire) -> Result<()> {
+pub(super) fn wire(name: &str, w: &Wire) -> Result<()> {
     let f = |s: &str| format!("{name}.{s}");
     range(
         &f("linear_density_kg_per_m"),

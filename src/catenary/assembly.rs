@@ -77,6 +77,7 @@ impl Mesh {
             whole(WireRole::ContactWire, &case.contact_wire),
             whole(WireRole::Messenger, &case.messenger_wire),
         ];
+        wires.extend(super::stitch::stitch_wires(case, &support_nodes, h)?);
         let n_free = number_dofs(&mut wires, n_nodes).ok_or_else(too_many)?;
         Ok(Mesh {
             h,
@@ -251,7 +252,63 @@ pub(super) fn droppers(case: &Case, mesh: &Mesh) -> Result<(Vec<Dropper>, Vec<f6
             *t += d;
         }
     }
+    if mesh.wires.len() > 2 {
+        hang_from_stitch_wires(case, mesh, &mut droppers, &mut targets)?;
+    }
     Ok((droppers, targets))
+}
+
+/// The droppers within a stitch wire's length hang from it; a support dropper (if the case
+/// has them) hangs from it at its support, holding the contact wire at the support's height.
+/// The droppers stay in the order of their nodes.
+fn hang_from_stitch_wires(
+    case: &Case,
+    mesh: &Mesh,
+    droppers: &mut Vec<Dropper>,
+    targets: &mut Vec<f64>,
+) -> Result<()> {
+    for d in droppers.iter_mut() {
+        if let Some(w) = super::stitch::stitch_over(&mesh.wires, d.node) {
+            d.hangs_from = w;
+            d.mw_dof = mesh.wires[w].dof(d.node, 0).ok_or_else(|| {
+                Error::Statics(format!("the stitch wire has no DOF at x = {} m", d.x_m))
+            })?;
+        }
+    }
+    if !case.stitch_wire.as_ref().is_some_and(|s| s.support_dropper) {
+        return Ok(());
+    }
+    let mut all: Vec<(Dropper, f64)> = droppers.drain(..).zip(targets.drain(..)).collect();
+    for (w, wire) in mesh.wires.iter().enumerate() {
+        let WireRole::Stitch { support } = wire.role else {
+            continue;
+        };
+        let node = mesh.support_nodes[support];
+        let (cw_dof, _) = mesh.interior(node)?;
+        let mw_dof = wire.dof(node, 0).ok_or_else(|| {
+            Error::Statics(format!(
+                "the stitch wire at support {support} has no DOF there"
+            ))
+        })?;
+        let dropper = Dropper {
+            node,
+            x_m: mesh.node_x_m[node],
+            hangs_from: w,
+            cw_dof,
+            mw_dof,
+            stiffness_n_per_m: case.droppers.stiffness_n_per_m,
+            static_force_n: 0.0,
+            length_m: case.line.encumbrance_m,
+        };
+        // at the support's designed height, as the steady arm would hold it
+        all.push((dropper, 0.0));
+    }
+    all.sort_by_key(|(d, _)| d.node);
+    for (d, t) in all {
+        droppers.push(d);
+        targets.push(t);
+    }
+    Ok(())
 }
 
 /// Element matrices of one wire: stiffness, mass, consistent weight load.

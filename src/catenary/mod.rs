@@ -27,6 +27,7 @@ pub mod elasticity;
 pub mod element;
 pub mod irregularity;
 mod statics;
+mod stitch;
 pub mod waves;
 
 pub use damping::MassDamping;
@@ -301,9 +302,18 @@ impl Catenary {
         let cw = &case.contact_wire;
         let mw = &case.messenger_wire;
         let total_lumped: f64 = state.lumped.iter().sum();
+        // the stitch wires' own weight (none on a simple catenary)
+        let stitch_weight: f64 = mesh
+            .wires
+            .iter()
+            .filter(|w| matches!(w.role, WireRole::Stitch { .. }))
+            .map(|w| w.wire.linear_density_kg_per_m * w.length_m(mesh.h))
+            .sum();
         let total_weight_n = GRAVITY
             * (case.line_length_m() * (cw.linear_density_kg_per_m + mw.linear_density_kg_per_m)
+                + stitch_weight
                 + total_lumped);
+        stitch::check_below_messenger(&mesh, &state.u)?;
         let (mass, damping, damping_beta_s) =
             assembly::mass_and_damping(case, &mesh, asm.wire_mass, &state.lumped);
         Ok(Catenary {

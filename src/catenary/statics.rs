@@ -200,10 +200,18 @@ pub(super) fn find_shape(
             height,
         });
     }
+    // a support dropper (stitched lines) holds the contact wire at its support instead of
+    // the steady arm, which then carries no static vertical load
+    let mut held_by_dropper = vec![false; n];
+    for d in droppers.iter() {
+        held_by_dropper[d.cw_dof] = true;
+    }
     for s in supports.iter() {
         if let (Some(c), Some(m)) = (s.cw_dof, s.mw_dof) {
             targets.push(Target::Support { dof: m });
-            targets.push(Target::Support { dof: c });
+            if !held_by_dropper[c] {
+                targets.push(Target::Support { dof: c });
+            }
         }
     }
     let mut finder = ShapeFinder::new(&asm.stiffness, &targets)?;
@@ -266,7 +274,12 @@ pub(super) fn find_shape(
     for s in supports.iter_mut() {
         if let (Some(c), Some(m)) = (s.cw_dof, s.mw_dof) {
             s.messenger_reaction_n = r[m] - sup.messenger_stiffness_n_per_m * u[m];
-            s.contact_reaction_n = r[c] - sup.steady_arm_stiffness_n_per_m * u[c];
+            s.contact_reaction_n = if held_by_dropper[c] {
+                // no preload: the steady arm's spring alone, at u = 0 held by the dropper
+                -sup.steady_arm_stiffness_n_per_m * u[c]
+            } else {
+                r[c] - sup.steady_arm_stiffness_n_per_m * u[c]
+            };
         }
     }
     Ok(StaticState { u, lumped })
