@@ -369,6 +369,111 @@ pub(crate) mod tests {
         }
     }
 
+    /// A banded SPD matrix of half-bandwidth 7 (three wires at a station, as a stitched
+    /// catenary), diagonally dominant; `mass` on the diagonal makes it K_eff-like.
+    fn stitched_like(n: usize, mass: f64) -> Triplets {
+        let mut t = Triplets::new(n);
+        for i in 0..n {
+            t.add_sym(i, i, 12.0 + (i % 5) as f64 + mass);
+            for (off, v) in [
+                (1, -1.5),
+                (2, 0.7),
+                (3, 0.2),
+                (5, -2.0),
+                (6, 0.3),
+                (7, -0.4),
+            ] {
+                if i + off < n {
+                    t.add_sym(i, i + off, v * (1.0 + 0.01 * (i % 3) as f64));
+                }
+            }
+        }
+        t
+    }
+
+    /// Half-bandwidth 7 takes the packed kernels too: the twisted solve matches the
+    /// one-sided band factor (the general path) to round-off and the triplets' product; the
+    /// row-major solve and the local column solve give the single-column solve's bits.
+    #[test]
+    fn twisted_kernels_of_half_bandwidth_7_agree() {
+        std::thread::spawn(|| {
+            let _ftz = crate::linalg::flush_denormals();
+            for n in [61, 404, 4001] {
+                let t = stitched_like(n, 0.0);
+                let a = combine_upper(&[(1.0, &t)]);
+                let band = BandLdlt::new(&a).unwrap();
+                assert_eq!(band.bandwidth_of_factor(), 7);
+                let tw = TwistedLdlt::new(&a).unwrap();
+                let b: Vec<f64> = (0..3 * n)
+                    .map(|i| ((i * 7919) % 113) as f64 - 50.0)
+                    .collect();
+                let (mut x1, mut x2) = (b.clone(), b.clone());
+                band.solve_in_place(&mut x1, 3);
+                tw.solve_in_place(&mut x2, 3);
+                let mut r = vec![0.0; n];
+                t.mul(&x2[..n], &mut r);
+                for i in 0..n {
+                    assert!((r[i] - b[i]).abs() < 1e-9, "n {n} residual row {i}");
+                }
+                for i in 0..3 * n {
+                    assert!(
+                        (x1[i] - x2[i]).abs() < 1e-10 * (1.0 + x1[i].abs()),
+                        "n {n} {i}"
+                    );
+                }
+                // row-major, 1 and 3 columns
+                for w in [1, 3] {
+                    let mut rows = vec![0.0; n * w];
+                    for c in 0..w {
+                        for i in 0..n {
+                            rows[i * w + c] = b[c * n + i];
+                        }
+                    }
+                    assert!(tw.solve_rows(&mut rows, w));
+                    for c in 0..w {
+                        let mut alone = b[c * n..(c + 1) * n].to_vec();
+                        tw.solve_in_place(&mut alone, 1);
+                        for i in 0..n {
+                            assert_eq!(
+                                rows[i * w + c].to_bits(),
+                                alone[i].to_bits(),
+                                "n {n} w {w}"
+                            );
+                        }
+                    }
+                }
+            }
+            // the local solve of a load far from the ends and the separator
+            let n = 4001;
+            let t = stitched_like(n, 2000.0);
+            let tw = TwistedLdlt::new(&combine_upper(&[(1.0, &t)])).unwrap();
+            for first in [40, 700, 3300, 3980] {
+                let mut full = vec![0.0; n];
+                for (m, d) in [first, first + 1, first + 6, first + 7]
+                    .into_iter()
+                    .enumerate()
+                {
+                    full[d] += [0.3, -0.02, 0.7, 0.05][m];
+                }
+                let mut local = full.clone();
+                tw.solve_in_place(&mut full, 1);
+                let (lo, hi) = tw
+                    .solve_local(&mut local, first, first + 7)
+                    .expect("solved locally");
+                assert!(lo <= first && hi > first + 7 && hi - lo < n / 2);
+                for i in 0..n {
+                    assert_eq!(
+                        full[i].to_bits(),
+                        local[i].to_bits(),
+                        "load at {first}, row {i}"
+                    );
+                }
+            }
+        })
+        .join()
+        .unwrap();
+    }
+
     /// The row-major mass product equals the single product bit for bit, remainder list too.
     #[test]
     fn dia_row_major_product_is_bitwise_the_single_product() {

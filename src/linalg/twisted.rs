@@ -135,6 +135,8 @@ impl TwistedLdlt {
                 }
                 self.solve_packed_portable(x, k)
             }
+            // a stitched line (three wires at a station): the same packed kernel, portable
+            (7, 1..=3) => self.solve_packed_portable_b::<7>(x, k),
             _ => {
                 for c in 0..k {
                     self.solve_one(&mut x[c * self.n..(c + 1) * self.n]);
@@ -439,10 +441,16 @@ impl TwistedLdlt {
 
     #[inline(always)]
     fn solve_packed_portable(&self, x: &mut [f64], k: usize) {
+        self.solve_packed_portable_b::<5>(x, k)
+    }
+
+    /// The portable packed kernel of half-bandwidth `B`, 1–3 columns.
+    #[inline(always)]
+    fn solve_packed_portable_b<const B: usize>(&self, x: &mut [f64], k: usize) {
         match k {
-            1 => self.solve_packed::<5, 1, 2>(x),
-            2 => self.solve_packed::<5, 2, 4>(x),
-            3 => self.solve_packed::<5, 3, 6>(x),
+            1 => self.solve_packed::<B, 1, 2>(x),
+            2 => self.solve_packed::<B, 2, 4>(x),
+            3 => self.solve_packed::<B, 3, 6>(x),
             _ => unreachable!("1 to 3 columns"),
         }
     }
@@ -455,18 +463,22 @@ impl TwistedLdlt {
     /// Solves A·X = B in place for `w` columns stored **row-major** (`x[i·w + c]`: row i of
     /// column c), so that each row operation is one vector operation over the columns (the
     /// lanes of a lock-step batch). Every column gets exactly the arithmetic of
-    /// [`TwistedLdlt::solve_in_place`] (the half-bandwidth-5 kernel), so a column solved here
-    /// equals, bit for bit, the same column solved alone. Returns false (x untouched) for
-    /// another half-bandwidth or `w` beyond [`TwistedLdlt::MAX_ROW_WIDTH`].
+    /// [`TwistedLdlt::solve_in_place`] (the packed kernel of half-bandwidth 5 or 7), so a
+    /// column solved here equals, bit for bit, the same column solved alone. Returns false
+    /// (x untouched) for another half-bandwidth or `w` beyond [`TwistedLdlt::MAX_ROW_WIDTH`].
     pub fn solve_rows(&self, x: &mut [f64], w: usize) -> bool {
         assert!(x.len() == self.n * w);
         macro_rules! widths {
-            ($($k:literal)*) => {
+            ($b:literal: $($k:literal)*) => {
                 match w {
-                    $($k => self.solve_rows_w::<5, $k>(x),)*
+                    $($k => self.solve_rows_w::<$b, $k>(x),)*
                     _ => return false,
                 }
             };
+        }
+        if self.b == 7 {
+            widths!(7: 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16);
+            return true;
         }
         if self.b != 5 {
             return false;
@@ -476,7 +488,7 @@ impl TwistedLdlt {
             // SAFETY: the CPU supports AVX2 (checked above).
             return unsafe { self.solve_rows_avx2(x, w) };
         }
-        widths!(1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16);
+        widths!(5: 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16);
         true
     }
 

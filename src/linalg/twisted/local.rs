@@ -18,18 +18,16 @@
 
 use super::TwistedLdlt;
 
-/// The half-bandwidth the local solve handles (the catenary's).
-const B: usize = 5;
-
-/// One chain of the factor, indexed along it: the top chain in natural row order, the
-/// bottom chain (`BOTTOM`) in reversed order (`row = n − 1 − t`).
-struct Chain<'a, const BOTTOM: bool> {
+/// One chain of the factor of half-bandwidth `B` (5: a simple catenary; 7: a stitched one),
+/// indexed along it: the top chain in natural row order, the bottom chain (`BOTTOM`) in
+/// reversed order (`row = n − 1 − t`).
+struct Chain<'a, const B: usize, const BOTTOM: bool> {
     l: &'a [f64],
     inv_d: &'a [f64],
     n: usize,
 }
 
-impl<const BOTTOM: bool> Chain<'_, BOTTOM> {
+impl<const B: usize, const BOTTOM: bool> Chain<'_, B, BOTTOM> {
     #[inline(always)]
     fn row(&self, t: usize) -> usize {
         if BOTTOM { self.n - 1 - t } else { t }
@@ -61,7 +59,7 @@ impl<const BOTTOM: bool> Chain<'_, BOTTOM> {
             }
             let v = (x[self.row(t)] - far) - c[0] * w[0];
             x[self.row(t)] = v;
-            w = [v, w[0], w[1], w[2], w[3]];
+            w = std::array::from_fn(|k| if k == 0 { v } else { w[k - 1] });
             zeros = if v == 0.0 { zeros + 1 } else { 0 };
             if t >= t1 && zeros >= B {
                 break t;
@@ -82,7 +80,7 @@ impl<const BOTTOM: bool> Chain<'_, BOTTOM> {
             }
             let v = (x[self.row(t)] * self.inv_d[t] - far) - l[(t + 1) * B] * w[0];
             x[self.row(t)] = v;
-            w = [v, w[0], w[1], w[2], w[3]];
+            w = std::array::from_fn(|k| if k == 0 { v } else { w[k - 1] });
             zeros = if v == 0.0 { zeros + 1 } else { 0 };
             if (t < t0 && zeros >= B) || t == 0 {
                 break t;
@@ -101,19 +99,33 @@ impl TwistedLdlt {
     /// the sweeps would leave the chains' main rows: `x` is then partly solved, and the
     /// caller re-places the load and solves it in full.
     pub fn solve_local(&self, x: &mut [f64], first: usize, last: usize) -> Option<(usize, usize)> {
+        match self.b {
+            5 => self.solve_local_b::<5>(x, first, last),
+            7 => self.solve_local_b::<7>(x, first, last),
+            _ => None,
+        }
+    }
+
+    #[inline(always)]
+    fn solve_local_b<const B: usize>(
+        &self,
+        x: &mut [f64],
+        first: usize,
+        last: usize,
+    ) -> Option<(usize, usize)> {
         let (n, p, nb) = (self.n, self.p, self.nb);
-        if self.b != B || x.len() != n || first > last || last >= n || nb < p {
+        if x.len() != n || first > last || last >= n || nb < p {
             return None;
         }
         if last < p && first >= B {
-            let chain = Chain::<false> {
+            let chain = Chain::<B, false> {
                 l: &self.lt,
                 inv_d: &self.inv_dt,
                 n,
             };
             chain.solve(x, first, last, p)
         } else if first >= p + B && n - 1 - last >= B {
-            let chain = Chain::<true> {
+            let chain = Chain::<B, true> {
                 l: &self.lb,
                 inv_d: &self.inv_db,
                 n,
