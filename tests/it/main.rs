@@ -37,6 +37,7 @@ mod record_sinks;
 mod serve;
 mod shape_finding;
 mod statics;
+mod stitch;
 mod stresses;
 mod study;
 mod synthetic;
