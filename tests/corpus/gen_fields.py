@@ -28,6 +28,12 @@ for w in ["contact_wire", "messenger_wire"]:
     for f in ["linear_density_kg_per_m", "bending_stiffness_nm2", "tension_n",
               "cross_section_m2", "strand_diameter_m"]:
         FIELDS.append((EN, f"{w}.{f}", "float", False, False, ""))
+S25 = "system25"
+for f in ["length_m", "tension_n", "linear_density_kg_per_m", "bending_stiffness_nm2",
+          "cross_section_m2"]:
+    FIELDS.append((S25, f"stitch_wire.{f}", "float", False, False, ""))
+# a support index: 0 is an anchor (no stitch wire there); -1 is no index
+FIELDS.append((S25, "stitch_wire.supports[0]", "int", False, False, ""))
 FIELDS += [
     (EN, "droppers.stiffness_n_per_m", "float", False, False, ""),
     (EN, "droppers.linear_density_kg_per_m", "float", True, False, ""),
@@ -86,7 +92,7 @@ VALUES = [("zero", "0", "0"), ("neg", "-1", "-1"), ("nan", "nan", "nan"),
 
 def slug(case, path):
     s = path.replace("[", "").replace("]", "").replace(".", "-")
-    return s if case == EN else f"{ {ZZ: 'zz', BM: 'bm'}[case]}-{s}"
+    return s if case == EN else f"{ {ZZ: 'zz', BM: 'bm', S25: 's25'}[case]}-{s}"
 
 
 def case_arg(case):

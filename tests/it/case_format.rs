@@ -20,6 +20,8 @@ const CASES: &[&str] = &[
     "zhou-zhang-2011",
     "benchmark-55m",
     "cn-simple-irregular",
+    "system25",
+    "system25-unstitched",
 ];
 const PROBES: &[&str] = &["-1e308", "0", "1000000000", "1e308"];
 
