@@ -350,6 +350,36 @@ impl Catenary {
         (cw, mw)
     }
 
+    /// Static height above rail of wire `w` at `node` (m): each wire's reference is the
+    /// contact wire's support height, or one encumbrance above it for the others.
+    fn wire_height(&self, w: usize, node: usize) -> f64 {
+        let base = match self.wires[w].role {
+            WireRole::ContactWire => self.reference_height_m,
+            _ => self.reference_height_m + self.encumbrance_m,
+        };
+        base + self.wires[w].dof(node, 0).map_or(0.0, |d| self.static_u[d])
+    }
+
+    /// Static height of every dropper's top, on the wire it hangs from (m).
+    pub fn dropper_top_heights(&self) -> Vec<f64> {
+        self.droppers
+            .iter()
+            .map(|d| self.wire_height(d.hangs_from, d.node))
+            .collect()
+    }
+
+    /// The static shape of every stitch wire: its first node and its height at each of its
+    /// nodes (m).
+    pub fn stitch_wire_shapes(&self) -> Vec<(usize, Vec<f64>)> {
+        (0..self.wires.len())
+            .filter(|&w| matches!(self.wires[w].role, WireRole::Stitch { .. }))
+            .map(|w| {
+                let (a, b) = (self.wires[w].first_node, self.wires[w].last_node);
+                (a, (a..=b).map(|i| self.wire_height(w, i)).collect())
+            })
+            .collect()
+    }
+
     /// Index of the support nearest to `x` (the later one at a midpoint).
     pub fn nearest_support(&self, x: f64) -> usize {
         let s = &self.supports;

@@ -27,6 +27,11 @@ pub struct LineGeometry {
     pub support_x_m: Vec<f64>,
     /// Node index of every dropper (same index on both wires).
     pub dropper_node: Vec<usize>,
+    /// Static height of every dropper's top: the messenger's, or the stitch wire's it hangs
+    /// from (m above rail level); empty: the messenger's.
+    pub dropper_top_z_m: Vec<f64>,
+    /// Every stitch wire's static shape (none on a simple catenary).
+    pub stitch_wires: Vec<WireShape>,
     /// Static (preload) tension of every dropper (N).
     pub dropper_static_force_n: Vec<f64>,
     /// The analysis window [start, end] along the track (m).
@@ -35,6 +40,15 @@ pub struct LineGeometry {
     pub pantograph_stages: Vec<usize>,
     /// Per pantograph and stage: a display name ("head", "upper frame", ...).
     pub pantograph_stage_names: Vec<Vec<String>>,
+}
+
+/// The static shape of a wire over part of the mesh.
+#[derive(Clone, Debug, Default)]
+pub struct WireShape {
+    /// Its first node; it covers `first_node .. first_node + z_m.len()`.
+    pub first_node: usize,
+    /// Height at each of its nodes (m above rail level).
+    pub z_m: Vec<f64>,
 }
 
 /// Where a position lies on the line, as an engineer names it: the span, the nearest dropper

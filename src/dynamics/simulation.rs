@@ -31,7 +31,7 @@ pub use crate::dynamics::monitor::Extremes;
 use crate::dynamics::monitor::{Monitor, RUNAWAY_M, dropper_force_n, runaway};
 use crate::dynamics::newmark::{Coefficients, Load4, Stepper, flush_denormals};
 use crate::dynamics::output::{
-    ContactLossEvent, LineGeometry, PantographState, Snapshot, StepFrame,
+    ContactLossEvent, LineGeometry, PantographState, Snapshot, StepFrame, WireShape,
 };
 use crate::pantograph::{ChainState, Pantograph};
 use crate::{Error, Result};
@@ -131,6 +131,12 @@ impl Model {
             messenger_z_m: mw,
             support_x_m: c.supports.iter().map(|s| s.x_m).collect(),
             dropper_node: c.droppers.iter().map(|d| d.node).collect(),
+            dropper_top_z_m: c.dropper_top_heights(),
+            stitch_wires: c
+                .stitch_wire_shapes()
+                .into_iter()
+                .map(|(first_node, z_m)| WireShape { first_node, z_m })
+                .collect(),
             dropper_static_force_n: c.droppers.iter().map(|d| d.static_force_n).collect(),
             analysis_window_m: self.case.analysis_window_m(),
             pantograph_stages: self.pantographs.iter().map(|p| p.stages()).collect(),

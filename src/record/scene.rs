@@ -51,6 +51,8 @@ pub(super) const fn rgb(r: u8, g: u8, b: u8) -> Color {
 
 pub(super) const COLOR_CONTACT: Color = rgb(255, 165, 40);
 pub(super) const COLOR_MESSENGER: Color = rgb(110, 180, 255);
+/// Stitch wires (drawn static: the snapshots carry the contact wire and the messenger).
+pub(super) const COLOR_STITCH: Color = rgb(255, 170, 60);
 pub(super) const COLOR_DROPPER: Color = rgb(170, 170, 190);
 pub(super) const COLOR_SLACK: Color = rgb(255, 40, 40);
 pub(super) const COLOR_LOSS: Color = rgb(255, 30, 30);
@@ -190,8 +192,15 @@ impl Scene {
                 None => (0.0, 0.0, false),
             };
             let x = at.x(g.node_x_m[i]);
+            // the top on the wire it hangs from (a stitch wire's static height, moved as
+            // the messenger there: the snapshots do not carry the stitch wires)
+            let top = g
+                .dropper_top_z_m
+                .get(j)
+                .copied()
+                .unwrap_or(g.messenger_z_m[i]);
             strips.push([
-                [x, 0.0, (g.messenger_z_m[i] + self.k * wm) as f32],
+                [x, 0.0, (top + self.k * wm) as f32],
                 [x, 0.0, (g.contact_wire_z_m[i] + self.k * wc) as f32],
             ]);
             colors.push(if slack { COLOR_SLACK } else { COLOR_DROPPER });

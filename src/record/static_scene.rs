@@ -54,6 +54,25 @@ fn log_static_world(lg: &mut Logger, s: &Scene) {
             .with_radii([Radius::new_ui_points(0.75)]),
         "undeformed messenger wire",
     );
+    if !g.stitch_wires.is_empty() {
+        let strips = g.stitch_wires.iter().map(|w| {
+            let z: Vec<f64> = (0..w.first_node)
+                .map(|_| 0.0)
+                .chain(w.z_m.iter().copied())
+                .collect();
+            s.wire(&z, None, w.first_node..w.first_node + w.z_m.len(), WORLD)
+        });
+        check(
+            rec.log_static(
+                "world/catenary/stitch_wires",
+                &LineStrips3D::new(strips)
+                    .with_colors([COLOR_STITCH])
+                    .with_radii([Radius::new_ui_points(1.0)]),
+            ),
+            "stitch wires",
+            e,
+        );
+    }
     let (strips, _) = s.droppers(None, &all, WORLD);
     lg.log_static(
         "world/catenary/undeformed/droppers",

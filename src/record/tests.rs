@@ -37,6 +37,8 @@ pub(super) fn geometry() -> LineGeometry {
         support_x_m: vec![0.0, 20.0, 40.0, 60.0],
         dropper_node: vec![10, 20, 30, 50, 60, 70, 90, 100, 110],
         dropper_static_force_n: vec![100.0; 9],
+        dropper_top_z_m: Vec::new(),
+        stitch_wires: Vec::new(),
         analysis_window_m: [20.0, 40.0],
         pantograph_stages: vec![3, 2],
         pantograph_stage_names: vec![

@@ -227,7 +227,11 @@ fn a_stitch_wire_that_does_not_fit_is_refused_naming_the_field() {
     let (case, _) = Case::load("system25").unwrap();
     for (edit, field, says) in [
         ("span", "stitch_wire.length_m", "too long for span"),
-        ("clamp", "stitch_wire.length_m", "on the dropper at 53 m of span 1"),
+        (
+            "clamp",
+            "stitch_wire.length_m",
+            "on the dropper at 53 m of span 1",
+        ),
         ("support", "stitch_wire.supports[0]", "must be in 1..=9"),
         ("odd", "stitch_wire.length_m", "whole number"),
     ] {
