@@ -47,9 +47,18 @@ fn weight_from_case(case: &Case, cat: &Catenary) -> f64 {
     GRAVITY * (wires + dropper_wire + clamps + supports)
 }
 
+/// With and without a dropper from each stitch wire at its support.
 #[test]
 fn a_stitched_line_balances_its_weight_and_keeps_its_design_heights() {
-    let case = common::builtin("system25");
+    for support_dropper in [false, true] {
+        stitched_statics(support_dropper);
+    }
+}
+
+fn stitched_statics(support_dropper: bool) {
+    let case = common::builtin_with("system25", |c| {
+        c.stitch_wire.as_mut().unwrap().support_dropper = support_dropper;
+    });
     let cat = Catenary::build(&case).unwrap();
     let stitches = stitch_wires(&cat);
     assert_eq!(
@@ -61,7 +70,9 @@ fn a_stitched_line_balances_its_weight_and_keeps_its_design_heights() {
     assert_eq!(cat.half_bandwidth(), 7);
     let weight = weight_from_case(&case, &cat);
     let reaction = cat.total_reaction_n();
-    println!("system25: reactions {reaction:.6} N, weight from the case {weight:.6} N");
+    println!(
+        "system25 (support dropper {support_dropper}): reactions {reaction:.6} N, weight from the case {weight:.6} N"
+    );
     assert!(
         common::rel(reaction, weight) < 1e-9,
         "{reaction} vs {weight}"
@@ -87,7 +98,17 @@ fn a_stitched_line_balances_its_weight_and_keeps_its_design_heights() {
         );
         from_stitch += near as usize;
     }
-    assert_eq!(from_stitch, 4 * interior.len());
+    assert_eq!(from_stitch, (4 + support_dropper as usize) * interior.len());
+    if support_dropper {
+        // the support dropper holds the contact wire there: the steady arm carries nothing
+        for s in &cat.supports[1..cat.supports.len() - 1] {
+            assert!(
+                s.contact_reaction_n.abs() < 1e-9,
+                "{} N",
+                s.contact_reaction_n
+            );
+        }
+    }
 
     // contact wire at its design heights (no presag) under every dropper and at every
     // support; messenger one system height above it at the supports; droppers in tension
@@ -141,7 +162,7 @@ fn a_stitch_wire_is_a_tensioned_string_between_its_clamps() {
                 ((dr.node - a) as f64 * h, p)
             })
             .collect();
-        assert_eq!(loads.len(), 4);
+        assert_eq!(loads.len(), 4, "two droppers on each side of the support");
         let mut worst: f64 = 0.0;
         let mut largest: f64 = 0.0;
         for node in a + 1..b {
