@@ -139,6 +139,8 @@ fn geometry() -> LineGeometry {
         support_x_m: (0..=SPANS).map(|i| i as f64 * SPAN_M).collect(),
         dropper_node,
         dropper_static_force_n,
+        dropper_top_z_m: Vec::new(),
+        stitch_wires: Vec::new(),
         analysis_window_m: [2.0 * SPAN_M, 8.0 * SPAN_M],
         pantograph_stages: vec![2],
         pantograph_stage_names: vec![vec!["head".into(), "frame".into()]],
