@@ -313,7 +313,7 @@ impl Catenary {
             * (case.line_length_m() * (cw.linear_density_kg_per_m + mw.linear_density_kg_per_m)
                 + stitch_weight
                 + total_lumped);
-        stitch::check_below_messenger(&mesh, &state.u)?;
+        stitch::check_below_messenger(&mesh.wires, &mesh.node_x_m, &state.u)?;
         let (mass, damping, damping_beta_s) =
             assembly::mass_and_damping(case, &mesh, asm.wire_mass, &state.lumped);
         Ok(Catenary {

@@ -55,21 +55,20 @@ pub(super) fn stitch_over(wires: &[MeshWire], node: usize) -> Option<usize> {
 
 /// A stitch wire hangs below the messenger between its clamps (both start from the same
 /// reference height); one that rises above it would cross it.
-pub(super) fn check_below_messenger(mesh: &super::assembly::Mesh, u: &[f64]) -> Result<()> {
-    for w in mesh
-        .wires
+pub(super) fn check_below_messenger(wires: &[MeshWire], node_x_m: &[f64], u: &[f64]) -> Result<()> {
+    for w in wires
         .iter()
         .filter(|w| matches!(w.role, WireRole::Stitch { .. }))
     {
         for node in w.first_node + 1..w.last_node {
-            let (Some(s), Some(m)) = (w.dof(node, 0), mesh.wires[MESSENGER].dof(node, 0)) else {
+            let (Some(s), Some(m)) = (w.dof(node, 0), wires[MESSENGER].dof(node, 0)) else {
                 continue;
             };
             if u[s] > u[m] {
                 return Err(Error::Statics(format!(
                     "the stitch wire (stitch_wire.tension_n, stitch_wire.length_m) would rise {:.3} m above the messenger at x = {} m: the wires would cross; a stitch wire hangs below the messenger (lower its tension or shorten it)",
                     u[s] - u[m],
-                    mesh.node_x_m[node]
+                    node_x_m[node]
                 )));
             }
         }

@@ -232,7 +232,9 @@ fn cases_lists_the_builtins() {
             "en50318",
             "zhou-zhang-2011",
             "benchmark-55m",
-            "cn-simple-irregular"
+            "cn-simple-irregular",
+            "system25",
+            "system25-unstitched"
         ],
         "{stdout}"
     );
