@@ -60,7 +60,13 @@ pub(super) fn check_below_messenger(wires: &[MeshWire], node_x_m: &[f64], u: &[f
         .iter()
         .filter(|w| matches!(w.role, WireRole::Stitch { .. }))
     {
-        for node in w.first_node + 1..w.last_node {
+        let inside = w.first_node + 1..w.last_node;
+        for (node, &x) in node_x_m
+            .iter()
+            .enumerate()
+            .take(inside.end)
+            .skip(inside.start)
+        {
             let (Some(s), Some(m)) = (w.dof(node, 0), wires[MESSENGER].dof(node, 0)) else {
                 continue;
             };
@@ -68,7 +74,7 @@ pub(super) fn check_below_messenger(wires: &[MeshWire], node_x_m: &[f64], u: &[f
                 return Err(Error::Statics(format!(
                     "the stitch wire (stitch_wire.tension_n, stitch_wire.length_m) would rise {:.3} m above the messenger at x = {} m: the wires would cross; a stitch wire hangs below the messenger (lower its tension or shorten it)",
                     u[s] - u[m],
-                    node_x_m[node]
+                    x
                 )));
             }
         }
