@@ -29,15 +29,12 @@ pub(super) fn log_static_profile(lg: &mut Logger, s: &Scene) {
                 .map(|(k, &z)| profile_xy(g.node_x_m[w.first_node + k], z))
                 .collect::<Vec<_>>()
         });
-        check(
-            rec.log_static(
-                "profile/catenary/stitch_wires",
-                &LineStrips2D::new(strips)
-                    .with_colors([COLOR_STITCH])
-                    .with_radii([Radius::new_ui_points(1.0)]),
-            ),
+        lg.log_static(
+            "profile/catenary/stitch_wires",
+            &LineStrips2D::new(strips)
+                .with_colors([COLOR_STITCH])
+                .with_radii([Radius::new_ui_points(1.0)]),
             "profile stitch wires",
-            e,
         );
     }
     let top = |x: f64| s.zm(x).max(s.zc(x)) + 0.4;

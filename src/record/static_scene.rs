@@ -62,15 +62,12 @@ fn log_static_world(lg: &mut Logger, s: &Scene) {
                 .collect();
             s.wire(&z, None, w.first_node..w.first_node + w.z_m.len(), WORLD)
         });
-        check(
-            rec.log_static(
-                "world/catenary/stitch_wires",
-                &LineStrips3D::new(strips)
-                    .with_colors([COLOR_STITCH])
-                    .with_radii([Radius::new_ui_points(1.0)]),
-            ),
+        lg.log_static(
+            "world/catenary/stitch_wires",
+            &LineStrips3D::new(strips)
+                .with_colors([COLOR_STITCH])
+                .with_radii([Radius::new_ui_points(1.0)]),
             "stitch wires",
-            e,
         );
     }
     let (strips, _) = s.droppers(None, &all, WORLD);
