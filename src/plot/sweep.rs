@@ -71,11 +71,10 @@ impl SweepPlot {
     /// The EN 50318:2002 ranges at 250 and 300 km/h (reference notes §1), for a speed
     /// sweep of the reference model: those of the sweep's speeds at which they are given.
     pub fn en50318_ranges(speeds_kmh: &[f64]) -> Vec<RangeAt> {
-        use crate::report::{EN50318_RANGES as R, EN50318_STATISTICS};
+        use crate::report::EN50318_RANGES as R;
         let pick = Self::FORCES.map(|st| {
-            EN50318_STATISTICS
-                .iter()
-                .position(|&s| s == st)
+            R.iter()
+                .position(|r| r.statistic == st)
                 .expect("every force statistic drawn has an EN 50318 range")
         });
         [250.0, 300.0]

@@ -515,6 +515,8 @@ pub fn csv(result: &RunResult, filtered: &[Vec<f64>]) -> String {
 
 /// EN 50318:2002 acceptance ranges (reference notes §1), at 250 and 300 km/h.
 pub struct Range {
+    /// The statistic the range bounds.
+    pub statistic: Statistic,
     pub name: &'static str,
     pub unit: &'static str,
     pub at_250: (f64, f64),
@@ -523,48 +525,56 @@ pub struct Range {
 
 pub const EN50318_RANGES: [Range; 8] = [
     Range {
+        statistic: Statistic::Mean,
         name: "mean contact force Fm",
         unit: "N",
         at_250: (110.0, 120.0),
         at_300: (110.0, 120.0),
     },
     Range {
+        statistic: Statistic::Std,
         name: "standard deviation σ",
         unit: "N",
         at_250: (26.0, 31.0),
         at_300: (32.0, 40.0),
     },
     Range {
+        statistic: Statistic::StatMax,
         name: "statistical maximum Fm + 3σ",
         unit: "N",
         at_250: (190.0, 210.0),
         at_300: (210.0, 230.0),
     },
     Range {
+        statistic: Statistic::StatMin,
         name: "statistical minimum Fm − 3σ",
         unit: "N",
         at_250: (20.0, 40.0),
         at_300: (-5.0, 20.0),
     },
     Range {
+        statistic: Statistic::Max,
         name: "actual maximum",
         unit: "N",
         at_250: (175.0, 210.0),
         at_300: (190.0, 225.0),
     },
     Range {
+        statistic: Statistic::Min,
         name: "actual minimum",
         unit: "N",
         at_250: (50.0, 75.0),
         at_300: (30.0, 55.0),
     },
     Range {
+        statistic: Statistic::Uplift,
         name: "maximum uplift at support",
         unit: "mm",
         at_250: (48.0, 55.0),
         at_300: (55.0, 65.0),
     },
     Range {
+        statistic: Statistic::Loss,
         name: "contact loss",
         unit: "%",
         at_250: (0.0, 0.0),
@@ -572,22 +582,12 @@ pub const EN50318_RANGES: [Range; 8] = [
     },
 ];
 
-/// The statistics of `EN50318_RANGES`, in its order.
-pub const EN50318_STATISTICS: [Statistic; 8] = [
-    Statistic::Mean,
-    Statistic::Std,
-    Statistic::StatMax,
-    Statistic::StatMin,
-    Statistic::Max,
-    Statistic::Min,
-    Statistic::Uplift,
-    Statistic::Loss,
-];
-
 /// The eight EN 50318 quantities of pantograph 0, in the order of `EN50318_RANGES`.
 pub fn en50318_values(s: &Summary) -> [f64; 8] {
     let p = &s.pantographs[0];
-    EN50318_STATISTICS.map(|st| st.of_pantograph(p))
+    EN50318_RANGES
+        .each_ref()
+        .map(|r| r.statistic.of_pantograph(p))
 }
 
 /// One row of the EN 50318 check: (quantity, unit, value, lower limit, upper limit, inside).
