@@ -561,6 +561,7 @@ mod tests {
             end_s: 0.1 * end as f64,
             start_m: 2.0 * start as f64,
             end_m: 2.0 * end as f64,
+            overlap: None,
         }
     }
 

@@ -16,6 +16,7 @@ mod limits;
 mod names;
 mod path;
 mod profile_file;
+mod sections;
 mod source;
 mod template;
 mod validate;
@@ -23,6 +24,7 @@ mod validate;
 pub use limits::{FILTER_ORDER, MAX_PANTOGRAPHS, MAX_STAGES, band_indices};
 pub use names::{readable_name, unit_of};
 pub use path::{FieldPath, SET_COMMENT, Segment};
+pub use sections::{Overlap, SectionGeometry, TensionSection};
 pub use source::{
     Loaded, MAX_CASE_FILE_BYTES, case_dir, describe, load, load_text, load_text_with, provenance,
     read_source,
@@ -50,6 +52,10 @@ pub const BUILTIN: &[(&str, &str)] = &[
         include_str!("../../assets/cases/cn-simple-irregular.toml"),
     ),
     ("system25", include_str!("../../assets/cases/system25.toml")),
+    (
+        "en50318-overlaps",
+        include_str!("../../assets/cases/en50318-overlaps.toml"),
+    ),
     (
         "system25-unstitched",
         include_str!("../../assets/cases/system25-unstitched.toml"),
@@ -207,6 +213,16 @@ pub struct Line {
     /// The spans one by one (listed form), from the first anchor on.
     #[serde(default, rename = "span", skip_serializing_if = "Vec::is_empty")]
     pub span_list: Vec<Span>,
+    /// Several tension sections (`[[line.tension_section]]`, in order; none: one section
+    /// over the whole line), joined by `[[line.overlap]]`s (one between each two).
+    #[serde(
+        default,
+        rename = "tension_section",
+        skip_serializing_if = "Vec::is_empty"
+    )]
+    pub tension_sections: Vec<TensionSection>,
+    #[serde(default, rename = "overlap", skip_serializing_if = "Vec::is_empty")]
+    pub overlaps: Vec<Overlap>,
 }
 
 /// One span of a line given span by span.
@@ -568,13 +584,16 @@ impl Case {
         out
     }
 
-    /// The supports with a stitch wire (indices from 0 at the first anchor, increasing).
+    /// The supports with a stitch wire (indices from 0 at the first anchor, increasing): the
+    /// listed ones, or every interior support outside the overlaps.
     pub fn stitched_supports(&self) -> Vec<usize> {
         let Some(st) = &self.stitch_wire else {
             return Vec::new();
         };
         if st.supports.is_empty() {
-            (1..self.span_count()).collect()
+            (1..self.span_count())
+                .filter(|&s| self.stitchable_support(s))
+                .collect()
         } else {
             let mut s = st.supports.clone();
             s.sort_unstable();

@@ -12,6 +12,7 @@ use crate::{Error, Result};
 mod irregularity;
 mod line;
 mod run;
+mod sections;
 mod stitch;
 use run::{filter, run_range, speed, step_count, time_step, window};
 
@@ -79,6 +80,7 @@ pub const MIN_WINDOW_SAMPLES: usize = 3 * 2 * crate::case::FILTER_ORDER + 1;
 /// Checks a case; the first problem found is returned.
 pub fn validate(c: &Case) -> Result<()> {
     line::line(c)?;
+    sections::sections(c)?;
     wire("contact_wire", &c.contact_wire)?;
     wire("messenger_wire", &c.messenger_wire)?;
     stitch::stitch_wire(c)?;

@@ -4,10 +4,8 @@
 //!
 //! Everything here is linear in the number of elements: matrices are kept as triplets.
 
-use super::{
-    CONTACT_WIRE, CW_W, Dropper, FIXED, MESSENGER, MW_W, MeshWire, Support, WireEnds, WireRole,
-};
-use crate::case::{Case, Damping, GRAVITY, Wire};
+use super::{Dropper, FIXED, MeshWire, Support, WireEnds, WireRole, contact_wire_of};
+use crate::case::{Case, Damping, GRAVITY, SectionGeometry, Wire};
 use crate::catenary::MassDamping;
 use crate::catenary::element::{self as fem, Mat4};
 use crate::linalg::Triplets;
@@ -22,10 +20,14 @@ pub(super) struct Mesh {
     pub support_nodes: Vec<usize>,
     pub n_el: usize,
     pub node_x_m: Vec<f64>,
-    /// The wires: the contact wire (index [`CONTACT_WIRE`]) and the messenger
-    /// ([`MESSENGER`]) over the whole line, then any others.
+    /// The wires: each tension section's contact wire and messenger (section k's at `2k`,
+    /// `2k + 1`; a simple catenary's over the whole line), then the stitch wires.
     pub wires: Vec<MeshWire>,
     pub n_free: usize,
+    /// The tension sections (one on a line without overlaps).
+    pub sections: Vec<SectionGeometry>,
+    /// Section in running over each element (see [`super::Catenary::running_section`]).
+    pub running_section: Vec<u16>,
 }
 
 impl Mesh {
@@ -64,21 +66,44 @@ impl Mesh {
             _ => return Err(too_many()),
         };
         let node_x_m: Vec<f64> = (0..n_nodes).map(|i| i as f64 * h).collect();
-        let whole = |role: WireRole, wire: &Wire| MeshWire {
-            role,
-            section: 0,
-            first_node: 0,
-            last_node: n_el,
-            ends: WireEnds::Anchored,
-            wire: wire.clone(),
-            dofs: Vec::new(),
-        };
-        let mut wires = vec![
-            whole(WireRole::ContactWire, &case.contact_wire),
-            whole(WireRole::Messenger, &case.messenger_wire),
-        ];
-        wires.extend(super::stitch::stitch_wires(case, &support_nodes, h)?);
+        let sections = case.sections();
+        if sections
+            .iter()
+            .any(|s| s.last_support >= support_nodes.len() || s.first_support >= s.last_support)
+        {
+            return Err(Error::Statics(
+                "the tension sections do not fit the line's spans (line.tension_section)".into(),
+            ));
+        }
+        let mut wires = Vec::with_capacity(2 * sections.len());
+        for (k, sec) in sections.iter().enumerate() {
+            let (a, b) = (
+                support_nodes[sec.first_support],
+                support_nodes[sec.last_support],
+            );
+            let rise = [
+                sec.raise_at(sec.first_support),
+                sec.raise_at(sec.last_support),
+            ];
+            let mut wire = |role: WireRole, wire: &Wire| {
+                wires.push(MeshWire {
+                    role,
+                    section: k,
+                    first_node: a,
+                    last_node: b,
+                    ends: WireEnds::Anchored,
+                    reference_rise_m: rise,
+                    wire: wire.clone(),
+                    dofs: Vec::new(),
+                })
+            };
+            wire(WireRole::ContactWire, &case.contact_wire);
+            wire(WireRole::Messenger, &case.messenger_wire);
+        }
+        let stitch = super::stitch::stitch_wires(case, &sections, &support_nodes, &wires, h)?;
+        wires.extend(stitch);
         let n_free = number_dofs(&mut wires, n_nodes).ok_or_else(too_many)?;
+        let running_section = running_sections(&sections, &support_nodes, n_el);
         Ok(Mesh {
             h,
             support_nodes,
@@ -86,18 +111,22 @@ impl Mesh {
             node_x_m,
             wires,
             n_free,
+            sections,
+            running_section,
         })
     }
 
-    /// Free index of (node, local DOF) of the contact wire or messenger (`CW_W` …), or None
-    /// where fixed.
+    /// Free index of (node, local DOF) of the first section's contact wire or messenger
+    /// (`CW_W` …), or None where fixed.
+    #[cfg(test)]
     pub fn dof(&self, node: usize, local: usize) -> Option<usize> {
         self.wires[local / 2].dof(node, local % 2)
     }
 
-    /// Free DOFs of the contact wire and messenger `w` at an interior node.
-    fn interior(&self, node: usize) -> Result<(usize, usize)> {
-        match (self.dof(node, CW_W), self.dof(node, MW_W)) {
+    /// Free DOFs of section `k`'s contact wire and messenger `w` at an interior node.
+    fn interior(&self, k: usize, node: usize) -> Result<(usize, usize)> {
+        let c = contact_wire_of(k);
+        match (self.wires[c].dof(node, 0), self.wires[c + 1].dof(node, 0)) {
             (Some(c), Some(m)) => Ok((c, m)),
             _ => Err(Error::Statics(format!(
                 "node {node} at x = {} m is an anchor, not an interior station",
@@ -105,6 +134,59 @@ impl Mesh {
             ))),
         }
     }
+
+    /// Designed raise of section `k`'s contact wire above working height at `node`, from
+    /// the raises at its span's supports (linear between them; m).
+    pub fn design_raise(&self, k: usize, node: usize) -> f64 {
+        let sec = &self.sections[k];
+        let s = self
+            .support_nodes
+            .partition_point(|&n| n <= node)
+            .saturating_sub(1)
+            .min(self.support_nodes.len().saturating_sub(2));
+        let (a, b) = (self.support_nodes[s], self.support_nodes[s + 1]);
+        let (ra, rb) = (sec.raise_at(s), sec.raise_at(s + 1));
+        if ra == rb {
+            return ra;
+        }
+        ra + (rb - ra) * (node - a.min(node)) as f64 / (b - a).max(1) as f64
+    }
+}
+
+/// The section in running over each element: where two sections' wires run (an overlap), the
+/// lower by design at the element's middle; where both are at working height, the one whose
+/// nearer anchor is farther (the outgoing wire up to the overlap's middle, then the incoming).
+fn running_sections(
+    sections: &[SectionGeometry],
+    support_nodes: &[usize],
+    n_el: usize,
+) -> Vec<u16> {
+    let mut out = vec![0u16; n_el];
+    for (k, w) in sections.windows(2).enumerate() {
+        let (a, b) = (
+            support_nodes[w[1].first_support],
+            support_nodes[w[0].last_support],
+        );
+        for e in a..b.min(n_el) {
+            // the raise of each wire at the element's middle (in half elements)
+            let raise = |g: &SectionGeometry| {
+                let s = support_nodes.partition_point(|&n| n <= e).saturating_sub(1);
+                let (na, nb) = (support_nodes[s], support_nodes[s + 1]);
+                let t = (2 * (e - na) + 1) as f64 / (2 * (nb - na)) as f64;
+                g.raise_at(s) + (g.raise_at(s + 1) - g.raise_at(s)) * t
+            };
+            let (ro, ri) = (raise(&w[0]), raise(&w[1]));
+            // twice the distance of the element's middle to each wire's nearer anchor
+            let mid = 2 * e + 1;
+            let (to_out_anchor, to_in_anchor) = (2 * b - mid, mid - 2 * a);
+            let incoming = ri < ro || (ri == ro && to_in_anchor > to_out_anchor);
+            out[e] = (k + usize::from(incoming)) as u16;
+        }
+        for v in out.iter_mut().take(n_el).skip(b) {
+            *v = (k + 1) as u16;
+        }
+    }
+    out
 }
 
 /// Numbers the DOFs station by station and, at each station, wire by wire (w before θ) in
@@ -165,20 +247,43 @@ fn number_dofs(wires: &mut [MeshWire], n_nodes: usize) -> Option<usize> {
 
 /// Supports at the span ends (the first and last are the anchors): the cantilever holds the
 /// messenger and the steady arm the contact wire at the support's node; reactions filled later.
-pub(super) fn supports(mesh: &Mesh) -> Vec<Support> {
-    mesh.support_nodes
-        .iter()
-        .map(|&node| Support {
-            node,
-            x_m: mesh.node_x_m[node],
-            contact_wire: CONTACT_WIRE,
-            messenger: MESSENGER,
-            cw_dof: mesh.dof(node, CW_W),
-            mw_dof: mesh.dof(node, MW_W),
-            messenger_reaction_n: 0.0,
-            contact_reaction_n: 0.0,
-        })
-        .collect()
+/// Returns the supports of the line (the wire in running at each) and, at the supports of an
+/// overlap, the other section's holds (a steady arm and cantilever, or its anchor).
+pub(super) fn supports(mesh: &Mesh) -> (Vec<Support>, Vec<Support>) {
+    let mut line = Vec::with_capacity(mesh.support_nodes.len());
+    let mut others = Vec::new();
+    for (index, &node) in mesh.support_nodes.iter().enumerate() {
+        let e = node.min(mesh.n_el.saturating_sub(1));
+        let running = mesh.running_section[e] as usize;
+        let hold = |k: usize| {
+            let (c, m) = (contact_wire_of(k), contact_wire_of(k) + 1);
+            let rise = mesh.wires[c].reference_at(node);
+            Support {
+                node,
+                x_m: mesh.node_x_m[node],
+                index,
+                held_at_m: mesh.sections[k].raise_at(index) - rise,
+                contact_wire: c,
+                messenger: m,
+                cw_dof: mesh.wires[c].dof(node, 0),
+                mw_dof: mesh.wires[m].dof(node, 0),
+                messenger_reaction_n: 0.0,
+                contact_reaction_n: 0.0,
+            }
+        };
+        let held: Vec<usize> = (0..mesh.sections.len())
+            .filter(|&k| mesh.sections[k].holds(index))
+            .collect();
+        // at the line's last node the element before decides; the section holding it
+        let first = if held.contains(&running) {
+            running
+        } else {
+            held.first().copied().unwrap_or(0)
+        };
+        line.push(hold(first));
+        others.extend(held.into_iter().filter(|&k| k != first).map(hold));
+    }
+    (line, others)
 }
 
 /// The field holding a span's dropper positions, for a message.
@@ -229,20 +334,48 @@ pub(super) fn droppers(case: &Case, mesh: &Mesh) -> Result<(Vec<Dropper>, Vec<f6
                 )));
             }
         }
-        for &(r, j) in &local_nodes {
-            let node = first + r;
-            let (cw_dof, mw_dof) = mesh.interior(node)?;
-            droppers.push(Dropper {
-                node,
-                x_m: mesh.node_x_m[node],
-                hangs_from: MESSENGER,
-                cw_dof,
-                mw_dof,
-                stiffness_n_per_m: case.droppers.stiffness_n_per_m,
-                static_force_n: 0.0,
-                length_m: l.encumbrance_m,
-            });
-            targets.push(-span.presag_m.get(j).copied().unwrap_or(0.0));
+        // every section running over the span has its droppers (two in an overlap)
+        for (k, sec) in mesh.sections.iter().enumerate() {
+            if !(sec.first_support <= s && s < sec.last_support) {
+                continue;
+            }
+            // presag where the wire is at working height at both supports (in running)
+            let level = sec.raise_at(s) == 0.0 && sec.raise_at(s + 1) == 0.0;
+            let cw = &mesh.wires[contact_wire_of(k)];
+            for &(r, j) in &local_nodes {
+                let node = first + r;
+                let (cw_dof, mw_dof) = mesh.interior(k, node)?;
+                droppers.push(Dropper {
+                    node,
+                    x_m: mesh.node_x_m[node],
+                    hangs_from: contact_wire_of(k) + 1,
+                    cw_dof,
+                    mw_dof,
+                    stiffness_n_per_m: case.droppers.stiffness_n_per_m,
+                    static_force_n: 0.0,
+                    length_m: l.encumbrance_m,
+                });
+                let presag = if level {
+                    span.presag_m.get(j).copied().unwrap_or(0.0)
+                } else {
+                    0.0
+                };
+                let design = mesh.design_raise(k, node) - cw.reference_at(node);
+                let mut target = -presag;
+                if design != 0.0 {
+                    target += design;
+                }
+                targets.push(target);
+            }
+        }
+    }
+    if mesh.sections.len() > 1 {
+        // in the order of their nodes (an overlap's two sections, section by section)
+        let mut all: Vec<(Dropper, f64)> = droppers.drain(..).zip(targets.drain(..)).collect();
+        all.sort_by_key(|(d, _)| d.node);
+        for (d, t) in all {
+            droppers.push(d);
+            targets.push(t);
         }
     }
     // a real line's irregularity moves the targets (none: as designed, bit for bit)
@@ -252,7 +385,7 @@ pub(super) fn droppers(case: &Case, mesh: &Mesh) -> Result<(Vec<Dropper>, Vec<f6
             *t += d;
         }
     }
-    if mesh.wires.len() > 2 {
+    if mesh.wires.len() > 2 * mesh.sections.len() {
         hang_from_stitch_wires(case, mesh, &mut droppers, &mut targets)?;
     }
     Ok((droppers, targets))
@@ -268,7 +401,7 @@ fn hang_from_stitch_wires(
     targets: &mut Vec<f64>,
 ) -> Result<()> {
     for d in droppers.iter_mut() {
-        if let Some(w) = super::stitch::stitch_over(&mesh.wires, d.node) {
+        if let Some(w) = super::stitch::stitch_over(&mesh.wires, d.node, d.hangs_from) {
             d.hangs_from = w;
             d.mw_dof = mesh.wires[w].dof(d.node, 0).ok_or_else(|| {
                 Error::Statics(format!("the stitch wire has no DOF at x = {} m", d.x_m))
@@ -284,7 +417,7 @@ fn hang_from_stitch_wires(
             continue;
         };
         let node = mesh.support_nodes[support];
-        let (cw_dof, _) = mesh.interior(node)?;
+        let (cw_dof, _) = mesh.interior(wire.section, node)?;
         let mw_dof = wire.dof(node, 0).ok_or_else(|| {
             Error::Statics(format!(
                 "the stitch wire at support {support} has no DOF there"
@@ -301,7 +434,9 @@ fn hang_from_stitch_wires(
             length_m: case.line.encumbrance_m,
         };
         // at the support's designed height, as the steady arm would hold it
-        all.push((dropper, 0.0));
+        let cw = &mesh.wires[contact_wire_of(wire.section)];
+        let design = mesh.design_raise(wire.section, node) - cw.reference_at(node);
+        all.push((dropper, design));
     }
     all.sort_by_key(|(d, _)| d.node);
     for (d, t) in all {
@@ -346,10 +481,10 @@ pub(super) struct Assembly {
     pub lumped_fixed: Vec<f64>,
 }
 
-pub(super) fn assemble(
+pub(super) fn assemble<'a>(
     case: &Case,
     mesh: &Mesh,
-    supports: &[Support],
+    supports: impl Iterator<Item = &'a Support>,
     droppers: &[Dropper],
 ) -> Result<Assembly> {
     let n = mesh.n_free;
@@ -380,7 +515,7 @@ pub(super) fn assemble(
     }
     let sup = &case.supports;
     let mut lumped_fixed = vec![0.0; n];
-    for s in supports.iter().filter(|s| s.cw_dof.is_some()) {
+    for s in supports.filter(|s| s.cw_dof.is_some()) {
         let (Some(c), Some(m)) = (s.cw_dof, s.mw_dof) else {
             return Err(Error::Statics(format!(
                 "the support at x = {} m holds an anchored wire end",
@@ -416,11 +551,15 @@ pub(super) fn assemble(
 /// Reactions at the anchors: the end force of each anchored wire's first and last element
 /// from the element equilibrium (residual of the unconstrained element equations), added to
 /// the reaction of its role (contact wire or messenger) at the anchor's node.
-pub(super) fn anchor_reactions(mesh: &Mesh, u: &[f64], supports: &mut [Support]) {
+pub(super) fn anchor_reactions<'a>(
+    mesh: &Mesh,
+    u: &[f64],
+    supports: impl Iterator<Item = &'a mut Support>,
+) {
     let elements = wire_elements(mesh);
-    for s in supports.iter_mut().filter(|s| s.cw_dof.is_none()) {
-        for (wire, el) in mesh.wires.iter().zip(&elements) {
-            if wire.ends != WireEnds::Anchored {
+    for s in supports.filter(|s| s.cw_dof.is_none()) {
+        for (i, (wire, el)) in mesh.wires.iter().zip(&elements).enumerate() {
+            if wire.ends != WireEnds::Anchored || (i != s.contact_wire && i != s.messenger) {
                 continue;
             }
             let (e, a) = if s.node == wire.first_node {
@@ -493,6 +632,7 @@ pub(super) fn mass_and_damping(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::catenary::{CW_W, MESSENGER, MW_W};
 
     fn wire(role: WireRole, first: usize, last: usize, ends: WireEnds) -> MeshWire {
         let (case, _) = Case::load("en50318").unwrap();
@@ -502,6 +642,7 @@ mod tests {
             first_node: first,
             last_node: last,
             ends,
+            reference_rise_m: [0.0; 2],
             wire: case.messenger_wire,
             dofs: Vec::new(),
         }

@@ -47,9 +47,20 @@ pub const MW_W: usize = 2;
 pub const MW_T: usize = 3;
 const FIXED: u32 = u32::MAX;
 
-/// Index in [`Catenary::wires`] of the contact wire and the messenger.
+/// Index in [`Catenary::wires`] of the contact wire and the messenger (of the first tension
+/// section: section k's are `2k` and `2k + 1`, [`contact_wire_of`]).
 pub const CONTACT_WIRE: usize = 0;
 pub const MESSENGER: usize = 1;
+
+/// Index in [`Catenary::wires`] of tension section `section`'s contact wire (its messenger
+/// is the next).
+pub const fn contact_wire_of(section: usize) -> usize {
+    2 * section
+}
+
+/// Most contact wires the pantograph head can touch at once: two, in an overlap (validation
+/// keeps three sections from sharing a span).
+pub const MAX_WIRES_AT_HEAD: usize = 2;
 
 /// What a wire of the mesh is.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -80,6 +91,13 @@ pub struct MeshWire {
     pub first_node: usize,
     pub last_node: usize,
     pub ends: WireEnds,
+    /// Height of the wire's reference line above its base (the contact wire's support
+    /// height, or one encumbrance above it for the others) at its first and last node (m):
+    /// displacements are measured from the straight line between them. A wire anchored
+    /// above working height (at an overlap) has a raised reference; a straight reference
+    /// adds nothing to the tensioned beam's equations (its slope is constant and its ends
+    /// fixed), so only the design targets move.
+    pub reference_rise_m: [f64; 2],
     /// Tension, density, bending stiffness and section.
     pub wire: crate::case::Wire,
     /// Per node of the range, the free (w, θ) DOFs, or `FIXED`.
@@ -128,6 +146,27 @@ impl MeshWire {
     pub fn length_m(&self, h: f64) -> f64 {
         (self.last_node - self.first_node) as f64 * h
     }
+
+    /// Height of the reference line above the wire's base at `node` (m).
+    pub fn reference_at(&self, node: usize) -> f64 {
+        let [a, b] = self.reference_rise_m;
+        if a == b {
+            return a;
+        }
+        let span = (self.last_node - self.first_node).max(1) as f64;
+        a + (b - a) * (node as f64 - self.first_node as f64) / span
+    }
+
+    /// The same at a position `x` (m) on elements of `h`.
+    pub fn reference_at_x(&self, x: f64, h: f64) -> f64 {
+        let [a, b] = self.reference_rise_m;
+        if a == b {
+            return a;
+        }
+        let x0 = self.first_node as f64 * h;
+        let len = self.length_m(h).max(h);
+        a + (b - a) * ((x - x0) / len).clamp(0.0, 1.0)
+    }
 }
 
 #[derive(Clone, Debug)]
@@ -164,6 +203,11 @@ impl Dropper {
 pub struct Support {
     pub node: usize,
     pub x_m: f64,
+    /// The support's index on the line (0 at the first anchor).
+    pub index: usize,
+    /// Designed displacement of both held wires from their reference (m): their raise above
+    /// working height less the reference's (0 outside overlaps).
+    pub held_at_m: f64,
     /// The wire the steady arm holds and the one the cantilever holds (indices in
     /// [`Catenary::wires`]).
     pub contact_wire: usize,
@@ -218,7 +262,16 @@ pub struct Catenary {
     pub stiffness: Triplets,
     pub damping_beta_s: f64,
     pub droppers: Vec<Dropper>,
+    /// One per support of the line, the anchors included, holding the contact wire in running
+    /// there (and its messenger).
     pub supports: Vec<Support>,
+    /// At the supports of an overlap, the other section's hold: its steady arm and
+    /// cantilever, or its anchor (`cw_dof` None) at the overlap's first or last support.
+    pub overlap_arms: Vec<Support>,
+    /// Tension section whose contact wire is in running over each element: the lower one
+    /// where two run (the wire the pantograph follows), and where both are at working height
+    /// the one whose nearer anchor is farther away (each wire up to the overlap's middle).
+    pub running_section: Vec<u16>,
     /// Static displacement from the reference at every free DOF.
     pub static_u: Vec<f64>,
     pub contact_wire: WireSection,
@@ -234,10 +287,100 @@ impl Catenary {
         self.node_x_m.len()
     }
 
-    /// Free index of (node, local DOF) of the contact wire or messenger (`CW_W` …), or None
-    /// where fixed.
+    /// Free index of (node, local DOF) of the contact wire or messenger (`CW_W` …) in running
+    /// at the node, or None where fixed. A node's wires are those in running over the element
+    /// after it (before it at the last node).
     pub fn dof(&self, node: usize, local: usize) -> Option<usize> {
-        self.wires[local / 2].dof(node, local % 2)
+        self.wires[self.running_wire_at_node(node) + local / 2].dof(node, local % 2)
+    }
+
+    /// The contact wire (index in `wires`) in running over element `e`.
+    pub fn running_wire(&self, e: usize) -> usize {
+        let s = self
+            .running_section
+            .get(e)
+            .or(self.running_section.last())
+            .copied()
+            .unwrap_or(0);
+        contact_wire_of(s as usize)
+    }
+
+    /// The contact wire in running at `node` (that of the element after it).
+    pub fn running_wire_at_node(&self, node: usize) -> usize {
+        self.running_wire(node.min(self.n_nodes().saturating_sub(2)))
+    }
+
+    /// Number of tension sections.
+    pub fn sections(&self) -> usize {
+        self.wires
+            .iter()
+            .filter(|w| w.role == WireRole::ContactWire)
+            .count()
+    }
+
+    /// Most contact wires the head can touch at once: 1 on a line of one section, else
+    /// [`MAX_WIRES_AT_HEAD`].
+    pub fn wires_at_head(&self) -> usize {
+        if self.sections() > 1 {
+            MAX_WIRES_AT_HEAD
+        } else {
+            1
+        }
+    }
+
+    /// The element under `x` (clamped to the line) and ξ ∈ [0, 1] on it.
+    fn element_at(&self, x: f64) -> (usize, f64) {
+        let h = self.element_length_m;
+        let ne = self.n_nodes() - 1;
+        let e = ((x / h).floor() as isize).clamp(0, ne as isize - 1) as usize;
+        (e, ((x - e as f64 * h) / h).clamp(0.0, 1.0))
+    }
+
+    /// The contact wires (indices in `wires`) over the element under `x`, in running first;
+    /// `usize::MAX` fills the rest.
+    pub fn contact_wires_at(&self, x: f64) -> [usize; MAX_WIRES_AT_HEAD] {
+        let (e, _) = self.element_at(x);
+        let running = self.running_wire(e);
+        let mut out = [usize::MAX; MAX_WIRES_AT_HEAD];
+        out[0] = running;
+        let mut k = 1;
+        for (i, w) in self.wires.iter().enumerate() {
+            if k < MAX_WIRES_AT_HEAD
+                && i != running
+                && w.role == WireRole::ContactWire
+                && w.covers_element(e)
+            {
+                out[k] = i;
+                k += 1;
+            }
+        }
+        out
+    }
+
+    /// The Hermite interpolation of contact wire `w` under `x` (as
+    /// [`Catenary::contact_interpolation`]); all weights 0 where `w` does not run there.
+    pub fn contact_interpolation_on(&self, w: usize, x: f64) -> ([usize; 4], [f64; 4]) {
+        let (e, xi) = self.element_at(x);
+        let Some(wire) = self.wires.get(w).filter(|wire| wire.covers_element(e)) else {
+            return ([0; 4], [0.0; 4]);
+        };
+        let mut n = fem::hermite(xi, self.element_length_m);
+        let mut dofs = [0usize; 4];
+        for (k, d) in wire.element_dofs(e).into_iter().enumerate() {
+            match d {
+                Some(d) => dofs[k] = d,
+                None => n[k] = 0.0,
+            }
+        }
+        (dofs, n)
+    }
+
+    /// Static height of contact wire `w` at `x` above the reference contact-wire height (m):
+    /// its reference line plus its static displacement.
+    pub fn static_contact_wire_on(&self, w: usize, x: f64) -> f64 {
+        let (d, n) = self.contact_interpolation_on(w, x);
+        let rise = self.wires[w].reference_at_x(x, self.element_length_m);
+        rise + (0..4).map(|k| n[k] * self.static_u[d[k]]).sum::<f64>()
     }
 
     /// Half-bandwidth of the stiffness in this DOF numbering: the largest distance between
@@ -258,27 +401,17 @@ impl Catenary {
 
     /// The contact-wire element under `x` and the Hermite interpolation there:
     /// w(x) = Σ n\[k\]·u\[dofs\[k\]\] (fixed DOFs are given weight 0).
+    /// The wire is the one in running there.
     pub fn contact_interpolation(&self, x: f64) -> ([usize; 4], [f64; 4]) {
-        let h = self.element_length_m;
-        let ne = self.n_nodes() - 1;
-        let e = ((x / h).floor() as isize).clamp(0, ne as isize - 1) as usize;
-        let xi = ((x - e as f64 * h) / h).clamp(0.0, 1.0);
-        let mut n = fem::hermite(xi, h);
-        let locals = [(e, CW_W), (e, CW_T), (e + 1, CW_W), (e + 1, CW_T)];
-        let mut dofs = [0usize; 4];
-        for k in 0..4 {
-            match self.dof(locals[k].0, locals[k].1) {
-                Some(d) => dofs[k] = d,
-                None => n[k] = 0.0,
-            }
-        }
-        (dofs, n)
+        let (e, _) = self.element_at(x);
+        self.contact_interpolation_on(self.running_wire(e), x)
     }
 
-    /// Static contact-wire displacement (from the reference) at `x`.
+    /// Static height of the contact wire in running at `x`, above the reference contact-wire
+    /// height (m): its static displacement, plus its reference's rise in an overlap.
     pub fn static_contact_wire_at(&self, x: f64) -> f64 {
-        let (d, n) = self.contact_interpolation(x);
-        (0..4).map(|k| n[k] * self.static_u[d[k]]).sum()
+        let (e, _) = self.element_at(x);
+        self.static_contact_wire_on(self.running_wire(e), x)
     }
 
     /// Builds the line in `case` and finds its static state (the numerics are explained in
@@ -286,9 +419,9 @@ impl Catenary {
     /// mass and damping. Memory and time are linear in the number of elements.
     pub fn build(case: &Case) -> Result<Catenary> {
         let mesh = Mesh::new(case)?;
-        let mut supports = assembly::supports(&mesh);
+        let (mut supports, mut overlap_arms) = assembly::supports(&mesh);
         let (mut droppers, dropper_target) = assembly::droppers(case, &mesh)?;
-        let asm = assembly::assemble(case, &mesh, &supports, &droppers)?;
+        let asm = assembly::assemble(case, &mesh, supports.iter().chain(&overlap_arms), &droppers)?;
         let state = statics::find_shape(
             case,
             &mesh,
@@ -296,23 +429,32 @@ impl Catenary {
             &mut droppers,
             &dropper_target,
             &mut supports,
+            &mut overlap_arms,
         )?;
-        assembly::anchor_reactions(&mesh, &state.u, &mut supports);
+        assembly::anchor_reactions(
+            &mesh,
+            &state.u,
+            supports.iter_mut().chain(overlap_arms.iter_mut()),
+        );
 
         let cw = &case.contact_wire;
         let mw = &case.messenger_wire;
         let total_lumped: f64 = state.lumped.iter().sum();
+        let weight_of = |stitch: bool| -> f64 {
+            mesh.wires
+                .iter()
+                .filter(|w| matches!(w.role, WireRole::Stitch { .. }) == stitch)
+                .map(|w| w.wire.linear_density_kg_per_m * w.length_m(mesh.h))
+                .sum()
+        };
         // the stitch wires' own weight (none on a simple catenary)
-        let stitch_weight: f64 = mesh
-            .wires
-            .iter()
-            .filter(|w| matches!(w.role, WireRole::Stitch { .. }))
-            .map(|w| w.wire.linear_density_kg_per_m * w.length_m(mesh.h))
-            .sum();
-        let total_weight_n = GRAVITY
-            * (case.line_length_m() * (cw.linear_density_kg_per_m + mw.linear_density_kg_per_m)
-                + stitch_weight
-                + total_lumped);
+        let stitch_weight = weight_of(true);
+        let sections_weight = if mesh.sections.len() > 1 {
+            weight_of(false)
+        } else {
+            case.line_length_m() * (cw.linear_density_kg_per_m + mw.linear_density_kg_per_m)
+        };
+        let total_weight_n = GRAVITY * (sections_weight + stitch_weight + total_lumped);
         stitch::check_below_messenger(&mesh.wires, &mesh.node_x_m, &state.u)?;
         let (mass, damping, damping_beta_s) =
             assembly::mass_and_damping(case, &mesh, asm.wire_mass, &state.lumped);
@@ -327,6 +469,8 @@ impl Catenary {
             damping_beta_s,
             droppers,
             supports,
+            overlap_arms,
+            running_section: mesh.running_section,
             static_u: state.u,
             contact_wire: WireSection::new(cw),
             messenger_wire: WireSection::new(mw),
@@ -336,28 +480,40 @@ impl Catenary {
         })
     }
 
-    /// Static height above rail of the contact wire and the messenger at every node (m).
+    /// Static height above rail of the contact wire and the messenger in running at every
+    /// node (m).
     pub fn static_heights(&self) -> (Vec<f64>, Vec<f64>) {
         let n = self.n_nodes();
         let cw = (0..n)
-            .map(|i| self.reference_height_m + self.value(&self.static_u, i, CW_W))
+            .map(|i| self.wire_height(self.running_wire_at_node(i), i))
             .collect();
         let mw = (0..n)
-            .map(|i| {
-                self.reference_height_m + self.encumbrance_m + self.value(&self.static_u, i, MW_W)
-            })
+            .map(|i| self.wire_height(self.running_wire_at_node(i) + 1, i))
             .collect();
         (cw, mw)
     }
 
     /// Static height above rail of wire `w` at `node` (m): each wire's reference is the
     /// contact wire's support height, or one encumbrance above it for the others.
-    fn wire_height(&self, w: usize, node: usize) -> f64 {
-        let base = match self.wires[w].role {
+    pub fn wire_height(&self, w: usize, node: usize) -> f64 {
+        let wire = &self.wires[w];
+        let base = match wire.role {
             WireRole::ContactWire => self.reference_height_m,
             _ => self.reference_height_m + self.encumbrance_m,
         };
-        base + self.wires[w].dof(node, 0).map_or(0.0, |d| self.static_u[d])
+        base + wire.reference_at(node) + wire.dof(node, 0).map_or(0.0, |d| self.static_u[d])
+    }
+
+    /// The static shape of every contact wire and messenger: (wire index, first node, height
+    /// at each of its nodes, m), section by section.
+    pub fn section_wire_shapes(&self) -> Vec<(usize, usize, Vec<f64>)> {
+        (0..self.wires.len())
+            .filter(|&w| !matches!(self.wires[w].role, WireRole::Stitch { .. }))
+            .map(|w| {
+                let (a, b) = (self.wires[w].first_node, self.wires[w].last_node);
+                (w, a, (a..=b).map(|i| self.wire_height(w, i)).collect())
+            })
+            .collect()
     }
 
     /// Static height of every dropper's top, on the wire it hangs from (m).
@@ -407,6 +563,7 @@ impl Catenary {
     pub fn total_reaction_n(&self) -> f64 {
         self.supports
             .iter()
+            .chain(&self.overlap_arms)
             .map(|s| s.messenger_reaction_n + s.contact_reaction_n)
             .sum()
     }

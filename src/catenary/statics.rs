@@ -48,8 +48,8 @@ const NONE: u32 = u32::MAX;
 /// One unknown preload and its target DOF.
 #[derive(Clone, Copy, Debug)]
 pub(super) enum Target {
-    /// Messenger support or steady arm at `dof`: `u[dof] = 0`.
-    Support { dof: usize },
+    /// Messenger support or steady arm at `dof`: `u[dof] = height` (0 but in an overlap).
+    Support { dof: usize, height: f64 },
     /// Dropper between `cw_dof` and `mw_dof`: `u[cw_dof] = height`.
     Dropper {
         cw_dof: usize,
@@ -61,15 +61,14 @@ pub(super) enum Target {
 impl Target {
     fn dof(&self) -> usize {
         match *self {
-            Target::Support { dof } => dof,
+            Target::Support { dof, .. } => dof,
             Target::Dropper { cw_dof, .. } => cw_dof,
         }
     }
 
     fn value(&self) -> f64 {
         match *self {
-            Target::Support { .. } => 0.0,
-            Target::Dropper { height, .. } => height,
+            Target::Support { height, .. } | Target::Dropper { height, .. } => height,
         }
     }
 }
@@ -190,6 +189,7 @@ pub(super) fn find_shape(
     droppers: &mut [Dropper],
     dropper_target: &[f64],
     supports: &mut [Support],
+    overlap_arms: &mut [Support],
 ) -> Result<StaticState> {
     let n = mesh.n_free;
     let mut targets = Vec::with_capacity(droppers.len() + 2 * supports.len());
@@ -206,11 +206,12 @@ pub(super) fn find_shape(
     for d in droppers.iter() {
         held_by_dropper[d.cw_dof] = true;
     }
-    for s in supports.iter() {
+    for s in supports.iter().chain(overlap_arms.iter()) {
         if let (Some(c), Some(m)) = (s.cw_dof, s.mw_dof) {
-            targets.push(Target::Support { dof: m });
+            let height = s.held_at_m;
+            targets.push(Target::Support { dof: m, height });
             if !held_by_dropper[c] {
-                targets.push(Target::Support { dof: c });
+                targets.push(Target::Support { dof: c, height });
             }
         }
     }
@@ -269,9 +270,9 @@ pub(super) fn find_shape(
             )));
         }
     }
-    // k·p = r at the support's DOF, so the reaction k(p − u) = r − k·u (u = 0 there).
+    // k·p = r at the support's DOF, so the reaction k(p − u) = r − k·u.
     let sup = &case.supports;
-    for s in supports.iter_mut() {
+    for s in supports.iter_mut().chain(overlap_arms.iter_mut()) {
         if let (Some(c), Some(m)) = (s.cw_dof, s.mw_dof) {
             s.messenger_reaction_n = r[m] - sup.messenger_stiffness_n_per_m * u[m];
             s.contact_reaction_n = if held_by_dropper[c] {
@@ -506,9 +507,9 @@ mod tests {
             case.line.spans = 3;
             case.run.end_m = None;
             let mesh = Mesh::new(&case).unwrap();
-            let supports = assembly::supports(&mesh);
+            let (supports, _) = assembly::supports(&mesh);
             let (droppers, heights) = assembly::droppers(&case, &mesh).unwrap();
-            let asm = assembly::assemble(&case, &mesh, &supports, &droppers).unwrap();
+            let asm = assembly::assemble(&case, &mesh, supports.iter(), &droppers).unwrap();
             let n = mesh.n_free;
             let f: Vec<f64> = (0..n)
                 .map(|i| asm.wire_load[i] - asm.lumped_fixed[i] * GRAVITY)
@@ -527,9 +528,15 @@ mod tests {
             for s in &supports[1..supports.len() - 1] {
                 let c = mesh.dof(s.node, CW_W).unwrap();
                 let m = mesh.dof(s.node, MW_W).unwrap();
-                targets.push(Target::Support { dof: m });
+                targets.push(Target::Support {
+                    dof: m,
+                    height: 0.0,
+                });
                 patterns.push(vec![(m, case.supports.messenger_stiffness_n_per_m)]);
-                targets.push(Target::Support { dof: c });
+                targets.push(Target::Support {
+                    dof: c,
+                    height: 0.0,
+                });
                 patterns.push(vec![(c, case.supports.steady_arm_stiffness_n_per_m)]);
             }
             let np = targets.len();

@@ -8,13 +8,21 @@
 //! the shared DOF is exact, adds nothing to the conditioning, and keeps the band at
 //! 2·3 + 1 = 7 with the stitch wire numbered between the contact wire and the messenger.
 
-use super::{MESSENGER, MeshWire, WireEnds, WireRole};
-use crate::case::Case;
+use super::{MeshWire, WireEnds, WireRole, contact_wire_of};
+use crate::case::{Case, SectionGeometry};
 use crate::{Error, Result};
 
 /// The stitch wires of `case` on a mesh with supports at `support_nodes` and elements of
-/// `h`, one per stitched support, in the order of the supports.
-pub(super) fn stitch_wires(case: &Case, support_nodes: &[usize], h: f64) -> Result<Vec<MeshWire>> {
+/// `h`, one per stitched support, in the order of the supports; each is clamped to the
+/// messenger of the section holding its support (of `wires`, the sections' wires), whose
+/// reference it shares.
+pub(super) fn stitch_wires(
+    case: &Case,
+    sections: &[SectionGeometry],
+    support_nodes: &[usize],
+    wires: &[MeshWire],
+    h: f64,
+) -> Result<Vec<MeshWire>> {
     let Some(st) = &case.stitch_wire else {
         return Ok(Vec::new());
     };
@@ -33,12 +41,16 @@ pub(super) fn stitch_wires(case: &Case, support_nodes: &[usize], h: f64) -> Resu
                     st.length_m
                 )));
             }
+            let section = sections.iter().position(|g| g.holds(s)).unwrap_or(0);
+            let messenger = contact_wire_of(section) + 1;
+            let m = &wires[messenger];
             Ok(MeshWire {
                 role: WireRole::Stitch { support: s },
-                section: 0,
+                section,
                 first_node: first,
                 last_node: last,
-                ends: WireEnds::ClampedTo(MESSENGER),
+                ends: WireEnds::ClampedTo(messenger),
+                reference_rise_m: [m.reference_at(first), m.reference_at(last)],
                 wire: st.wire(),
                 dofs: Vec::new(),
             })
@@ -46,10 +58,14 @@ pub(super) fn stitch_wires(case: &Case, support_nodes: &[usize], h: f64) -> Resu
         .collect()
 }
 
-/// The stitch wire (index in `wires`) whose length holds `node` strictly inside.
-pub(super) fn stitch_over(wires: &[MeshWire], node: usize) -> Option<usize> {
+/// The stitch wire (index in `wires`) clamped to `messenger` whose length holds `node`
+/// strictly inside.
+pub(super) fn stitch_over(wires: &[MeshWire], node: usize, messenger: usize) -> Option<usize> {
     wires.iter().position(|w| {
-        matches!(w.role, WireRole::Stitch { .. }) && node > w.first_node && node < w.last_node
+        matches!(w.role, WireRole::Stitch { .. })
+            && w.ends == WireEnds::ClampedTo(messenger)
+            && node > w.first_node
+            && node < w.last_node
     })
 }
 
@@ -67,7 +83,10 @@ pub(super) fn check_below_messenger(wires: &[MeshWire], node_x_m: &[f64], u: &[f
             .take(inside.end)
             .skip(inside.start)
         {
-            let (Some(s), Some(m)) = (w.dof(node, 0), wires[MESSENGER].dof(node, 0)) else {
+            let WireEnds::ClampedTo(messenger) = w.ends else {
+                continue;
+            };
+            let (Some(s), Some(m)) = (w.dof(node, 0), wires[messenger].dof(node, 0)) else {
                 continue;
             };
             if u[s] > u[m] {

@@ -311,7 +311,7 @@ fn update_k<const K: usize>(st: &Stepper, b: &mut LaneBlock, terms: &[Terms], st
     // slow) instead of over the lanes of each row
     let stride = std::hint::black_box(k);
     let c = st.coeffs;
-    let mut lambdas = [[0.0; MAX_LANES]; MAX_PANTOGRAPHS];
+    let mut lambdas = [[0.0; MAX_LANES]; MAX_PANTOGRAPHS * crate::catenary::MAX_WIRES_AT_HEAD];
     let sorted = terms
         .iter()
         .all(|(contact, _)| contact.windows(2).all(|p| p[0].1 < p[1].1));
@@ -484,9 +484,9 @@ impl<'m> Batch<'m> {
                 "a lock-step batch has 1 to {MAX_LANES} lanes, not {k}"
             )));
         }
-        let contacts = model.pantographs.len();
+        let contacts = model.contact_points();
         if lanes.iter().any(|p| {
-            p.len() != contacts
+            p.len() != model.pantographs.len()
                 || p.iter()
                     .zip(&model.pantographs)
                     .any(|(a, b)| a.offset_m != b.offset_m)

@@ -58,13 +58,20 @@ pub const MAX_ITERATIONS: usize = 50;
 /// Dropper columns kept before the cache first grows (each is one vector of the catenary).
 const INITIAL_SLOTS: usize = 96;
 
-/// The contact point of one pantograph at the current step, as the constraint solve sees it.
+/// The contact point of one pantograph head on one contact wire at the current step, as the
+/// constraint solve sees it. In an overlap a head has two, one per wire: both push the same
+/// head, so each one's force moves the other's gap by the head's compliance (the coupling
+/// `w₁` between two contacts of one head in the system of the module doc).
 #[derive(Clone, Copy, Debug, Default)]
 pub struct ContactPoint {
     /// Hermite vector N_p of the contact-wire element under the head.
     pub load: Load4,
-    /// Whether the head is over the line (between the anchors).
+    /// Whether the head is over this wire (between its anchors).
     pub on_line: bool,
+    /// The pantograph whose head this is (index in the run).
+    pub head: usize,
+    /// The contact wire (index in `Catenary::wires`; `usize::MAX`: none).
+    pub wire: usize,
     /// Contact force (N): the previous step's until the solve replaces it.
     pub force_n: f64,
     /// Head–wire overlap of the predictors (m): y₀ − w_static − N·x₀.
@@ -204,6 +211,12 @@ impl ActiveSet {
                 let mut gap = p.gap_m;
                 for a in &self.active {
                     gap -= a.lambda * column_dot(a, stepper, cache, &p.load);
+                    if let Kind::Contact(j) = a.kind
+                        && contacts[j].head == p.head
+                    {
+                        // the other wire's force lowers the same head
+                        gap -= a.lambda * p.head_compliance_m_per_n;
+                    }
                 }
                 if gap > 0.0 {
                     self.active.push(Constraint::new(Kind::Contact(i)));
@@ -305,6 +318,16 @@ impl ActiveSet {
             for c in 0..m {
                 let sz = column_dot(&self.active[c], stepper, cache, &s_r);
                 self.g[r * s + c] = if is_contact_r { sz } else { -sz };
+            }
+            if let Kind::Contact(i) = self.active[r].kind {
+                // two wires under one head: each force also moves the head (w₁)
+                for c in (0..m).filter(|&c| c != r) {
+                    if let Kind::Contact(j) = self.active[c].kind
+                        && contacts[j].head == contacts[i].head
+                    {
+                        self.g[r * s + c] += contacts[i].head_compliance_m_per_n;
+                    }
+                }
             }
             match self.active[r].kind {
                 Kind::Contact(i) => {

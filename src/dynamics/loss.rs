@@ -58,6 +58,7 @@ impl LossDetector {
             start_s,
             end_s,
             start_m,
+            overlap: None,
             end_m,
         }
     }

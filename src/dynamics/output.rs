@@ -120,6 +120,27 @@ pub struct PantographState {
     /// Static contact-wire elevation under the head relative to the reference (the wire's
     /// height at the supports) (m): minus the static sag (presag and weight), ≤ 0 in a span.
     pub static_contact_wire_m: f64,
+    /// Each contact wire's share of the contact force (N), by tension section: the wire in
+    /// running under the head first, in an overlap the other's second (`section` is
+    /// `u16::MAX` where there is none). On a line of one section: (0, the contact force).
+    pub wire_shares: [WireShare; crate::catenary::MAX_WIRES_AT_HEAD],
+}
+
+/// The force one contact wire carries from one pantograph head.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WireShare {
+    /// The wire's tension section (`u16::MAX`: no wire).
+    pub section: u16,
+    pub force_n: f64,
+}
+
+impl Default for WireShare {
+    fn default() -> Self {
+        WireShare {
+            section: u16::MAX,
+            force_n: 0.0,
+        }
+    }
 }
 
 /// One time step.
@@ -157,6 +178,9 @@ pub struct ContactLossEvent {
     pub end_s: f64,
     pub start_m: f64,
     pub end_m: f64,
+    /// The overlap (index, from 0 between the first two tension sections) the loss began
+    /// in, if any.
+    pub overlap: Option<usize>,
 }
 
 impl ContactLossEvent {

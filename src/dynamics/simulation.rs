@@ -31,7 +31,7 @@ pub use crate::dynamics::monitor::Extremes;
 use crate::dynamics::monitor::{Monitor, RUNAWAY_M, dropper_force_n, runaway};
 use crate::dynamics::newmark::{Coefficients, Load4, Stepper, flush_denormals};
 use crate::dynamics::output::{
-    ContactLossEvent, LineGeometry, PantographState, Snapshot, StepFrame, WireShape,
+    ContactLossEvent, LineGeometry, PantographState, Snapshot, StepFrame, WireShape, WireShare,
 };
 use crate::pantograph::{ChainState, Pantograph};
 use crate::{Error, Result};
@@ -102,6 +102,12 @@ impl Model {
             ChainState::at_rest(p, &coeffs, 0.0)?;
         }
         Ok(())
+    }
+
+    /// Contact points of a run: each head's, one per contact wire it can touch at once (two
+    /// per head on a line with overlaps, one otherwise).
+    pub fn contact_points(&self) -> usize {
+        self.pantographs.len() * self.catenary.wires_at_head()
     }
 
     /// Catenary DOFs plus pantograph DOFs.
@@ -223,7 +229,12 @@ pub(crate) struct Lane<'m> {
     line_length_m: f64,
     contact_stiffness_n_per_m: f64,
     pans: Vec<PantographRun>,
+    /// Contact points, `wires_at_head` per pantograph (pantograph p's at `p·k .. (p+1)·k`),
+    /// the wire in running under the head first.
     contacts: Vec<ContactPoint>,
+    wires_at_head: usize,
+    /// The stretch of each overlap (m), for the contact-loss events.
+    overlaps_m: Vec<[f64; 2]>,
     pub(crate) loads: Vec<Load4>,
     pub(crate) constraints: ActiveSet,
     monitor: Monitor,
@@ -284,20 +295,32 @@ impl<'m> Lane<'m> {
         let [start, _end] = case.run_range_m();
         let line_length_m = case.line_length_m();
         let lead0 = start + case.max_offset_m();
+        let wires_at_head = cat.wires_at_head();
         let mut pans = Vec::with_capacity(n_pan);
-        let mut contacts = Vec::with_capacity(n_pan);
+        let mut contacts = Vec::with_capacity(n_pan * wires_at_head);
         for (index, p) in pantographs.iter().enumerate() {
             let x0 = lead0 - p.offset_m;
             let lift = cat.static_contact_wire_at(x0) + p.static_contact_force_n / kc;
             let chain = ChainState::at_rest(p, &coeffs, lift)?;
-            let (dofs, vals) = cat.contact_interpolation(x0.clamp(0.0, line_length_m));
-            contacts.push(ContactPoint {
-                load: Load4 { dofs, vals },
-                on_line: true,
-                force_n: p.static_contact_force_n,
-                gap_m: 0.0,
-                head_compliance_m_per_n: chain.head_compliance_m_per_n(),
-            });
+            let x = x0.clamp(0.0, line_length_m);
+            // the static force on the wire in running (in an overlap, the other wire's
+            // share settles in the first steps)
+            for (k, &w) in cat.contact_wires_at(x)[..wires_at_head].iter().enumerate() {
+                let (dofs, vals) = cat.contact_interpolation_on(w, x);
+                contacts.push(ContactPoint {
+                    load: Load4 { dofs, vals },
+                    on_line: k == 0 || w != usize::MAX,
+                    head: index,
+                    wire: w,
+                    force_n: if k == 0 {
+                        p.static_contact_force_n
+                    } else {
+                        0.0
+                    },
+                    gap_m: 0.0,
+                    head_compliance_m_per_n: chain.head_compliance_m_per_n(),
+                });
+            }
             pans.push(PantographRun {
                 index,
                 chain,
@@ -328,8 +351,10 @@ impl<'m> Lane<'m> {
             contact_stiffness_n_per_m: kc,
             pans,
             contacts,
-            loads: Vec::with_capacity(n_pan),
-            constraints: ActiveSet::new(cat, n_pan),
+            wires_at_head,
+            overlaps_m: case.overlap_ranges_m(),
+            loads: Vec::with_capacity(n_pan * wires_at_head),
+            constraints: ActiveSet::new(cat, n_pan * wires_at_head),
             monitor: Monitor::new(case, cat, n_pan),
             hist,
             time_s: Vec::with_capacity(cap),
@@ -365,12 +390,19 @@ impl<'m> Lane<'m> {
     pub(crate) fn positions(&mut self, t: f64) {
         let cat = &self.model.catenary;
         self.loads.clear();
-        for (p, c) in self.pans.iter_mut().zip(self.contacts.iter_mut()) {
+        let k = self.wires_at_head;
+        for (p, cs) in self.pans.iter_mut().zip(self.contacts.chunks_exact_mut(k)) {
             p.x_m = p.x0_m + self.speed_mps * t;
-            c.on_line = p.x_m > 0.0 && p.x_m < self.line_length_m;
-            let (dofs, vals) = cat.contact_interpolation(p.x_m.clamp(0.0, self.line_length_m));
-            c.load = Load4 { dofs, vals };
-            self.loads.push(c.load);
+            let on_line = p.x_m > 0.0 && p.x_m < self.line_length_m;
+            let x = p.x_m.clamp(0.0, self.line_length_m);
+            let wires = cat.contact_wires_at(x);
+            for (c, &w) in cs.iter_mut().zip(&wires) {
+                c.on_line = on_line && w != usize::MAX;
+                c.wire = w;
+                let (dofs, vals) = cat.contact_interpolation_on(w, x);
+                c.load = Load4 { dofs, vals };
+                self.loads.push(c.load);
+            }
         }
     }
 
@@ -378,12 +410,18 @@ impl<'m> Lane<'m> {
     /// catenary predictor x₀ given by its entries.
     pub(crate) fn predict_pantographs(&mut self, x0: impl Fn(usize) -> f64) {
         let cat = &self.model.catenary;
-        for (p, c) in self.pans.iter_mut().zip(self.contacts.iter_mut()) {
+        let k = self.wires_at_head;
+        for (p, cs) in self.pans.iter_mut().zip(self.contacts.chunks_exact_mut(k)) {
             let pan = &self.pantographs[p.index];
             let head0 = p.chain.predict(pan, &self.coeffs);
-            c.gap_m = head0
-                - cat.static_contact_wire_at(p.x_m.clamp(0.0, self.line_length_m))
-                - c.load.dot_at(&x0);
+            let x = p.x_m.clamp(0.0, self.line_length_m);
+            for c in cs.iter_mut() {
+                c.gap_m = if c.wire == usize::MAX {
+                    0.0
+                } else {
+                    head0 - cat.static_contact_wire_on(c.wire, x) - c.load.dot_at(&x0)
+                };
+            }
         }
     }
 
@@ -405,8 +443,9 @@ impl<'m> Lane<'m> {
 
     /// Stage 4, the pantographs' part: the contact forces applied to the chains.
     pub(crate) fn correct_chains(&mut self) {
-        for (p, c) in self.pans.iter_mut().zip(&self.contacts) {
-            p.chain.correct(c.force_n, &self.coeffs);
+        let k = self.wires_at_head;
+        for (p, cs) in self.pans.iter_mut().zip(self.contacts.chunks_exact(k)) {
+            p.chain.correct(head_force_n(cs), &self.coeffs);
         }
     }
 
@@ -415,24 +454,32 @@ impl<'m> Lane<'m> {
     pub(crate) fn monitor(&mut self, t: f64, u: &[f64], a: &[f64]) {
         let cat = &self.model.catenary;
         let heads = self.heads();
-        let contacts = &self.contacts;
+        let mut forces = [0.0; MAX_PANTOGRAPHS];
+        for (i, f) in forces.iter_mut().enumerate().take(self.pans.len()) {
+            *f = self.contact_force_n(i);
+        }
         self.monitor
-            .stresses(cat, u, a, &heads[..contacts.len()], |i| contacts[i].force_n);
+            .stresses(cat, u, a, &heads[..self.pans.len()], |i| forces[i]);
         self.monitor_except_stresses(t, |d| u[d]);
     }
 
     /// Each head's contact point (m) and whether it is over the line, this step.
     pub(crate) fn heads(&self) -> [(f64, bool); MAX_PANTOGRAPHS] {
         let mut out = [(0.0, false); MAX_PANTOGRAPHS];
-        for (o, (p, c)) in out.iter_mut().zip(self.pans.iter().zip(&self.contacts)) {
-            *o = (p.x_m, c.on_line);
+        let k = self.wires_at_head;
+        for (o, (p, cs)) in out
+            .iter_mut()
+            .zip(self.pans.iter().zip(self.contacts.chunks_exact(k)))
+        {
+            *o = (p.x_m, cs[0].on_line);
         }
         out
     }
 
-    /// Head i's contact force of this step (N).
+    /// Head i's contact force of this step (N): the sum over the wires it touches.
     pub(crate) fn contact_force_n(&self, i: usize) -> f64 {
-        self.contacts[i].force_n
+        let k = self.wires_at_head;
+        head_force_n(&self.contacts[i * k..(i + 1) * k])
     }
 
     /// The monitor stage without the wire stresses (a lock-step batch updates those for all
@@ -446,9 +493,11 @@ impl<'m> Lane<'m> {
             self.constraints.dropper_lambda(),
             self.pans.iter().map(|p| p.x_m),
         );
-        for (p, c) in self.pans.iter_mut().zip(&self.contacts) {
-            if let Some(ev) = p.loss.push(t, p.x_m, c.force_n) {
-                self.events.push(ev);
+        let k = self.wires_at_head;
+        for (p, cs) in self.pans.iter_mut().zip(self.contacts.chunks_exact(k)) {
+            // a loss is when no wire touches the head
+            if let Some(ev) = p.loss.push(t, p.x_m, head_force_n(cs)) {
+                self.events.push(in_overlap(ev, &self.overlaps_m));
             }
         }
     }
@@ -482,9 +531,9 @@ impl<'m> Lane<'m> {
     /// The pantograph that ran away, if any, and where.
     fn diverged(&self) -> Option<(usize, f64)> {
         let mut bad = None;
-        for (i, (p, c)) in self.pans.iter().zip(&self.contacts).enumerate() {
+        for (i, p) in self.pans.iter().enumerate() {
             let wire = self.hist[i].wire_m.last().copied().unwrap_or(f64::NAN);
-            if runaway(c.force_n, wire, p.chain.y.as_slice()) {
+            if runaway(self.contact_force_n(i), wire, p.chain.y.as_slice()) {
                 bad = Some((i, p.x_m));
             }
         }
@@ -497,25 +546,42 @@ impl<'m> Lane<'m> {
         self.time_s.push(t);
         self.frame.step = self.step;
         self.frame.time_s = t;
-        for (i, (p, c)) in self.pans.iter().zip(&self.contacts).enumerate() {
+        let k = self.wires_at_head;
+        for (i, (p, cs)) in self
+            .pans
+            .iter()
+            .zip(self.contacts.chunks_exact(k))
+            .enumerate()
+        {
+            // the wire in running under the head (the first contact point's)
+            let c = &cs[0];
+            let force_n = head_force_n(cs);
             let x = p.x_m;
             let wire = c.load.dot_at(u);
-            let static_wire = cat.static_contact_wire_at(x.clamp(0.0, self.line_length_m));
+            let static_wire = cat.static_contact_wire_on(c.wire, x.clamp(0.0, self.line_length_m));
             let y = &p.chain.y;
             let n = p.chain.stages();
             let h = &mut self.hist[i];
             h.x_m.push(x);
-            h.contact_force_n.push(c.force_n);
+            h.contact_force_n.push(force_n);
             h.head_m.push(y[0]);
             h.last_stage_m.push(y[n - 1]);
             h.wire_m.push(static_wire + wire);
             let mut st = PantographState {
                 x_m: x,
-                contact_force_n: c.force_n,
+                contact_force_n: force_n,
                 wire_displacement_m: wire,
                 static_contact_wire_m: static_wire,
                 ..Default::default()
             };
+            for (share, c) in st.wire_shares.iter_mut().zip(cs) {
+                if c.wire != usize::MAX {
+                    *share = WireShare {
+                        section: cat.wires[c.wire].section as u16,
+                        force_n: c.force_n,
+                    };
+                }
+            }
             for s in 0..n.min(MAX_STAGES) {
                 st.stage_displacement_m[s] = y[s];
             }
@@ -550,7 +616,7 @@ impl<'m> Lane<'m> {
         let before = self.events.len();
         for p in self.pans.iter_mut() {
             if let Some(ev) = p.loss.finish() {
-                self.events.push(ev);
+                self.events.push(in_overlap(ev, &self.overlaps_m));
             }
         }
         self.events.len() - before
@@ -577,7 +643,7 @@ impl<'m> Simulation<'m> {
     /// wire with its static force, and allocates every buffer of the run.
     pub fn new(model: &'m Model) -> Result<Simulation<'m>> {
         check_pantographs(&model.pantographs)?;
-        let stepper = stepper_for(model, model.pantographs.len())?;
+        let stepper = stepper_for(model, model.contact_points())?;
         let cache = ColumnCache::for_catenary(&model.catenary, stepper.n());
         let mut lane = Lane::new(model, &model.pantographs)?;
         // step 0: the initial state
@@ -662,6 +728,23 @@ impl<'m> Simulation<'m> {
         let nnz = self.stepper.factor_nnz();
         self.lane.into_result(end, wall_time_s, nnz)
     }
+}
+
+/// A head's contact force: the sum of its contact points' (one per wire it touches).
+#[inline]
+fn head_force_n(contacts: &[ContactPoint]) -> f64 {
+    match contacts {
+        [c] => c.force_n,
+        _ => contacts.iter().map(|c| c.force_n).sum(),
+    }
+}
+
+/// The event, with the overlap it began in (if any).
+fn in_overlap(mut ev: ContactLossEvent, overlaps_m: &[[f64; 2]]) -> ContactLossEvent {
+    ev.overlap = overlaps_m
+        .iter()
+        .position(|r| ev.start_m >= r[0] && ev.start_m <= r[1]);
+    ev
 }
 
 /// Runs the case. `observer` sees frames, snapshots and contact-loss events as they happen.

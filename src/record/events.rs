@@ -225,6 +225,7 @@ mod tests {
             end_s: 0.5032,
             start_m: 24.0,
             end_m: 24.3,
+            overlap: None,
         };
         let at = EventPlace::of(&s, ev.start_m);
         assert!(at.in_window);

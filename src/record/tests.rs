@@ -123,6 +123,7 @@ fn send_run_losing_at(tx: &Sender<Frame>, steps: u64, loss: u64) {
                 end_s: t1,
                 start_m: 5.0 + 10.0 * t0,
                 end_m: 5.0 + 10.0 * t1,
+                overlap: None,
             }))
             .unwrap();
         }

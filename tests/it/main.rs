@@ -30,6 +30,7 @@ mod line_figures;
 mod never_panics;
 mod new_case;
 mod optimise;
+mod overlap;
 mod plots;
 #[cfg(feature = "record")]
 mod record_sinks;

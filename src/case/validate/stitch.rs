@@ -33,6 +33,14 @@ pub(super) fn stitch_wire(c: &Case) -> Result<()> {
                 ),
             ));
         }
+        if !c.stitchable_support(s) {
+            return Err(err(
+                format!("stitch_wire.supports[{i}]"),
+                format!(
+                    "{s} is not allowed: a span next to that support is in an overlap (two sections' wires), where stitch wires are not modelled"
+                ),
+            ));
+        }
         if std::mem::replace(&mut seen[s], true) {
             return Err(err(
                 format!("stitch_wire.supports[{i}]"),

@@ -30,9 +30,9 @@ pub(super) struct WireSections {
     pub(super) nodes: Vec<NodeSection>,
     /// The distinct (cu, ca) of the nodes (interior nodes share one).
     pub(super) weights: Vec<([f64; 6], [f64; 6])>,
-    /// Per node, the (w, θ) DOFs and their static values (an element's end values for the
-    /// contact point's section).
-    pub(super) node_dofs: Vec<[(u32, f64); 2]>,
+    /// Per element, the (w, θ) DOFs of both its nodes on the wire in running over it, and
+    /// their static values (an element's end values for the contact point's section).
+    pub(super) element_dofs: Vec<[(u32, f64); 4]>,
     /// The weight −ρg (N/m).
     pub(super) weight_n_per_m: f64,
     /// The end curvature of an element as a map of its end values, before the fixed DOFs
@@ -56,12 +56,20 @@ impl WireSections {
         let weight_n_per_m = -wire.linear_density_kg_per_m * GRAVITY;
         let n_nodes = cat.n_nodes();
         let last = n_nodes - 1;
-        let node_dofs: Vec<[(u32, f64); 2]> = (0..n_nodes)
-            .map(|nd| {
-                [w, t].map(|local| match cat.dof(nd, local) {
-                    Some(d) => (d as u32, cat.static_u[d]),
-                    None => (FIXED_DOF, 0.0),
-                })
+        debug_assert_eq!(t, w + 1);
+        // the wire's index within its section's pair (contact wire 0, messenger 1): each
+        // node's section is read on the wire in running there, the same wire for all the
+        // nodes of its stencil (in an overlap, where the running wire changes, a stencil
+        // never mixes two sections' wires)
+        let offset = w / 2;
+        let lookup = |wire: usize, nd: usize, k: usize| match cat.wires[wire].dof(nd, k) {
+            Some(d) => (d as u32, cat.static_u[d]),
+            None => (FIXED_DOF, 0.0),
+        };
+        let element_dofs: Vec<[(u32, f64); 4]> = (0..last)
+            .map(|e| {
+                let wire = cat.running_wire(e) + offset;
+                std::array::from_fn(|k| lookup(wire, e + k / 2, k % 2))
             })
             .collect();
         // end curvature of the element before (at s = h) and after (at s = 0)
@@ -83,9 +91,10 @@ impl WireSections {
             }
             let mut dofs = [0u32; 6];
             let mut kappa_static = cq * weight_n_per_m;
+            let wire = cat.running_wire_at_node(j) + offset;
             for k in 0..6 {
                 let nd = (j + k / 2).checked_sub(1).filter(|&n| n < n_nodes);
-                let (d, st) = nd.map_or((FIXED_DOF, 0.0), |n| node_dofs[n][k % 2]);
+                let (d, st) = nd.map_or((FIXED_DOF, 0.0), |n| lookup(wire, n, k % 2));
                 if d == FIXED_DOF {
                     cu[k] = 0.0;
                     ca[k] = 0.0;
@@ -114,7 +123,7 @@ impl WireSections {
             bending,
             nodes,
             weights,
-            node_dofs,
+            element_dofs,
             weight_n_per_m,
             ends: [before, after],
         }
@@ -159,7 +168,7 @@ impl WireSections {
         let mut ue = [[0.0; K]; 4];
         let mut ae = [[0.0; K]; 4];
         for k in 0..4 {
-            let (d, st) = self.node_dofs[e + k / 2][k % 2];
+            let (d, st) = self.element_dofs[e][k];
             if d != FIXED_DOF {
                 let (x, y) = (u[d as usize], a[d as usize]);
                 for l in 0..K {
