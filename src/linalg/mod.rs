@@ -327,24 +327,7 @@ pub(crate) mod tests {
                             .collect()
                     })
                     .collect();
-                let mut rows = vec![0.0; n * w];
-                for (c, col) in cols.iter().enumerate() {
-                    for i in 0..n {
-                        rows[i * w + c] = col[i];
-                    }
-                }
-                assert!(tw.solve_rows(&mut rows, w));
-                for (c, col) in cols.iter().enumerate() {
-                    let mut alone = col.clone();
-                    tw.solve_in_place(&mut alone, 1);
-                    for i in 0..n {
-                        assert_eq!(
-                            rows[i * w + c].to_bits(),
-                            alone[i].to_bits(),
-                            "n {n} w {w} c {c} i {i}"
-                        );
-                    }
-                }
+                let rows = assert_rows_are_single_columns(&tw, &cols, &format!("n {n}"));
                 // the packed column-major kernels of 1 to 3 columns (the AVX2 one where the
                 // CPU has it, and the portable one): the same bits again
                 for k in [1, 2, 3].into_iter().filter(|&k| k <= w) {
@@ -369,109 +352,182 @@ pub(crate) mod tests {
         }
     }
 
-    /// A banded SPD matrix of half-bandwidth 7 (three wires at a station, as a stitched
-    /// catenary), diagonally dominant; `mass` on the diagonal makes it K_eff-like.
-    fn stitched_like(n: usize, mass: f64) -> Triplets {
+    /// A random symmetric band matrix of half-bandwidth `b` (a line with b = 2·wires + 1), made
+    /// positive definite by diagonal dominance: the band's entries drawn from [−1, 1] (the
+    /// outermost at least 0.1 in magnitude, so that the bandwidth is b), each diagonal entry
+    /// its row's sum of magnitudes plus 1 to 2, plus `mass` (which makes it K_eff-like: its
+    /// columns then decay fast along the line).
+    fn random_band(n: usize, b: usize, mass: f64, seed: u64) -> Triplets {
+        let mut next = uniform(seed);
         let mut t = Triplets::new(n);
+        let mut row_sum = vec![0.0; n];
         for i in 0..n {
-            t.add_sym(i, i, 12.0 + (i % 5) as f64 + mass);
-            for (off, v) in [
-                (1, -1.5),
-                (2, 0.7),
-                (3, 0.2),
-                (5, -2.0),
-                (6, 0.3),
-                (7, -0.4),
-            ] {
-                if i + off < n {
-                    t.add_sym(i, i + off, v * (1.0 + 0.01 * (i % 3) as f64));
+            for k in (1..=b).filter(|k| i + k < n) {
+                let mut v = next();
+                if k == b && v.abs() < 0.1 {
+                    v = if v < 0.0 { -0.1 } else { 0.1 };
                 }
+                t.add_sym(i, i + k, v);
+                row_sum[i] += v.abs();
+                row_sum[i + k] += v.abs();
             }
+        }
+        for (i, s) in row_sum.iter().enumerate() {
+            t.add_sym(i, i, s + 1.5 + 0.5 * next() + mass);
         }
         t
     }
 
-    /// Half-bandwidth 7 takes the packed kernels too: the twisted solve matches the
-    /// one-sided band factor (the general path) to round-off and the triplets' product; the
-    /// row-major solve and the local column solve give the single-column solve's bits.
-    #[test]
-    fn twisted_kernels_of_half_bandwidth_7_agree() {
-        std::thread::spawn(|| {
-            let _ftz = crate::linalg::flush_denormals();
-            for n in [61, 404, 4001] {
-                let t = stitched_like(n, 0.0);
-                let a = combine_upper(&[(1.0, &t)]);
-                let band = BandLdlt::new(&a).unwrap();
-                assert_eq!(band.bandwidth_of_factor(), 7);
-                let tw = TwistedLdlt::new(&a).unwrap();
-                let b: Vec<f64> = (0..3 * n)
-                    .map(|i| ((i * 7919) % 113) as f64 - 50.0)
-                    .collect();
-                let (mut x1, mut x2) = (b.clone(), b.clone());
-                band.solve_in_place(&mut x1, 3);
-                tw.solve_in_place(&mut x2, 3);
-                let mut r = vec![0.0; n];
-                t.mul(&x2[..n], &mut r);
-                for i in 0..n {
-                    assert!((r[i] - b[i]).abs() < 1e-9, "n {n} residual row {i}");
-                }
-                for i in 0..3 * n {
+    /// Uniform numbers in [−1, 1) from a seed (xorshift64*): reproducible test data.
+    fn uniform(seed: u64) -> impl FnMut() -> f64 {
+        let mut s = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1;
+        move || {
+            s ^= s >> 12;
+            s ^= s << 25;
+            s ^= s >> 27;
+            let u = (s.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 / (1u64 << 53) as f64;
+            2.0 * u - 1.0
+        }
+    }
+
+    /// Solves `cols` row-major in one block and checks that every column has exactly the
+    /// bits of the same column solved alone by `solve_in_place`; returns the block.
+    fn assert_rows_are_single_columns(tw: &TwistedLdlt, cols: &[Vec<f64>], what: &str) -> Vec<f64> {
+        let (n, w) = (cols[0].len(), cols.len());
+        let mut rows = vec![0.0; n * w];
+        for (c, col) in cols.iter().enumerate() {
+            for i in 0..n {
+                rows[i * w + c] = col[i];
+            }
+        }
+        assert!(
+            tw.solve_rows(&mut rows, w),
+            "{what}: w {w} has a row-major kernel"
+        );
+        for (c, col) in cols.iter().enumerate() {
+            let mut alone = col.clone();
+            tw.solve_in_place(&mut alone, 1);
+            for i in 0..n {
+                assert_eq!(
+                    rows[i * w + c].to_bits(),
+                    alone[i].to_bits(),
+                    "{what}: w {w} c {c} i {i}"
+                );
+            }
+        }
+        rows
+    }
+
+    /// 1–3 columns of a wide band solved by `solve_in_place` (the packed kernel): equal to
+    /// the reference path column by column and to the one-sided band factor (an independent
+    /// factorisation) to round-off, A·x = rhs to round-off, and the portable kernel's bits
+    /// (so the AVX2 build of the generic code changed no operation).
+    fn assert_packed_solves(t: &Triplets, tw: &TwistedLdlt, band: &BandLdlt, what: &str) {
+        let n = t.n;
+        let mut next = uniform(n as u64 + 17);
+        let rhs: Vec<f64> = (0..3 * n).map(|_| next()).collect();
+        for k in 1..=3 {
+            let solve = |f: &dyn Fn(&mut [f64])| {
+                let mut x = rhs[..k * n].to_vec();
+                f(&mut x);
+                x
+            };
+            let x = solve(&|x| tw.solve_in_place(x, k));
+            let reference = solve(&|x| tw.solve_in_place_reference(x, k));
+            let one_sided = solve(&|x| band.solve_in_place(x, k));
+            let portable = solve(&|x| tw.solve_in_place_portable(x, k));
+            let mut r = vec![0.0; n];
+            for c in 0..k {
+                let col = c * n..(c + 1) * n;
+                let scale = reference[col.clone()]
+                    .iter()
+                    .fold(0.0f64, |m, v| m.max(v.abs()));
+                for i in col.clone() {
+                    let at = format!("{what} k {k} c {c} row {}", i - c * n);
                     assert!(
-                        (x1[i] - x2[i]).abs() < 1e-10 * (1.0 + x1[i].abs()),
-                        "n {n} {i}"
+                        (x[i] - reference[i]).abs() <= 1e-12 * scale,
+                        "reference, {at}"
                     );
+                    assert!(
+                        (x[i] - one_sided[i]).abs() <= 1e-12 * scale,
+                        "one-sided, {at}"
+                    );
+                    assert_eq!(x[i].to_bits(), portable[i].to_bits(), "portable, {at}");
                 }
-                // row-major, 1 and 3 columns
-                for w in [1, 3] {
-                    let mut rows = vec![0.0; n * w];
-                    for c in 0..w {
-                        for i in 0..n {
-                            rows[i * w + c] = b[c * n + i];
-                        }
-                    }
-                    assert!(tw.solve_rows(&mut rows, w));
-                    for c in 0..w {
-                        let mut alone = b[c * n..(c + 1) * n].to_vec();
-                        tw.solve_in_place(&mut alone, 1);
-                        for i in 0..n {
-                            assert_eq!(
-                                rows[i * w + c].to_bits(),
-                                alone[i].to_bits(),
-                                "n {n} w {w}"
-                            );
-                        }
-                    }
+                t.mul(&x[col.clone()], &mut r);
+                for (i, (ri, bi)) in r.iter().zip(&rhs[col]).enumerate() {
+                    assert!(
+                        (ri - bi).abs() <= 1e-12,
+                        "residual, {what} k {k} c {c} row {i}"
+                    );
                 }
             }
-            // the local solve of a load far from the ends and the separator
-            let n = 4001;
-            let t = stitched_like(n, 2000.0);
-            let tw = TwistedLdlt::new(&combine_upper(&[(1.0, &t)])).unwrap();
-            for first in [40, 700, 3300, 3980] {
-                let mut full = vec![0.0; n];
-                for (m, d) in [first, first + 1, first + 6, first + 7]
-                    .into_iter()
-                    .enumerate()
-                {
-                    full[d] += [0.3, -0.02, 0.7, 0.05][m];
+        }
+    }
+
+    /// Half-bandwidths 7, 9 and 11 (a stitched line, an overlap of two sections, a stitched
+    /// overlap) take the packed kernels: for the smallest n the factor takes (only short
+    /// rows and the separator around a few chain rows), odd and even n (the bottom chain's
+    /// extra row) and n = 2001, 2002, on random SPD band matrices, the 1–3-column solve
+    /// agrees with the reference path, the one-sided factor, A·x = rhs and the portable
+    /// kernel; the row-major solve of 1–16 columns gives every column the single-column
+    /// solve's bits; the local column solve gives the full solve's bits.
+    #[test]
+    fn twisted_kernels_of_wide_bands_agree() {
+        std::thread::spawn(|| {
+            let _ftz = crate::linalg::flush_denormals();
+            for b in [7, 9, 11] {
+                for n in [4 * b + 4, 4 * b + 5, 2001, 2002] {
+                    let what = format!("b {b} n {n}");
+                    let t = random_band(n, b, 0.0, (1000 * b + n) as u64);
+                    let a = combine_upper(&[(1.0, &t)]);
+                    let band = BandLdlt::new(&a).unwrap();
+                    assert_eq!(band.bandwidth_of_factor(), b, "{what}");
+                    let tw = TwistedLdlt::new(&a).unwrap();
+                    assert_packed_solves(&t, &tw, &band, &what);
+                    let mut next = uniform(n as u64);
+                    for w in 1..=TwistedLdlt::MAX_ROW_WIDTH {
+                        let cols: Vec<Vec<f64>> =
+                            (0..w).map(|_| (0..n).map(|_| next()).collect()).collect();
+                        assert_rows_are_single_columns(&tw, &cols, &what);
+                    }
                 }
-                let mut local = full.clone();
-                tw.solve_in_place(&mut full, 1);
-                let (lo, hi) = tw
-                    .solve_local(&mut local, first, first + 7)
-                    .expect("solved locally");
-                assert!(lo <= first && hi > first + 7 && hi - lo < n / 2);
-                for i in 0..n {
-                    assert_eq!(
-                        full[i].to_bits(),
-                        local[i].to_bits(),
-                        "load at {first}, row {i}"
-                    );
-                }
+                assert_local_solves(b);
             }
         })
         .join()
         .unwrap();
+    }
+
+    /// The local solve of a load (at rows first, first + 1, first + b − 1, first + b, as a
+    /// Hermite load on both ends of an element) far from the ends and the separator gives
+    /// the full solve's bits, over fewer than half the rows.
+    fn assert_local_solves(b: usize) {
+        let n = 4001;
+        let t = random_band(n, b, 2000.0, b as u64);
+        let tw = TwistedLdlt::new(&combine_upper(&[(1.0, &t)])).unwrap();
+        for first in [40, 700, 3300, 3950] {
+            let mut full = vec![0.0; n];
+            for (m, d) in [first, first + 1, first + b - 1, first + b]
+                .into_iter()
+                .enumerate()
+            {
+                full[d] += [0.3, -0.02, 0.7, 0.05][m];
+            }
+            let mut local = full.clone();
+            tw.solve_in_place(&mut full, 1);
+            let (lo, hi) = tw
+                .solve_local(&mut local, first, first + b)
+                .unwrap_or_else(|| panic!("b {b}: load at {first} solved locally"));
+            assert!(lo <= first && hi > first + b && hi - lo < n / 2, "b {b}");
+            for i in 0..n {
+                assert_eq!(
+                    full[i].to_bits(),
+                    local[i].to_bits(),
+                    "b {b}: load at {first}, row {i}"
+                );
+            }
+        }
     }
 
     /// The row-major mass product equals the single product bit for bit, remainder list too.

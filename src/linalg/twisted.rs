@@ -14,11 +14,16 @@ mod local;
 /// substitutions run as two independent recurrences side by side, and the latency-bound solve
 /// takes about half as long as the one-sided band solve. Same results to round-off.
 ///
-/// Two kernels run the recurrences for half-bandwidth 5, both in one fixed order of IEEE
-/// operations per entry (so they agree bit for bit, see the tests in `linalg`):
+/// Two kernels run the recurrences for half-bandwidth b = 5, 7, 9 and 11 (b = 2·wires + 1
+/// with 2 to 5 wires at a station: contact wire and messenger, a stitch wire, the second
+/// section's pair in an overlap),
+/// both in one fixed order of IEEE operations per entry (so they agree bit for bit, see the
+/// tests in `linalg`); any other b takes the reference path (`solve_one`):
 /// - `solve_packed` (1–3 columns, column-major: a single run's x₀ and contact columns) packs
 ///   the top and bottom chains of every column into the lanes of one vector and keeps the last
-///   5 results of each lane in registers, so a row pair is one vector recurrence;
+///   b results of each lane in registers, so a row pair is one vector recurrence (for b = 5
+///   with hand-written AVX2 intrinsics, `avx2`; for 7, 9, 11 the generic code compiled for
+///   AVX2 when the CPU has it);
 /// - `solve_rows` (row-major, up to 16 columns: a lock-step batch) makes each row operation a
 ///   vector operation over the columns.
 ///
@@ -135,13 +140,22 @@ impl TwistedLdlt {
                 }
                 self.solve_packed_portable(x, k)
             }
-            // a stitched line (three wires at a station): the same packed kernel, portable
-            (7, 1..=3) => self.solve_packed_portable_b::<7>(x, k),
-            _ => {
-                for c in 0..k {
-                    self.solve_one(&mut x[c * self.n..(c + 1) * self.n]);
-                }
-            }
+            // a stitched line (three wires at a station), an overlap of two sections (four:
+            // 2·4 + 1 = 9), a stitched overlap (11): the same packed kernel, generic in B
+            (7, 1..=3) => self.solve_packed_wide::<7>(x, k),
+            (9, 1..=3) => self.solve_packed_wide::<9>(x, k),
+            (11, 1..=3) => self.solve_packed_wide::<11>(x, k),
+            _ => self.solve_in_place_reference(x, k),
+        }
+    }
+
+    /// The reference path, one column at a time in the plain order of the formulas, any
+    /// half-bandwidth and any number of columns: what `solve_in_place` falls back to, and
+    /// the independent calculation the packed kernels are checked (and timed) against.
+    pub fn solve_in_place_reference(&self, x: &mut [f64], k: usize) {
+        assert!(x.len() == self.n * k);
+        for c in 0..k {
+            self.solve_one(&mut x[c * self.n..(c + 1) * self.n]);
         }
     }
 
@@ -432,11 +446,38 @@ impl TwistedLdlt {
         }
     }
 
-    /// The portable packed kernel (1–3 columns, half-bandwidth 5), whatever the CPU: the
-    /// oracle of the AVX2 kernel in the tests.
+    /// The portable packed kernel (1–3 columns, half-bandwidth 5, 7, 9 or 11), whatever the
+    /// CPU: the oracle of the AVX2 kernels in the tests.
     pub fn solve_in_place_portable(&self, x: &mut [f64], k: usize) {
-        assert!(self.b == 5 && (1..=3).contains(&k) && x.len() == self.n * k);
-        self.solve_packed_portable(x, k)
+        assert!((1..=3).contains(&k) && x.len() == self.n * k);
+        match self.b {
+            5 => self.solve_packed_portable(x, k),
+            7 => self.solve_packed_portable_b::<7>(x, k),
+            9 => self.solve_packed_portable_b::<9>(x, k),
+            11 => self.solve_packed_portable_b::<11>(x, k),
+            b => panic!("no packed kernel of half-bandwidth {b}"),
+        }
+    }
+
+    /// The packed kernel of a wide band (B = 7, 9, 11): the generic code compiled for AVX2
+    /// where the CPU has it (chosen at run time), else portable. Only the instruction
+    /// selection differs (no FMA is enabled, so no multiply and add are fused): the IEEE
+    /// operations and their order are the same, and so are the results, bit for bit.
+    #[inline(always)]
+    fn solve_packed_wide<const B: usize>(&self, x: &mut [f64], k: usize) {
+        #[cfg(target_arch = "x86_64")]
+        if std::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2 (checked above).
+            return unsafe { self.solve_packed_avx2_b::<B>(x, k) };
+        }
+        self.solve_packed_portable_b::<B>(x, k)
+    }
+
+    /// [`TwistedLdlt::solve_packed_portable_b`] compiled for AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn solve_packed_avx2_b<const B: usize>(&self, x: &mut [f64], k: usize) {
+        self.solve_packed_portable_b::<B>(x, k)
     }
 
     #[inline(always)]
@@ -463,8 +504,8 @@ impl TwistedLdlt {
     /// Solves A·X = B in place for `w` columns stored **row-major** (`x[i·w + c]`: row i of
     /// column c), so that each row operation is one vector operation over the columns (the
     /// lanes of a lock-step batch). Every column gets exactly the arithmetic of
-    /// [`TwistedLdlt::solve_in_place`] (the packed kernel of half-bandwidth 5 or 7), so a
-    /// column solved here equals, bit for bit, the same column solved alone. Returns false
+    /// [`TwistedLdlt::solve_in_place`] (the packed kernel of half-bandwidth 5, 7, 9 or 11), so
+    /// a column solved here equals, bit for bit, the same column solved alone. Returns false
     /// (x untouched) for another half-bandwidth or `w` beyond [`TwistedLdlt::MAX_ROW_WIDTH`].
     pub fn solve_rows(&self, x: &mut [f64], w: usize) -> bool {
         assert!(x.len() == self.n * w);
@@ -476,19 +517,20 @@ impl TwistedLdlt {
                 }
             };
         }
-        if self.b == 7 {
-            widths!(7: 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16);
-            return true;
+        match self.b {
+            5 => {
+                #[cfg(target_arch = "x86_64")]
+                if std::is_x86_feature_detected!("avx2") {
+                    // SAFETY: the CPU supports AVX2 (checked above).
+                    return unsafe { self.solve_rows_avx2(x, w) };
+                }
+                widths!(5: 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16)
+            }
+            7 => widths!(7: 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16),
+            9 => widths!(9: 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16),
+            11 => widths!(11: 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16),
+            _ => return false,
         }
-        if self.b != 5 {
-            return false;
-        }
-        #[cfg(target_arch = "x86_64")]
-        if std::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU supports AVX2 (checked above).
-            return unsafe { self.solve_rows_avx2(x, w) };
-        }
-        widths!(5: 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16);
         true
     }
 

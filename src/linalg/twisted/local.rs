@@ -18,7 +18,8 @@
 
 use super::TwistedLdlt;
 
-/// One chain of the factor of half-bandwidth `B` (5: a simple catenary; 7: a stitched one),
+/// One chain of the factor of half-bandwidth `B` (5: a simple catenary; 7: a stitched one;
+/// 9, 11: an overlap of two sections, unstitched and stitched),
 /// indexed along it: the top chain in natural row order, the bottom chain (`BOTTOM`) in
 /// reversed order (`row = n − 1 − t`).
 struct Chain<'a, const B: usize, const BOTTOM: bool> {
@@ -102,6 +103,8 @@ impl TwistedLdlt {
         match self.b {
             5 => self.solve_local_b::<5>(x, first, last),
             7 => self.solve_local_b::<7>(x, first, last),
+            9 => self.solve_local_b::<9>(x, first, last),
+            11 => self.solve_local_b::<11>(x, first, last),
             _ => None,
         }
     }
