@@ -282,20 +282,19 @@ impl TwistedLdlt {
         }
         for i in B..p {
             let r = n - 1 - i;
-            let mut f = [[0.0f64; L]; B];
-            for k in 0..B {
-                let (a, b) = (lt[i * B + k], lb[i * B + k]);
-                for c in 0..K {
-                    f[k][2 * c] = a;
-                    f[k][2 * c + 1] = b;
-                }
-            }
+            // term k's factor entry in every lane: top chain's in even, bottom chain's in odd
+            let f = |k: usize| -> [f64; L] {
+                let (a, b) = (lt[i * B + k - 1], lb[i * B + k - 1]);
+                std::array::from_fn(|l| if l % 2 == 0 { a } else { b })
+            };
             let mut far = [0.0f64; L];
             for k in (2..=B).rev() {
+                let fk = f(k);
                 for l in 0..L {
-                    far[l] += f[k - 1][l] * win[k - 1][l];
+                    far[l] += fk[l] * win[k - 1][l];
                 }
             }
+            let f1 = f(1);
             let mut v = [0.0f64; L];
             // SAFETY: c < K and i, r < n, so c·n + i and c·n + r < n·K = x.len().
             unsafe {
@@ -305,7 +304,7 @@ impl TwistedLdlt {
                 }
             }
             for l in 0..L {
-                v[l] = (v[l] - far[l]) - f[0][l] * win[0][l];
+                v[l] = (v[l] - far[l]) - f1[l] * win[0][l];
             }
             // SAFETY: as above.
             unsafe {
@@ -388,20 +387,18 @@ impl TwistedLdlt {
             let i = p - 1 - j;
             let ip = nb - 1 - j;
             let r = n - 1 - ip;
-            let mut f = [[0.0f64; L]; B];
-            for k in 1..=B {
+            let f = |k: usize| -> [f64; L] {
                 let (a, b) = (lt[(i + k) * B + k - 1], lb[(ip + k) * B + k - 1]);
-                for c in 0..K {
-                    f[k - 1][2 * c] = a;
-                    f[k - 1][2 * c + 1] = b;
-                }
-            }
+                std::array::from_fn(|l| if l % 2 == 0 { a } else { b })
+            };
             let mut far = [0.0f64; L];
             for k in (2..=B).rev() {
+                let fk = f(k);
                 for l in 0..L {
-                    far[l] += f[k - 1][l] * win[k - 1][l];
+                    far[l] += fk[l] * win[k - 1][l];
                 }
             }
+            let f1 = f(1);
             let (dt, db) = (inv_dt[i], inv_db[ip]);
             let mut v = [0.0f64; L];
             // SAFETY: c < K and i, r < n, so c·n + i and c·n + r < n·K = x.len().
@@ -412,7 +409,7 @@ impl TwistedLdlt {
                 }
             }
             for l in 0..L {
-                v[l] = (v[l] - far[l]) - f[0][l] * win[0][l];
+                v[l] = (v[l] - far[l]) - f1[l] * win[0][l];
             }
             // SAFETY: as above.
             unsafe {
