@@ -3,14 +3,15 @@
 //!
 //! For b = 5, 7, 9 (two, three, four wires at a station: a simple line, a stitched one, an
 //! overlap of two tension sections) and N rows (default 57 600, a three-section line), a
-//! diagonally dominant SPD band matrix is factored once and one column solved by three
+//! diagonally dominant SPD band matrix is factored once and its columns solved by the
 //! paths: `solve_in_place` (what the step uses: for b = 5 the hand-written AVX2 kernel, for
 //! 7 and 9 the generic packed kernel compiled for AVX2 where the CPU has it), the portable
-//! packed kernel, and the reference path (`solve_one`, column by column in the formulas'
-//! plain order). The three run in turn within every round (`ROUNDS`, default 11); a round's
-//! figure is the thread's CPU time per solve over a batch of solves. Printed: the median
-//! over the rounds of each path and of the per-round ratios. The paths' results are checked
-//! against each other first (bit for bit between the packed kernels).
+//! packed kernel, and (1 column) the reference path (`solve_one`: column by column, in the
+//! formulas' plain order). The paths run in turn within every round (`ROUNDS`, default
+//! 11); a round's figure is the thread's CPU time per solve over a batch of ≈ 0.2 s.
+//! Printed: the median over the rounds of each path and of its per-round ratio to
+//! `solve_in_place`, for 1 column, then 2 and 3. The paths' results are checked against
+//! each other first (bit for bit between the packed kernels).
 
 use pantocat::internals::{Triplets, TwistedLdlt, combine_upper};
 
@@ -63,71 +64,107 @@ fn median(mut v: Vec<f64>) -> f64 {
     v[v.len() / 2]
 }
 
+/// One way of solving `k` columns in place, and whether it must give the first path's
+/// bits (else its values to round-off).
+type Path = (fn(&TwistedLdlt, &mut [f64], usize), bool);
+
+const FAST: Path = (|t, x, k| t.solve_in_place(x, k), true);
+const PORTABLE: Path = (|t, x, k| t.solve_in_place_portable(x, k), true);
+const REFERENCE: Path = (|t, x, k| t.solve_in_place_reference(x, k), false);
+
+/// `k` columns solved by every path, which must agree (the packed kernels bit for bit, the
+/// reference to round-off); then `rounds` rounds with the paths in turn in each. Returns
+/// per path the median CPU seconds per solve and the median of its per-round ratio to the
+/// first path.
+fn measure(tw: &TwistedLdlt, n: usize, k: usize, paths: &[Path], rounds: usize) -> Vec<(f64, f64)> {
+    let rhs: Vec<f64> = (0..k * n)
+        .map(|i| ((i * 37) % 101) as f64 * 1e-3 - 0.05)
+        .collect();
+    let solved: Vec<Vec<f64>> = paths
+        .iter()
+        .map(|(path, _)| {
+            let mut x = rhs.clone();
+            path(tw, &mut x, k);
+            x
+        })
+        .collect();
+    let scale = solved[0].iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    for ((_, bitwise), x) in paths.iter().zip(&solved) {
+        for (i, (a, b)) in solved[0].iter().zip(x).enumerate() {
+            if *bitwise {
+                assert_eq!(a.to_bits(), b.to_bits(), "k {k} entry {i}");
+            } else {
+                assert!((a - b).abs() <= 1e-12 * scale, "k {k} entry {i}");
+            }
+        }
+    }
+    let mut x = rhs.clone();
+    // calibration (a copy of the right-hand side included, as in the rounds)
+    let reps: Vec<usize> = paths
+        .iter()
+        .map(|(path, _)| reps_for(BATCH_S, || path(tw, &mut rhs.clone(), k)))
+        .collect();
+    let mut times = vec![Vec::new(); paths.len()];
+    for _ in 0..rounds {
+        for (((path, _), reps), t) in paths.iter().zip(&reps).zip(&mut times) {
+            t.push(per_call(*reps, || {
+                x.copy_from_slice(&rhs);
+                path(tw, &mut x, k);
+            }));
+        }
+    }
+    times
+        .iter()
+        .map(|t| {
+            let ratios = t.iter().zip(&times[0]).map(|(a, b)| a / b).collect();
+            (median(t.clone()), median(ratios))
+        })
+        .collect()
+}
+
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let n: usize = args.first().and_then(|s| s.parse().ok()).unwrap_or(57_600);
     let rounds: usize = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(11);
     let _ftz = pantocat::dynamics::newmark::flush_denormals();
     println!(
-        "twisted band LDLᵀ, 1-column solve, n = {n}: {rounds} rounds, the three paths in turn \
-         in each; thread CPU µs per solve, medians ({})",
+        "twisted band LDLᵀ, n = {n}: {rounds} rounds, the paths in turn in each; thread CPU µs \
+         per solve, medians over the rounds; ratios: medians of the per-round ratios ({})",
         if std::is_x86_feature_detected!("avx2") {
             "AVX2 paths on"
         } else {
             "portable paths"
         }
     );
+    let factors: Vec<(usize, TwistedLdlt)> = [5, 7, 9].map(|b| (b, band_matrix(n, b))).into();
+    println!("\n1 column:");
     println!(
         "| b | solve_in_place µs | portable packed µs | reference µs | reference / fast | portable / fast |"
     );
     println!("|---|---|---|---|---|---|");
-    for b in [5, 7, 9] {
-        let tw = band_matrix(n, b);
-        let rhs: Vec<f64> = (0..n)
-            .map(|i| ((i * 37) % 101) as f64 * 1e-3 - 0.05)
-            .collect();
-        let (mut fast, mut portable, mut reference) = (rhs.clone(), rhs.clone(), rhs.clone());
-        tw.solve_in_place(&mut fast, 1);
-        tw.solve_in_place_portable(&mut portable, 1);
-        tw.solve_in_place_reference(&mut reference, 1);
-        let scale = reference.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        for i in 0..n {
-            assert_eq!(fast[i].to_bits(), portable[i].to_bits(), "b {b} row {i}");
-            assert!(
-                (fast[i] - reference[i]).abs() <= 1e-12 * scale,
-                "b {b} row {i}"
-            );
-        }
-        let mut x = rhs.clone();
-        // calibration (a copy of the right-hand side included, as in the rounds)
-        let reps = [
-            reps_for(BATCH_S, || tw.solve_in_place(&mut rhs.clone(), 1)),
-            reps_for(BATCH_S, || tw.solve_in_place_portable(&mut rhs.clone(), 1)),
-            reps_for(BATCH_S, || tw.solve_in_place_reference(&mut rhs.clone(), 1)),
-        ];
-        let (mut t_fast, mut t_port, mut t_ref) = (Vec::new(), Vec::new(), Vec::new());
-        for _ in 0..rounds {
-            t_fast.push(per_call(reps[0], || {
-                x.copy_from_slice(&rhs);
-                tw.solve_in_place(&mut x, 1);
-            }));
-            t_port.push(per_call(reps[1], || {
-                x.copy_from_slice(&rhs);
-                tw.solve_in_place_portable(&mut x, 1);
-            }));
-            t_ref.push(per_call(reps[2], || {
-                x.copy_from_slice(&rhs);
-                tw.solve_in_place_reference(&mut x, 1);
-            }));
-        }
-        let ratio = |a: &[f64], b: &[f64]| median(a.iter().zip(b).map(|(a, b)| a / b).collect());
+    for (b, tw) in &factors {
+        let m = measure(tw, n, 1, &[FAST, PORTABLE, REFERENCE], rounds);
         println!(
             "| {b} | {:.1} | {:.1} | {:.1} | {:.2}× | {:.2}× |",
-            median(t_fast.clone()) * 1e6,
-            median(t_port.clone()) * 1e6,
-            median(t_ref.clone()) * 1e6,
-            ratio(&t_ref, &t_fast),
-            ratio(&t_port, &t_fast),
+            m[0].0 * 1e6,
+            m[1].0 * 1e6,
+            m[2].0 * 1e6,
+            m[2].1,
+            m[1].1,
         );
+    }
+    println!("\n2 and 3 columns (the packed kernels only):");
+    println!("| b | columns | solve_in_place µs | portable packed µs | portable / fast |");
+    println!("|---|---|---|---|---|");
+    for (b, tw) in &factors {
+        for k in [2, 3] {
+            let m = measure(tw, n, k, &[FAST, PORTABLE], rounds);
+            println!(
+                "| {b} | {k} | {:.1} | {:.1} | {:.2}× |",
+                m[0].0 * 1e6,
+                m[1].0 * 1e6,
+                m[1].1,
+            );
+        }
     }
 }
