@@ -53,6 +53,10 @@ pub const BUILTIN: &[(&str, &str)] = &[
     ),
     ("system25", include_str!("../../assets/cases/system25.toml")),
     (
+        "system25-overlaps",
+        include_str!("../../assets/cases/system25-overlaps.toml"),
+    ),
+    (
         "en50318-overlaps",
         include_str!("../../assets/cases/en50318-overlaps.toml"),
     ),

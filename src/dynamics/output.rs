@@ -32,6 +32,11 @@ pub struct LineGeometry {
     pub dropper_top_z_m: Vec<f64>,
     /// Every stitch wire's static shape (none on a simple catenary).
     pub stitch_wires: Vec<WireShape>,
+    /// On a line of several tension sections, each section's contact wire and messenger
+    /// over its own length (empty on a line of one section, whose wires are
+    /// `contact_wire_z_m` and `messenger_z_m`). `contact_wire_z_m` and `messenger_z_m` are
+    /// then the wires in running at each node.
+    pub section_wires: Vec<SectionWire>,
     /// Static (preload) tension of every dropper (N).
     pub dropper_static_force_n: Vec<f64>,
     /// The analysis window [start, end] along the track (m).
@@ -40,6 +45,16 @@ pub struct LineGeometry {
     pub pantograph_stages: Vec<usize>,
     /// Per pantograph and stage: a display name ("head", "upper frame", ...).
     pub pantograph_stage_names: Vec<Vec<String>>,
+}
+
+/// One wire of a tension section: which, and its static shape.
+#[derive(Clone, Debug, Default)]
+pub struct SectionWire {
+    /// The tension section (0 from the first anchor).
+    pub section: usize,
+    /// The contact wire (true) or the messenger.
+    pub contact_wire: bool,
+    pub shape: WireShape,
 }
 
 /// The static shape of a wire over part of the mesh.
@@ -168,6 +183,9 @@ pub struct Snapshot {
     pub dropper_force_n: Vec<f64>,
     /// Which droppers are slack.
     pub dropper_slack: Vec<bool>,
+    /// On a line of several tension sections, the displacement of each wire of
+    /// [`LineGeometry::section_wires`] at each of its nodes (m); empty otherwise.
+    pub section_wires_m: Vec<Vec<f64>>,
 }
 
 /// One interval of contact loss (raw force ≤ 0).

@@ -31,7 +31,8 @@ pub use crate::dynamics::monitor::Extremes;
 use crate::dynamics::monitor::{Monitor, RUNAWAY_M, dropper_force_n, runaway};
 use crate::dynamics::newmark::{Coefficients, Load4, Stepper, flush_denormals};
 use crate::dynamics::output::{
-    ContactLossEvent, LineGeometry, PantographState, Snapshot, StepFrame, WireShape, WireShare,
+    ContactLossEvent, LineGeometry, PantographState, SectionWire, Snapshot, StepFrame, WireShape,
+    WireShare,
 };
 use crate::pantograph::{ChainState, Pantograph};
 use crate::{Error, Result};
@@ -146,6 +147,18 @@ impl Model {
                 .into_iter()
                 .map(|(first_node, z_m)| WireShape { first_node, z_m })
                 .collect(),
+            section_wires: if c.sections() > 1 {
+                c.section_wire_shapes()
+                    .into_iter()
+                    .map(|(w, first_node, z_m)| SectionWire {
+                        section: c.wires[w].section,
+                        contact_wire: c.wires[w].role == crate::catenary::WireRole::ContactWire,
+                        shape: WireShape { first_node, z_m },
+                    })
+                    .collect()
+            } else {
+                Vec::new()
+            },
             dropper_static_force_n: c.droppers.iter().map(|d| d.static_force_n).collect(),
             analysis_window_m: self.case.analysis_window_m(),
             pantograph_stages: self.pantographs.iter().map(|p| p.stages()).collect(),
@@ -371,6 +384,14 @@ impl<'m> Lane<'m> {
                 messenger_m: vec![0.0; nn],
                 dropper_force_n: vec![0.0; nd],
                 dropper_slack: vec![false; nd],
+                section_wires_m: if cat.sections() > 1 {
+                    cat.section_wire_shapes()
+                        .iter()
+                        .map(|(_, _, z)| vec![0.0; z.len()])
+                        .collect()
+                } else {
+                    Vec::new()
+                },
             },
             events: Vec::new(),
             step: 0,
@@ -607,6 +628,17 @@ impl<'m> Lane<'m> {
         for (j, d) in cat.droppers.iter().enumerate() {
             snap.dropper_force_n[j] = dropper_force_n(d, u, lambda[j]);
             snap.dropper_slack[j] = lambda[j] > 0.0;
+        }
+        // the sections' wires, in the order of `section_wire_shapes` (wire by wire, the
+        // stitch wires left out)
+        let section_wires = cat
+            .wires
+            .iter()
+            .filter(|w| !matches!(w.role, crate::catenary::WireRole::Stitch { .. }));
+        for (out, w) in snap.section_wires_m.iter_mut().zip(section_wires) {
+            for (v, node) in out.iter_mut().zip(w.first_node..=w.last_node) {
+                *v = w.dof(node, 0).map_or(0.0, |d| u[d]);
+            }
         }
         &self.snapshot
     }

@@ -305,6 +305,7 @@ mod tests {
             s.push(&Snapshot {
                 time_s: k as f64 * 0.01,
                 dropper_slack: forces.iter().map(|&v| v == 0.0).collect(),
+                section_wires_m: Vec::new(),
                 dropper_force_n: forces,
                 ..Default::default()
             });

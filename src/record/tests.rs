@@ -39,6 +39,7 @@ pub(super) fn geometry() -> LineGeometry {
         dropper_static_force_n: vec![100.0; 9],
         dropper_top_z_m: Vec::new(),
         stitch_wires: Vec::new(),
+        section_wires: Vec::new(),
         analysis_window_m: [20.0, 40.0],
         pantograph_stages: vec![3, 2],
         pantograph_stage_names: vec![
@@ -112,6 +113,7 @@ fn send_run_losing_at(tx: &Sender<Frame>, steps: u64, loss: u64) {
                 messenger_m: vec![0.005; n],
                 dropper_force_n: vec![50.0; 9],
                 dropper_slack: (0..9).map(|j| j == 4).collect(),
+                section_wires_m: Vec::new(),
             }))
             .unwrap();
         }
