@@ -149,24 +149,31 @@ fn overlap(k: usize, o: &crate::case::Overlap) -> Result<()> {
         ));
     }
     for j in 1..=last {
-        let (name, bad) = if out[j] < out[j - 1] {
-            ("outgoing_raise_m", true)
+        let (name, v, prev) = if out[j] < out[j - 1] {
+            ("outgoing_raise_m", out[j], out[j - 1])
         } else if inc[j] > inc[j - 1] {
-            ("incoming_raise_m", true)
+            ("incoming_raise_m", inc[j], inc[j - 1])
         } else {
-            ("", false)
+            continue;
         };
-        if bad {
-            return Err(err(
-                format!("{at}.{name}[{j}]"),
-                "the raises must rise monotonically towards the wire's anchor (the outgoing wire's to the last support, the incoming's to the first): a wire that dips again would cross the other twice",
-            ));
-        }
+        return Err(err(
+            format!("{at}.{name}[{j}]"),
+            format!(
+                "{} m after {} m is not allowed: the raises must rise monotonically towards the wire's anchor (the outgoing wire's to the last support, the incoming's to the first); a wire that dips again would cross the other twice",
+                fmt_num(v),
+                fmt_num(prev)
+            ),
+        ));
     }
     if !(0..=last).any(|j| out[j] == 0.0 && inc[j] == 0.0) {
+        let list = |r: &[f64]| r.iter().map(|&v| fmt_num(v)).collect::<Vec<_>>().join(", ");
         return Err(err(
-            format!("{at}.outgoing_raise_m"),
-            "the two contact wires never meet at working height: at one support of the overlap at least both raises must be 0, so that the pantograph passes from one wire to the other",
+            at,
+            format!(
+                "outgoing_raise_m = [{}] and incoming_raise_m = [{}] m: the two contact wires never meet at working height; at one support of the overlap at least both raises must be 0, so that the pantograph passes from one wire to the other",
+                list(out),
+                list(inc)
+            ),
         ));
     }
     Ok(())
