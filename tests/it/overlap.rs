@@ -234,3 +234,40 @@ fn a_slow_pantograph_shares_its_force_between_the_two_wires_of_an_overlap() {
         "shares at mid-overlap {a} / {b}: alike wires share about evenly"
     );
 }
+
+/// A lock-step batch through an overlap (two contact points per head, both heads' columns
+/// shared by the lanes): each lane gives its own separate run's force, to round-off.
+#[test]
+fn lanes_through_an_overlap_equal_separate_runs() {
+    let mut base = three_sections();
+    base.run.speed_kmh = 300.0;
+    base.run.start_m = Some(200.0);
+    base.run.end_m = Some(440.0);
+    base.run.analysis_window_m = Some([240.0, 420.0]);
+    base.validate().unwrap();
+    let mut other = base.clone();
+    other.pantographs[0].static_force_n = 160.0;
+    other.pantographs[0].stages[0].damping_ns_per_m += 20.0;
+    let model = Model::build(&base).unwrap();
+    let lanes = vec![
+        Model::pantographs_of(&base).unwrap(),
+        Model::pantographs_of(&other).unwrap(),
+    ];
+    let results =
+        pantocat::dynamics::batch::run_lockstep(&model, &lanes, &|| false).expect("batch");
+    for (c, lane) in [&base, &other].into_iter().zip(&results) {
+        let m = Model::build(c).unwrap();
+        let alone = simulation::run(&m, &mut simulation::NoObserver);
+        assert!(alone.end.is_completed());
+        let (a, b) = (
+            &alone.pantographs[0].contact_force_n,
+            &lane.pantographs[0].contact_force_n,
+        );
+        assert_eq!(a.len(), b.len());
+        let scale = a.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let worst = a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
+        assert!(worst <= 1e-9 * scale, "lane against its run: {worst:e} N");
+        // the overlap is where the second wire took a share
+        assert!(a.iter().any(|&f| f > 0.0));
+    }
+}
