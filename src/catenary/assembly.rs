@@ -167,7 +167,7 @@ fn running_sections(
             support_nodes[w[1].first_support],
             support_nodes[w[0].last_support],
         );
-        for e in a..b.min(n_el) {
+        for (e, out_e) in out.iter_mut().enumerate().take(b.min(n_el)).skip(a) {
             // the raise of each wire at the element's middle (in half elements)
             let raise = |g: &SectionGeometry| {
                 let s = support_nodes.partition_point(|&n| n <= e).saturating_sub(1);
@@ -180,7 +180,7 @@ fn running_sections(
             let mid = 2 * e + 1;
             let (to_out_anchor, to_in_anchor) = (2 * b - mid, mid - 2 * a);
             let incoming = ri < ro || (ri == ro && to_in_anchor > to_out_anchor);
-            out[e] = (k + usize::from(incoming)) as u16;
+            *out_e = (k + usize::from(incoming)) as u16;
         }
         for v in out.iter_mut().take(n_el).skip(b) {
             *v = (k + 1) as u16;

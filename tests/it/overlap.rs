@@ -265,7 +265,11 @@ fn lanes_through_an_overlap_equal_separate_runs() {
         );
         assert_eq!(a.len(), b.len());
         let scale = a.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        let worst = a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0, f64::max);
+        let worst = a
+            .iter()
+            .zip(b)
+            .map(|(x, y)| (x - y).abs())
+            .fold(0.0, f64::max);
         assert!(worst <= 1e-9 * scale, "lane against its run: {worst:e} N");
         // the overlap is where the second wire took a share
         assert!(a.iter().any(|&f| f > 0.0));
