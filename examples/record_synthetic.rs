@@ -140,6 +140,7 @@ fn geometry() -> LineGeometry {
         dropper_node,
         dropper_static_force_n,
         dropper_top_z_m: Vec::new(),
+        dropper_section: Vec::new(),
         stitch_wires: Vec::new(),
         analysis_window_m: [2.0 * SPAN_M, 8.0 * SPAN_M],
         pantograph_stages: vec![2],

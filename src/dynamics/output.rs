@@ -30,6 +30,9 @@ pub struct LineGeometry {
     /// Static height of every dropper's top: the messenger's, or the stitch wire's it hangs
     /// from (m above rail level); empty: the messenger's.
     pub dropper_top_z_m: Vec<f64>,
+    /// Tension section of every dropper (the section of the wire it hangs from, whose
+    /// contact wire it pulls); empty: section 0 (a line of one section).
+    pub dropper_section: Vec<usize>,
     /// Every stitch wire's static shape (none on a simple catenary).
     pub stitch_wires: Vec<WireShape>,
     /// On a line of several tension sections, each section's contact wire and messenger

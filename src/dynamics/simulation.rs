@@ -142,6 +142,14 @@ impl Model {
             support_x_m: c.supports.iter().map(|s| s.x_m).collect(),
             dropper_node: c.droppers.iter().map(|d| d.node).collect(),
             dropper_top_z_m: c.dropper_top_heights(),
+            dropper_section: if c.sections() > 1 {
+                c.droppers
+                    .iter()
+                    .map(|d| c.wires[d.hangs_from].section)
+                    .collect()
+            } else {
+                Vec::new()
+            },
             stitch_wires: c
                 .stitch_wire_shapes()
                 .into_iter()

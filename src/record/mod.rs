@@ -38,6 +38,11 @@
 //! * `world`, `closeup/p{n}`: `ViewCoordinates` right-handed, Z up. x along the track, y
 //!   across, z up (m).
 //! * `world/catenary/undeformed/{contact_wire,messenger_wire,droppers}`: the static shape, faint.
+//!   On a line of several tension sections every wire entity (static, per snapshot, side
+//!   profile, close-up) holds one strip per section's wire (`LineGeometry::section_wires`,
+//!   over its own length, both wires of an overlap), the 3-D ones at y = ∓[`SECTION_Y_M`]
+//!   (even / odd sections) and coloured by section; each dropper hangs from its own section's
+//!   wires (`LineGeometry::dropper_section`). A line of one section is drawn as before.
 //! * `world/supports`: masts and cantilevers, labelled M1, M2, ...
 //! * `world/track`, `world/analysis_window`: rails and the analysis window on the ground.
 //! * `profile/{catenary/undeformed,supports,analysis_window,scale}`: the 2-D side profile
@@ -58,6 +63,9 @@
 //!
 //! Per step (`Frame::Step`), buffered and sent in column batches of [`SCALAR_BATCH_ROWS`] rows:
 //! * `plots/contact_force/p{n}/raw_n`, `plots/head/p{n}/displacement_mm`;
+//! * on a line of several sections, `plots/contact_force/p{n}/section{k}_n`: the share of
+//!   section k's contact wire (k from 1), at the steps where that wire is under the head
+//!   (the raw force is their sum);
 //! * `world/pantograph/p{n}/{head,stages,frame,contact_point}`: the head box sits under the
 //!   wire (its top at z_cw(x) + K × min(head, wire displacement)); lower stages hang at fixed
 //!   offsets of [`STAGE_OFFSET_M`] plus K × their displacement; contact point green, red
@@ -171,7 +179,7 @@ pub use info::{INFO_PATH, RecordingInfo, RunEnd};
 pub use rrd_file::{LossRow, MAX_FILE_BYTES, RrdFile};
 pub use scene::{
     CLOSEUP_HALF_WIDTH_M, CLOSEUP_X_SCALE, FORCE_X_SCALE_PER_N, GAP_SCALE, PROFILE_DISP_SCALE,
-    PROFILE_X_SCALE, PROFILE_Z_SCALE, PROFILE_Z0_M, STAGE_OFFSET_M,
+    PROFILE_X_SCALE, PROFILE_Z_SCALE, PROFILE_Z0_M, SECTION_Y_M, STAGE_OFFSET_M,
 };
 #[cfg(feature = "web")]
 pub use serve::{ServeLayout, ServeOptions, Served, check_port, serve_file, viewer_url};

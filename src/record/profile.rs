@@ -16,7 +16,13 @@ pub(super) fn log_static_profile(lg: &mut Logger, s: &Scene) {
         |z: &[f64]| -> Vec<[f32; 2]> { (0..n).map(|i| profile_xy(g.node_x_m[i], z[i])).collect() };
     lg.log_static(
         "profile/catenary/undeformed",
-        &LineStrips2D::new([wire(&g.contact_wire_z_m), wire(&g.messenger_z_m)])
+        &LineStrips2D::new(if s.sectioned() {
+            let mut strips = s.section_profile(true, None, 0.0, usize::MAX).0;
+            strips.extend(s.section_profile(false, None, 0.0, usize::MAX).0);
+            strips
+        } else {
+            vec![wire(&g.contact_wire_z_m), wire(&g.messenger_z_m)]
+        })
             .with_colors([faint])
             .with_radii([Radius::new_ui_points(0.75)]),
         "profile undeformed wires",

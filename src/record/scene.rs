@@ -53,6 +53,16 @@ pub(super) const COLOR_CONTACT: Color = rgb(255, 165, 40);
 pub(super) const COLOR_MESSENGER: Color = rgb(110, 180, 255);
 /// Stitch wires (drawn static: the snapshots carry the contact wire and the messenger).
 pub(super) const COLOR_STITCH: Color = rgb(255, 170, 60);
+/// On a line of several tension sections, the odd sections' contact wire and messenger (the
+/// even ones' are [`COLOR_CONTACT`], [`COLOR_MESSENGER`]), so the two wires of an overlap
+/// differ in the side profile too.
+pub(super) const COLOR_CONTACT_ODD: Color = rgb(255, 225, 120);
+pub(super) const COLOR_MESSENGER_ODD: Color = rgb(180, 225, 255);
+/// Lateral position of a tension section's wires in the 3-D views (m): even sections at
+/// −this, odd ones at +this. In an overlap the two sections' wires run side by side about
+/// 0.2 m apart on a real line; the 2-D model puts them in one vertical plane, so the drawing
+/// moves them apart by that much to keep them distinguishable (display only).
+pub const SECTION_Y_M: f64 = 0.1;
 pub(super) const COLOR_DROPPER: Color = rgb(170, 170, 190);
 pub(super) const COLOR_SLACK: Color = rgb(255, 40, 40);
 pub(super) const COLOR_LOSS: Color = rgb(255, 30, 30);
@@ -169,6 +179,143 @@ impl Scene {
             .collect()
     }
 
+    /// Whether the line has several tension sections (each drawn wire by wire).
+    pub(super) fn sectioned(&self) -> bool {
+        !self.g.section_wires.is_empty()
+    }
+
+    /// Lateral position of tension section `section`'s wires in 3-D ([`SECTION_Y_M`]).
+    pub(super) fn section_y(section: usize) -> f64 {
+        if section % 2 == 0 {
+            -SECTION_Y_M
+        } else {
+            SECTION_Y_M
+        }
+    }
+
+    /// Colour of a section wire (contact wire or messenger, even or odd section).
+    pub(super) fn section_color(section: usize, contact_wire: bool) -> Color {
+        match (contact_wire, section % 2 == 0) {
+            (true, true) => COLOR_CONTACT,
+            (true, false) => COLOR_CONTACT_ODD,
+            (false, true) => COLOR_MESSENGER,
+            (false, false) => COLOR_MESSENGER_ODD,
+        }
+    }
+
+    /// Index in [`LineGeometry::section_wires`] of a section's contact wire or messenger.
+    fn section_wire(&self, section: usize, contact_wire: bool) -> Option<usize> {
+        self.g
+            .section_wires
+            .iter()
+            .position(|w| w.section == section && w.contact_wire == contact_wire)
+    }
+
+    /// Height of section wire `k` at `node` (m) plus K × its displacement in `snap`, if the
+    /// wire reaches the node.
+    fn section_z(&self, k: usize, node: usize, snap: Option<&Snapshot>, scale: f64) -> Option<f64> {
+        let w = &self.g.section_wires[k].shape;
+        let j = node.checked_sub(w.first_node)?;
+        let z = *w.z_m.get(j)?;
+        let d = snap
+            .and_then(|s| s.section_wires_m.get(k))
+            .and_then(|d| d.get(j))
+            .copied()
+            .unwrap_or(0.0);
+        Some(z + scale * d)
+    }
+
+    /// Every section's contact wires (`contact_wire`) or messengers within the node range,
+    /// one strip each at its section's lateral position, with its colour; a wire that does
+    /// not reach into the range is left out.
+    pub(super) fn section_strips(
+        &self,
+        contact_wire: bool,
+        snap: Option<&Snapshot>,
+        range: &std::ops::Range<usize>,
+        at: Place,
+    ) -> (Vec<Vec<[f32; 3]>>, Vec<Color>) {
+        let xs = &self.g.node_x_m;
+        let mut strips = Vec::new();
+        let mut colors = Vec::new();
+        for (k, w) in self.g.section_wires.iter().enumerate() {
+            if w.contact_wire != contact_wire {
+                continue;
+            }
+            let first = w.shape.first_node;
+            let nodes = first.max(range.start)..(first + w.shape.z_m.len()).min(range.end);
+            if nodes.len() < 2 {
+                continue;
+            }
+            let y = Self::section_y(w.section) as f32;
+            strips.push(
+                nodes
+                    .filter_map(|i| {
+                        let z = self.section_z(k, i, snap, self.k)?;
+                        Some([at.x(xs[i]), y, z as f32])
+                    })
+                    .collect(),
+            );
+            colors.push(Self::section_color(w.section, contact_wire));
+        }
+        (strips, colors)
+    }
+
+    /// The side profile of every section's contact wires (`contact_wire`) or messengers: at
+    /// most `max_points` points each, displacements × `scale`, with their colours.
+    pub(super) fn section_profile(
+        &self,
+        contact_wire: bool,
+        snap: Option<&Snapshot>,
+        scale: f64,
+        max_points: usize,
+    ) -> (Vec<Vec<[f32; 2]>>, Vec<Color>) {
+        let xs = &self.g.node_x_m;
+        let mut strips = Vec::new();
+        let mut colors = Vec::new();
+        for (k, w) in self.g.section_wires.iter().enumerate() {
+            if w.contact_wire != contact_wire || w.shape.z_m.is_empty() {
+                continue;
+            }
+            let (first, n) = (w.shape.first_node, w.shape.z_m.len());
+            let stride = n.div_ceil(max_points.max(1)).max(1);
+            strips.push(
+                (0..n)
+                    .step_by(stride)
+                    .chain((!(n - 1).is_multiple_of(stride)).then_some(n - 1))
+                    .filter_map(|j| {
+                        let z = self.section_z(k, first + j, snap, scale)?;
+                        Some(profile_xy(xs[first + j], z))
+                    })
+                    .collect(),
+            );
+            colors.push(Self::section_color(w.section, contact_wire));
+        }
+        (strips, colors)
+    }
+
+    /// A dropper's two ends on a line of several sections: (top z, bottom z, y), the top on
+    /// the wire it hangs from (its static height, moved as its section's messenger), the
+    /// bottom on its own section's contact wire ([`LineGeometry::dropper_section`]); both
+    /// with displacements × `scale`.
+    pub(super) fn section_dropper(
+        &self,
+        j: usize,
+        snap: Option<&Snapshot>,
+        scale: f64,
+    ) -> Option<(f64, f64, f64)> {
+        let g = &self.g;
+        let node = *g.dropper_node.get(j)?;
+        let section = g.dropper_section.get(j).copied().unwrap_or(0);
+        let cw = self.section_wire(section, true)?;
+        let mw = self.section_wire(section, false)?;
+        let bottom = self.section_z(cw, node, snap, scale)?;
+        let m0 = self.section_z(mw, node, None, 0.0)?;
+        let m = self.section_z(mw, node, snap, scale)?;
+        let top = g.dropper_top_z_m.get(j).copied().unwrap_or(m0) + (m - m0);
+        Some((top, bottom, Self::section_y(section)))
+    }
+
     /// Dropper strips (messenger end, contact-wire end) within the node range.
     pub(super) fn droppers(
         &self,
@@ -181,6 +328,20 @@ impl Scene {
         let mut colors = Vec::new();
         for (j, &i) in g.dropper_node.iter().enumerate() {
             if !range.contains(&i) {
+                continue;
+            }
+            if self.sectioned() {
+                let x = at.x(g.node_x_m[i]);
+                let slack = snap.and_then(|s| s.dropper_slack.get(j).copied());
+                if let Some((top, bottom, y)) = self.section_dropper(j, snap, self.k) {
+                    let y = y as f32;
+                    strips.push([[x, y, top as f32], [x, y, bottom as f32]]);
+                    colors.push(if slack == Some(true) {
+                        COLOR_SLACK
+                    } else {
+                        COLOR_DROPPER
+                    });
+                }
                 continue;
             }
             let (wc, wm, slack) = match snap {

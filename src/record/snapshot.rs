@@ -36,6 +36,38 @@ impl Logger {
         let rows = &mut self.snapshot_rows;
         rows.times.push(t);
         rows.dists.push(d);
+        if scene.sectioned() {
+            for (contact, strips) in [(true, &mut rows.contact_wire), (false, &mut rows.messenger)]
+            {
+                let (w, c) = scene.section_strips(contact, Some(s), &all, WORLD);
+                strips.push(w);
+                strips.colors.extend(c);
+            }
+            for (contact, strips) in [
+                (true, &mut rows.profile_contact_wire),
+                (false, &mut rows.profile_messenger),
+            ] {
+                let (w, c) = scene.section_profile(contact, Some(s), pk, PROFILE_MAX_POINTS);
+                strips.push(w);
+                strips.colors.extend(c);
+            }
+            rows.profile_droppers.push((0..g.dropper_node.len()).filter_map(|j| {
+                let (top, bottom, _) = scene.section_dropper(j, Some(s), pk)?;
+                let x = g.node_x_m[g.dropper_node[j]];
+                Some([profile_xy(x, top), profile_xy(x, bottom)])
+            }));
+            rows.profile_droppers.colors.extend(
+                (0..g.dropper_node.len())
+                    .filter(|&j| scene.section_dropper(j, None, 0.0).is_some())
+                    .map(|j| match s.dropper_slack.get(j) {
+                        Some(true) => COLOR_SLACK,
+                        _ => COLOR_DROPPER,
+                    }),
+            );
+            let (strips, colors) = scene.droppers(Some(s), &all, WORLD);
+            rows.droppers.push(strips);
+            rows.droppers.colors.extend(colors);
+        } else {
         rows.contact_wire.push([scene.wire(
             &g.contact_wire_z_m,
             Some(&s.contact_wire_m),
@@ -70,6 +102,7 @@ impl Logger {
                 .iter()
                 .map(|&slack| if slack { COLOR_SLACK } else { COLOR_DROPPER }),
         );
+        }
         // Dropper forces (slack = 0 N), now as bars and kept for the map at the end.
         rows.dropper_forces.push(s.dropper_force_n.clone());
         // Uplift at every support (mm), one series each.
@@ -109,6 +142,19 @@ impl Logger {
         let c = &mut rows[i];
         c.times.push(t);
         c.dists.push(d);
+        if scene.sectioned() {
+            for (contact, strips) in [(true, &mut c.contact_wire), (false, &mut c.messenger)] {
+                let (w, colors) = scene.section_strips(contact, Some(s), &range, near);
+                strips.push(w);
+                strips.colors.extend(colors);
+            }
+            let (strips, colors) = scene.droppers(Some(s), &range, near);
+            c.droppers.push(strips);
+            c.droppers.colors.extend(colors);
+            let mut undeformed = scene.section_strips(true, None, &range, near).0;
+            undeformed.extend(scene.section_strips(false, None, &range, near).0);
+            c.undeformed.push(undeformed);
+        } else {
         c.contact_wire.push([scene.wire(
             &g.contact_wire_z_m,
             Some(&s.contact_wire_m),
@@ -124,6 +170,7 @@ impl Logger {
             scene.wire(&g.contact_wire_z_m, None, range.clone(), near),
             scene.wire(&g.messenger_z_m, None, range.clone(), near),
         ]);
+        }
         let supports: Vec<(usize, f64)> = g
             .support_x_m
             .iter()

@@ -40,16 +40,27 @@ fn log_static_world(lg: &mut Logger, s: &Scene) {
     for origin in &origins {
         lg.log_static(origin.as_str(), &ViewCoordinates::RIGHT_HAND_Z_UP(), origin);
     }
+    let (cw, mw) = if s.sectioned() {
+        (
+            s.section_strips(true, None, &all, WORLD).0,
+            s.section_strips(false, None, &all, WORLD).0,
+        )
+    } else {
+        (
+            vec![s.wire(&g.contact_wire_z_m, None, all.clone(), WORLD)],
+            vec![s.wire(&g.messenger_z_m, None, all.clone(), WORLD)],
+        )
+    };
     lg.log_static(
         "world/catenary/undeformed/contact_wire",
-        &LineStrips3D::new([s.wire(&g.contact_wire_z_m, None, all.clone(), WORLD)])
+        &LineStrips3D::new(cw)
             .with_colors([faint])
             .with_radii([Radius::new_ui_points(0.75)]),
         "undeformed contact wire",
     );
     lg.log_static(
         "world/catenary/undeformed/messenger_wire",
-        &LineStrips3D::new([s.wire(&g.messenger_z_m, None, all.clone(), WORLD)])
+        &LineStrips3D::new(mw)
             .with_colors([faint])
             .with_radii([Radius::new_ui_points(0.75)]),
         "undeformed messenger wire",

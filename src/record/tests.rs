@@ -38,6 +38,7 @@ pub(super) fn geometry() -> LineGeometry {
         dropper_node: vec![10, 20, 30, 50, 60, 70, 90, 100, 110],
         dropper_static_force_n: vec![100.0; 9],
         dropper_top_z_m: Vec::new(),
+        dropper_section: Vec::new(),
         stitch_wires: Vec::new(),
         section_wires: Vec::new(),
         analysis_window_m: [20.0, 40.0],
