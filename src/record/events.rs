@@ -16,12 +16,18 @@ pub(super) struct EventPlace {
     /// Span (from 1, 0 outside the spans), nearest dropper (from 1, 0 if none) and the
     /// distance from it.
     pub(super) line: LinePlace,
+    /// The overlap the loss began in (from 0) and its stretch of line (m).
+    pub(super) overlap: Option<(usize, [f64; 2])>,
 }
 
 impl EventPlace {
-    pub(super) fn of(scene: &Scene, x: f64) -> EventPlace {
+    pub(super) fn of(scene: &Scene, x: f64, overlap: Option<usize>) -> EventPlace {
         let g = &scene.g;
         EventPlace {
+            overlap: overlap.map(|k| {
+                let at = scene.overlap_ranges_m().get(k).copied();
+                (k, at.unwrap_or([f64::NAN; 2]))
+            }),
             in_window: scene.in_window(x),
             line: LinePlace::of(
                 &g.support_x_m,
@@ -33,7 +39,9 @@ impl EventPlace {
 }
 
 /// The event-log line: short enough for the default panel width.
-/// e.g. `P1 loss 3.2 ms, gap 1.4 mm, at 316.40 m, span 6, D52 +0.30 m, in window`.
+/// e.g. `P1 loss 3.2 ms, gap 1.4 mm, at 316.40 m, span 6, D52 +0.30 m, in window`; on a
+/// line of several sections, a loss in an overlap ends with `, in overlap 1 (1020–1200 m)`
+/// (overlaps numbered from 1 along the line).
 pub(super) fn event_text(ev: &ContactLossEvent, at: &EventPlace, max_gap_m: f64) -> String {
     let l = &at.line;
     let span = if l.span > 0 {
@@ -46,8 +54,15 @@ pub(super) fn event_text(ev: &ContactLossEvent, at: &EventPlace, max_gap_m: f64)
     } else {
         String::new()
     };
+    let overlap = match at.overlap {
+        Some((k, [a, b])) if a.is_finite() && b.is_finite() => {
+            format!(", in overlap {} ({a:.0}–{b:.0} m)", k + 1)
+        }
+        Some((k, _)) => format!(", in overlap {}", k + 1),
+        None => String::new(),
+    };
     format!(
-        "{} loss {:.1} ms, gap {:.1} mm, at {:.2} m{span}{dropper}, {}",
+        "{} loss {:.1} ms, gap {:.1} mm, at {:.2} m{span}{dropper}, {}{overlap}",
         pan_label(ev.pantograph),
         ev.duration_s() * 1e3,
         max_gap_m * 1e3,
@@ -78,7 +93,7 @@ impl Logger {
         let t = ns(ev.start_s);
         let d = self.distance_at(t).or(Some(mm(ev.start_m)));
         self.set_time(t, d);
-        let at = EventPlace::of(&scene, ev.start_m);
+        let at = EventPlace::of(&scene, ev.start_m, ev.overlap);
         // the interval seen step by step that this event closes (the last finished one, or
         // the open one if the event came first)
         let i = ev.pantograph.min(MAX_PANTOGRAPHS - 1);
@@ -110,6 +125,14 @@ impl Logger {
             .with_component_from_data("dropper", arrow_u32(l.dropper as u32))
             .with_component_from_data("dropper_offset_m", arrow_f64(l.dropper_offset_m))
             .with_component_from_data("max_gap_mm", arrow_f64(max_gap_m * 1e3));
+        // only on a loss in an overlap: the overlap (from 1) and its stretch of line
+        let values = match at.overlap {
+            Some((k, [a, b])) => values
+                .with_component_from_data("overlap", arrow_u32(k as u32 + 1))
+                .with_component_from_data("overlap_start_m", arrow_f64(a))
+                .with_component_from_data("overlap_end_m", arrow_f64(b)),
+            None => values,
+        };
         self.log(
             "events/contact_loss",
             &[
@@ -227,7 +250,7 @@ mod tests {
             end_m: 24.3,
             overlap: None,
         };
-        let at = EventPlace::of(&s, ev.start_m);
+        let at = EventPlace::of(&s, ev.start_m, None);
         assert!(at.in_window);
         assert_eq!(at.line.span, 2);
         assert_eq!(at.line.dropper, 4); // x = 25 m
@@ -238,9 +261,9 @@ mod tests {
             "P2 loss 3.2 ms, gap 1.4 mm, at 24.00 m, span 2, D4 -1.00 m, in window"
         );
         assert!(text.len() < 75, "{text}");
-        let out = EventPlace::of(&s, 12.0);
+        let out = EventPlace::of(&s, 12.0, None);
         assert!(!out.in_window);
         assert_eq!(out.line.span, 1);
-        assert_eq!(EventPlace::of(&s, 61.0).line.span, 0);
+        assert_eq!(EventPlace::of(&s, 61.0, None).line.span, 0);
     }
 }

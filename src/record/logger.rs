@@ -195,6 +195,17 @@ impl Logger {
             b.dists.push(d);
             b.raw.push(p.contact_force_n);
             b.head_mm.push(p.stage_displacement_m[0] * 1e3);
+            if scene.sectioned() {
+                b.shares
+                    .resize_with(scene.section_count(), ShareColumn::default);
+                for share in &p.wire_shares {
+                    if let Some(c) = b.shares.get_mut(usize::from(share.section)) {
+                        c.times.push(t);
+                        c.dists.push(d);
+                        c.force_n.push(share.force_n);
+                    }
+                }
+            }
             let pose = scene.pantograph(i, p, WORLD);
             b.train.push([p.x_m as f32, 0.0, 0.0]);
             let demo = pantograph_strips(pose.head[2] + HEAD_HALF_SIZE[2]);
@@ -268,6 +279,9 @@ struct PanColumns {
     dists: Vec<i64>,
     raw: Vec<f64>,
     head_mm: Vec<f64>,
+    /// On a line of several sections, each section's contact-wire share of the force, at the
+    /// steps where that wire is under the head (index = section).
+    shares: Vec<ShareColumn>,
     world: PoseColumns,
     close: PoseColumns,
     profile: Vec<[f32; 2]>,
@@ -276,6 +290,34 @@ struct PanColumns {
     /// step, in the train's frame).
     train: Vec<[f32; 3]>,
     bow: FlatStrips<3>,
+}
+
+/// One contact wire's share of a pantograph's force (N), at the steps it is under the head.
+#[derive(Default)]
+struct ShareColumn {
+    times: Vec<i64>,
+    dists: Vec<i64>,
+    force_n: Vec<f64>,
+}
+
+impl ShareColumn {
+    fn empty_like(&self) -> Self {
+        ShareColumn {
+            times: room_for(&self.times),
+            dists: room_for(&self.dists),
+            force_n: room_for(&self.force_n),
+        }
+    }
+}
+
+/// Entity path of the share of section `section`'s contact wire (0-based; named from 1) in
+/// pantograph `i`'s force.
+pub(super) fn share_path(i: usize, section: usize) -> String {
+    format!(
+        "plots/contact_force/{}/section{}_n",
+        pan_path(i),
+        section + 1
+    )
 }
 
 /// An empty `Vec` with room for as many items as `v` holds.
@@ -291,6 +333,7 @@ impl PanColumns {
             dists: room_for(&self.dists),
             raw: room_for(&self.raw),
             head_mm: room_for(&self.head_mm),
+            shares: self.shares.iter().map(ShareColumn::empty_like).collect(),
             world: self.world.empty_like(),
             close: self.close.empty_like(),
             profile: room_for(&self.profile),
@@ -317,6 +360,11 @@ impl PanColumns {
             &self.dists,
             self.head_mm,
         )?;
+        for (k, c) in self.shares.into_iter().enumerate() {
+            if !c.times.is_empty() {
+                send_scalar_columns(rec, &share_path(i, k), &c.times, &c.dists, c.force_n)?;
+            }
+        }
         self.world
             .send(rec, &format!("world/pantograph/{p}"), tc())?;
         self.close

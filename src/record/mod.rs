@@ -649,3 +649,5 @@ impl Drop for Recorder {
 
 #[cfg(test)]
 mod tests;
+#[cfg(test)]
+mod tests_sections;

@@ -23,8 +23,8 @@ pub(super) fn log_static_profile(lg: &mut Logger, s: &Scene) {
         } else {
             vec![wire(&g.contact_wire_z_m), wire(&g.messenger_z_m)]
         })
-            .with_colors([faint])
-            .with_radii([Radius::new_ui_points(0.75)]),
+        .with_colors([faint])
+        .with_radii([Radius::new_ui_points(0.75)]),
         "profile undeformed wires",
     );
     if !g.stitch_wires.is_empty() {

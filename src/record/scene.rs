@@ -184,6 +184,36 @@ impl Scene {
         !self.g.section_wires.is_empty()
     }
 
+    /// Number of tension sections drawn wire by wire (0 on a line of one section).
+    pub(super) fn section_count(&self) -> usize {
+        self.g
+            .section_wires
+            .iter()
+            .map(|w| w.section + 1)
+            .max()
+            .unwrap_or(0)
+    }
+
+    /// The stretch of line of each overlap (m): where section k's contact wire and section
+    /// k + 1's both run, from the later one's first node to the earlier one's last (the
+    /// overlap's first and last support, where the wires are anchored). Empty on a line of
+    /// one section.
+    pub(super) fn overlap_ranges_m(&self) -> Vec<[f64; 2]> {
+        let xs = &self.g.node_x_m;
+        let span = |section: usize| {
+            let w = &self
+                .g
+                .section_wires
+                .get(self.section_wire(section, true)?)?
+                .shape;
+            let last = (w.first_node + w.z_m.len()).checked_sub(1)?;
+            Some([*xs.get(w.first_node)?, *xs.get(last)?])
+        };
+        (1..self.section_count())
+            .filter_map(|k| Some([span(k)?[0], span(k - 1)?[1]]))
+            .collect()
+    }
+
     /// Lateral position of tension section `section`'s wires in 3-D ([`SECTION_Y_M`]).
     pub(super) fn section_y(section: usize) -> f64 {
         if section % 2 == 0 {

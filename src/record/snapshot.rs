@@ -51,11 +51,12 @@ impl Logger {
                 strips.push(w);
                 strips.colors.extend(c);
             }
-            rows.profile_droppers.push((0..g.dropper_node.len()).filter_map(|j| {
-                let (top, bottom, _) = scene.section_dropper(j, Some(s), pk)?;
-                let x = g.node_x_m[g.dropper_node[j]];
-                Some([profile_xy(x, top), profile_xy(x, bottom)])
-            }));
+            rows.profile_droppers
+                .push((0..g.dropper_node.len()).filter_map(|j| {
+                    let (top, bottom, _) = scene.section_dropper(j, Some(s), pk)?;
+                    let x = g.node_x_m[g.dropper_node[j]];
+                    Some([profile_xy(x, top), profile_xy(x, bottom)])
+                }));
             rows.profile_droppers.colors.extend(
                 (0..g.dropper_node.len())
                     .filter(|&j| scene.section_dropper(j, None, 0.0).is_some())
@@ -68,40 +69,40 @@ impl Logger {
             rows.droppers.push(strips);
             rows.droppers.colors.extend(colors);
         } else {
-        rows.contact_wire.push([scene.wire(
-            &g.contact_wire_z_m,
-            Some(&s.contact_wire_m),
-            all.clone(),
-            WORLD,
-        )]);
-        rows.messenger.push([scene.wire(
-            &g.messenger_z_m,
-            Some(&s.messenger_m),
-            all.clone(),
-            WORLD,
-        )]);
-        let (strips, colors) = scene.droppers(Some(s), &all, WORLD);
-        rows.droppers.push(strips);
-        rows.droppers.colors.extend(colors);
-        rows.profile_contact_wire
-            .push([prof(&g.contact_wire_z_m, &s.contact_wire_m)]);
-        rows.profile_messenger
-            .push([prof(&g.messenger_z_m, &s.messenger_m)]);
-        rows.profile_droppers.push(g.dropper_node.iter().map(|&n| {
-            let w = |v: &[f64]| v.get(n).copied().unwrap_or(0.0);
-            [
-                profile_xy(g.node_x_m[n], g.messenger_z_m[n] + pk * w(&s.messenger_m)),
-                profile_xy(
-                    g.node_x_m[n],
-                    g.contact_wire_z_m[n] + pk * w(&s.contact_wire_m),
-                ),
-            ]
-        }));
-        rows.profile_droppers.colors.extend(
-            s.dropper_slack
-                .iter()
-                .map(|&slack| if slack { COLOR_SLACK } else { COLOR_DROPPER }),
-        );
+            rows.contact_wire.push([scene.wire(
+                &g.contact_wire_z_m,
+                Some(&s.contact_wire_m),
+                all.clone(),
+                WORLD,
+            )]);
+            rows.messenger.push([scene.wire(
+                &g.messenger_z_m,
+                Some(&s.messenger_m),
+                all.clone(),
+                WORLD,
+            )]);
+            let (strips, colors) = scene.droppers(Some(s), &all, WORLD);
+            rows.droppers.push(strips);
+            rows.droppers.colors.extend(colors);
+            rows.profile_contact_wire
+                .push([prof(&g.contact_wire_z_m, &s.contact_wire_m)]);
+            rows.profile_messenger
+                .push([prof(&g.messenger_z_m, &s.messenger_m)]);
+            rows.profile_droppers.push(g.dropper_node.iter().map(|&n| {
+                let w = |v: &[f64]| v.get(n).copied().unwrap_or(0.0);
+                [
+                    profile_xy(g.node_x_m[n], g.messenger_z_m[n] + pk * w(&s.messenger_m)),
+                    profile_xy(
+                        g.node_x_m[n],
+                        g.contact_wire_z_m[n] + pk * w(&s.contact_wire_m),
+                    ),
+                ]
+            }));
+            rows.profile_droppers.colors.extend(
+                s.dropper_slack
+                    .iter()
+                    .map(|&slack| if slack { COLOR_SLACK } else { COLOR_DROPPER }),
+            );
         }
         // Dropper forces (slack = 0 N), now as bars and kept for the map at the end.
         rows.dropper_forces.push(s.dropper_force_n.clone());
@@ -155,21 +156,25 @@ impl Logger {
             undeformed.extend(scene.section_strips(false, None, &range, near).0);
             c.undeformed.push(undeformed);
         } else {
-        c.contact_wire.push([scene.wire(
-            &g.contact_wire_z_m,
-            Some(&s.contact_wire_m),
-            range.clone(),
-            near,
-        )]);
-        c.messenger
-            .push([scene.wire(&g.messenger_z_m, Some(&s.messenger_m), range.clone(), near)]);
-        let (strips, colors) = scene.droppers(Some(s), &range, near);
-        c.droppers.push(strips);
-        c.droppers.colors.extend(colors);
-        c.undeformed.push([
-            scene.wire(&g.contact_wire_z_m, None, range.clone(), near),
-            scene.wire(&g.messenger_z_m, None, range.clone(), near),
-        ]);
+            c.contact_wire.push([scene.wire(
+                &g.contact_wire_z_m,
+                Some(&s.contact_wire_m),
+                range.clone(),
+                near,
+            )]);
+            c.messenger.push([scene.wire(
+                &g.messenger_z_m,
+                Some(&s.messenger_m),
+                range.clone(),
+                near,
+            )]);
+            let (strips, colors) = scene.droppers(Some(s), &range, near);
+            c.droppers.push(strips);
+            c.droppers.colors.extend(colors);
+            c.undeformed.push([
+                scene.wire(&g.contact_wire_z_m, None, range.clone(), near),
+                scene.wire(&g.messenger_z_m, None, range.clone(), near),
+            ]);
         }
         let supports: Vec<(usize, f64)> = g
             .support_x_m

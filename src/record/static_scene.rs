@@ -320,6 +320,17 @@ fn log_plot_styles(lg: &mut Logger, s: &Scene) {
         for (leaf, style) in styles {
             lg.log_static(format!("{base}/{leaf}"), &style, "series style");
         }
+        for k in 0..s.section_count() {
+            lg.log_static(
+                super::logger::share_path(i, k),
+                &line(
+                    format!("{pl} section {} contact wire (N)", k + 1),
+                    SHARE_COLORS[k % SHARE_COLORS.len()],
+                    1.25,
+                ),
+                "wire share style",
+            );
+        }
         lg.log_static(
             format!("{base}/losses"),
             &SeriesPoints::new()
@@ -363,6 +374,15 @@ fn log_plot_styles(lg: &mut Logger, s: &Scene) {
     );
     lg.log_static("legend", &TextDocument::from_markdown(legend(s)), "legend");
 }
+
+/// The force shares of the sections' contact wires (section 1, 2, ...), apart from the raw
+/// and filtered sums' colours.
+const SHARE_COLORS: [Color; 4] = [
+    rgb(255, 120, 60),
+    rgb(120, 230, 120),
+    rgb(230, 120, 255),
+    rgb(255, 230, 90),
+];
 
 /// A saturated colour of hue h ∈ [0, 1).
 fn hue(h: f32) -> Color {

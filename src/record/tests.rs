@@ -50,7 +50,7 @@ pub(super) fn geometry() -> LineGeometry {
     }
 }
 
-fn temp_path(name: &str) -> PathBuf {
+pub(super) fn temp_path(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("pantocat-record-test-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join(name);
@@ -61,7 +61,7 @@ fn temp_path(name: &str) -> PathBuf {
     path
 }
 
-fn options(sink: Sink) -> RecordOptions {
+pub(super) fn options(sink: Sink) -> RecordOptions {
     RecordOptions {
         sink,
         recording_name: "test".into(),
