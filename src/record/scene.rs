@@ -216,7 +216,7 @@ impl Scene {
 
     /// Lateral position of tension section `section`'s wires in 3-D ([`SECTION_Y_M`]).
     pub(super) fn section_y(section: usize) -> f64 {
-        if section % 2 == 0 {
+        if section.is_multiple_of(2) {
             -SECTION_Y_M
         } else {
             SECTION_Y_M
@@ -225,7 +225,7 @@ impl Scene {
 
     /// Colour of a section wire (contact wire or messenger, even or odd section).
     pub(super) fn section_color(section: usize, contact_wire: bool) -> Color {
-        match (contact_wire, section % 2 == 0) {
+        match (contact_wire, section.is_multiple_of(2)) {
             (true, true) => COLOR_CONTACT,
             (true, false) => COLOR_CONTACT_ODD,
             (false, true) => COLOR_MESSENGER,
