@@ -7,8 +7,9 @@
 //! Several runs side by side (`validate`) share one [`indicatif::MultiProgress`]: one line each.
 
 use super::signals;
+use pantocat::catenary::MAX_WIRES_AT_HEAD;
 use pantocat::dynamics::simulation::{self, Model, Observer};
-use pantocat::frames::{ContactLossEvent, Frame, STEP_BLOCK, Snapshot, StepFrame};
+use pantocat::frames::{ContactLossEvent, Frame, STEP_BLOCK, Snapshot, StepFrame, WireShare};
 use pantocat::plot::droppers::DropperSamples;
 use pantocat::{Error, Result};
 use std::sync::Arc;
@@ -28,6 +29,9 @@ pub struct Forward {
     /// The run's label, announced at its first step ([`signals::announce`]); `None` once
     /// announced.
     pub announce: Option<String>,
+    /// Per pantograph, the contact wires' shares of its force at every step (for the force
+    /// figure on a line of several sections).
+    pub shares: Option<Vec<Vec<[WireShare; MAX_WIRES_AT_HEAD]>>>,
     /// Steps not sent yet: they go as one block of [`STEP_BLOCK`] ([`Frame::Steps`]), and
     /// before any other frame.
     pub block: Vec<StepFrame>,
@@ -64,6 +68,13 @@ impl Observer for Forward {
         }
         if frame.step.is_multiple_of(64) {
             self.progress.store(frame.step, Ordering::Relaxed);
+        }
+        if let Some(shares) = &mut self.shares {
+            let n = frame.pantograph_count.min(frame.pantographs.len());
+            shares.resize_with(n, Vec::new);
+            for (s, p) in shares.iter_mut().zip(&frame.pantographs[..n]) {
+                s.push(p.wire_shares);
+            }
         }
         if self.tx.is_some() {
             self.block.push(*frame);
@@ -119,7 +130,15 @@ pub struct Keep {
     pub droppers: bool,
     /// Track the uplift envelope.
     pub envelope: bool,
+    /// Keep the contact wires' shares of the force at every step.
+    pub shares: bool,
 }
+
+/// What a run kept besides its result ([`Keep`]).
+pub type Kept = (
+    Option<DropperSamples>,
+    Option<Vec<Vec<[WireShare; MAX_WIRES_AT_HEAD]>>>,
+);
 
 /// Runs the model on its own thread, with a progress bar after the first second (none if
 /// `quiet`). A panic in the simulation becomes `Error::Run`; the sender `tx` is dropped with
@@ -135,6 +154,7 @@ pub fn simulate(
         snapshot_every,
         droppers: false,
         envelope: false,
+        shares: false,
     };
     simulate_keeping(model, tx, keep, quiet, label, None).map(|(r, _)| r)
 }
@@ -148,7 +168,7 @@ pub fn simulate_keeping(
     quiet: bool,
     label: &str,
     multi: Option<&indicatif::MultiProgress>,
-) -> Result<(simulation::RunResult, Option<DropperSamples>)> {
+) -> Result<(simulation::RunResult, Kept)> {
     let progress = Arc::new(AtomicU64::new(0));
     let steps = model.steps();
     let droppers = match (keep.droppers, keep.snapshot_every) {
@@ -165,6 +185,11 @@ pub fn simulate_keeping(
         stop: signals::stop_flag(),
         droppers,
         envelope: keep.envelope,
+        shares: keep.shares.then(|| {
+            (0..model.pantographs.len())
+                .map(|_| Vec::with_capacity(steps as usize + 1))
+                .collect()
+        }),
         announce: Some(label.to_string()),
         block: Vec::with_capacity(STEP_BLOCK),
     };
@@ -174,7 +199,7 @@ pub fn simulate_keeping(
         .spawn(move || {
             let r = simulation::run(&m, &mut obs);
             obs.flush();
-            (r, obs.droppers)
+            (r, (obs.droppers, obs.shares))
         })
         .map_err(|e| Error::Run(format!("cannot start the simulation thread: {e}")))?;
     let started = std::time::Instant::now();

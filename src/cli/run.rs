@@ -174,10 +174,11 @@ pub fn run(args: RunArgs) -> Result<()> {
         snapshot_every: (tx.is_some() || outputs.droppers).then_some(every),
         droppers: outputs.droppers,
         envelope: tx.is_some() || outputs.droppers,
+        shares: outputs.plot.is_some() && model.catenary.sections() > 1,
     };
 
     let label = format!("{} at {} km/h", case.name, case.run.speed_kmh);
-    let (result, droppers) =
+    let (result, (droppers, shares)) =
         match simulate_keeping(model.clone(), tx, keep, args.quiet, &label, None) {
             Ok(r) => r,
             Err(e) => {
@@ -198,6 +199,7 @@ pub fn run(args: RunArgs) -> Result<()> {
         result: &result,
         analysis: &analysis,
         droppers,
+        shares,
     };
     let figures_dropped = stage_outputs(&args, &outputs, &data, &mut batch);
     // with a recording: the outcome of the files and the recording together

@@ -10,7 +10,9 @@
 //! leaves nothing.
 
 use super::output::{self, Target};
+use pantocat::catenary::MAX_WIRES_AT_HEAD;
 use pantocat::dynamics::simulation::{Model, RunResult};
+use pantocat::frames::WireShare;
 use pantocat::plot::droppers::{DropperMap, DropperSamples};
 use pantocat::plot::force::ForcePlot;
 use pantocat::plot::uplift::UpliftPlot;
@@ -101,6 +103,9 @@ pub struct RunData<'a> {
     pub result: &'a RunResult,
     pub analysis: &'a Analysis,
     pub droppers: Option<DropperSamples>,
+    /// Per pantograph, the contact wires' shares of its force at every step (a line of
+    /// several tension sections, for the force figure).
+    pub shares: Option<Vec<Vec<[WireShare; MAX_WIRES_AT_HEAD]>>>,
 }
 
 /// Pantograph 1's first and last time in the analysis window (s).
@@ -117,7 +122,13 @@ fn figure(stem: &str, format: Format, d: &RunData) -> Result<Vec<u8>> {
     let s = &d.analysis.summary;
     let title = format!("{} at {} km/h", s.case, s.speed_kmh);
     match stem {
-        "force" => plot::render(&ForcePlot::of_run(d.model, d.result, d.analysis), format),
+        "force" => plot::render(
+            &ForcePlot::of_run(d.model, d.result, d.analysis).with_shares(
+                d.model.catenary.sections() > 1,
+                d.shares.as_deref().unwrap_or_default(),
+            ),
+            format,
+        ),
         "uplift" => plot::render(
             &UpliftPlot::of_run(d.model, d.result, &title, s.analysis_window_m),
             format,

@@ -46,6 +46,7 @@ pub fn validate(args: ValidateArgs) -> Result<()> {
                     snapshot_every: None,
                     droppers: false,
                     envelope: false,
+                    shares: false,
                 };
                 (
                     label.clone(),

@@ -9,6 +9,8 @@ use super::{
     DrawResult, Figure, Key, Panel, SUPPORT, WINDOW, decimate, font, legend, legend_corner, padded,
     panel,
 };
+use crate::catenary::MAX_WIRES_AT_HEAD;
+use crate::dynamics::output::WireShare;
 use crate::dynamics::simulation::{Model, RunResult};
 use crate::report::Analysis;
 use plotters::coord::Shift;
@@ -49,6 +51,54 @@ pub struct PantographTrace {
     pub std_n: f64,
     /// Contact losses: (start, end) along the track (m), and whether in the window.
     pub losses_m: Vec<(f64, f64, bool)>,
+    /// On a line of several tension sections, each section's contact-wire share of the raw
+    /// force where that wire is under the head (the raw force is their sum); empty otherwise.
+    pub shares: Vec<ShareTrace>,
+}
+
+/// One contact wire's share of a pantograph's force along the line.
+#[derive(Clone, Debug, Default)]
+pub struct ShareTrace {
+    /// Tension section (from 0; shown from 1).
+    pub section: usize,
+    pub x_m: Vec<f64>,
+    pub force_n: Vec<f64>,
+}
+
+/// The shares' colours, section by section (apart from the raw and filtered force's).
+const SHARE_COLORS: [RGBColor; 4] = [
+    RGBColor(230, 120, 0),
+    RGBColor(0, 150, 60),
+    RGBColor(170, 0, 170),
+    RGBColor(120, 90, 0),
+];
+
+impl ShareTrace {
+    /// Each section's share from the shares at every step (`shares[k]` at `x_m[k]`): a trace
+    /// per section met, in the order of the sections, covering the steps where its wire is
+    /// under the head.
+    pub fn of_steps(x_m: &[f64], shares: &[[WireShare; MAX_WIRES_AT_HEAD]]) -> Vec<ShareTrace> {
+        let mut out: Vec<ShareTrace> = Vec::new();
+        for (&x, at) in x_m.iter().zip(shares) {
+            for sh in at.iter().filter(|sh| sh.section != u16::MAX) {
+                let section = usize::from(sh.section);
+                let t = match out.iter().position(|t| t.section == section) {
+                    Some(i) => &mut out[i],
+                    None => {
+                        out.push(ShareTrace {
+                            section,
+                            ..Default::default()
+                        });
+                        out.last_mut().expect("just pushed")
+                    }
+                };
+                t.x_m.push(x);
+                t.force_n.push(sh.force_n);
+            }
+        }
+        out.sort_by_key(|t| t.section);
+        out
+    }
 }
 
 /// Everything the force figure shows.
@@ -93,6 +143,7 @@ impl ForcePlot {
                     .iter()
                     .map(|e| (e.start_m, e.end_m, e.in_window))
                     .collect(),
+                shares: Vec::new(),
             })
             .collect();
         ForcePlot {
@@ -109,6 +160,22 @@ impl ForcePlot {
                 .collect(),
             pantographs,
         }
+    }
+
+    /// The figure with each contact wire's share of pantograph i's force, from the shares at
+    /// every step (`shares[i][k]`, aligned with the run's steps), on a line of several
+    /// tension sections (`sectioned`); a line of one section keeps its figure as it is.
+    pub fn with_shares(
+        mut self,
+        sectioned: bool,
+        shares: &[Vec<[WireShare; MAX_WIRES_AT_HEAD]>],
+    ) -> ForcePlot {
+        if sectioned {
+            for (p, s) in self.pantographs.iter_mut().zip(shares) {
+                p.shares = ShareTrace::of_steps(&p.x_m, s);
+            }
+        }
+        self
     }
 
     /// The x range shown: every pantograph's path.
@@ -197,6 +264,12 @@ impl ForcePlot {
             decimate(&p.x_m, &p.filtered_n, BUCKETS),
             FILTERED.stroke_width(2),
         ))?;
+        for t in &p.shares {
+            chart.draw_series(LineSeries::new(
+                decimate(&t.x_m, &t.force_n, BUCKETS),
+                SHARE_COLORS[t.section % SHARE_COLORS.len()],
+            ))?;
+        }
         let (a, b) = (wa.max(xlo), wb.min(xhi));
         chart.draw_series([PathElement::new(vec![(xlo, 0.0), (xhi, 0.0)], BLACK)])?;
         chart.draw_series([PathElement::new(
@@ -236,6 +309,12 @@ impl ForcePlot {
         ];
         if !p.losses_m.is_empty() {
             keys.push((Key::Triangle(LOSS), "contact loss (raw F ≤ 0)".to_string()));
+        }
+        for t in &p.shares {
+            keys.push((
+                Key::Line(SHARE_COLORS[t.section % SHARE_COLORS.len()], 2),
+                format!("section {} contact wire (raw)", t.section + 1),
+            ));
         }
         legend(
             area,
