@@ -141,6 +141,7 @@ fn geometry() -> LineGeometry {
         dropper_static_force_n,
         dropper_top_z_m: Vec::new(),
         dropper_section: Vec::new(),
+        section_wires: Vec::new(),
         stitch_wires: Vec::new(),
         analysis_window_m: [2.0 * SPAN_M, 8.0 * SPAN_M],
         pantograph_stages: vec![2],
@@ -312,6 +313,7 @@ fn main() {
                     end_s: t,
                     start_m: xs0,
                     end_m: x,
+                    overlap: None,
                 };
                 events.push(ev);
                 send(Frame::ContactLoss(ev));
@@ -347,6 +349,7 @@ fn main() {
                 messenger_m,
                 dropper_force_n,
                 dropper_slack,
+                section_wires_m: Vec::new(),
             }));
         }
         step_us_total += ts.elapsed().as_secs_f64() * 1e6;
@@ -358,6 +361,7 @@ fn main() {
             end_s: last.t,
             start_m: xs0,
             end_m: last.x,
+            overlap: None,
         };
         events.push(ev);
         send(Frame::ContactLoss(ev));

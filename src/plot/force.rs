@@ -383,3 +383,45 @@ impl ForcePlot {
         Ok(())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The shares of every step become one trace per section, each over the steps where its
+    /// wire is under the head, in section order whatever order the wires come in; where two
+    /// wires share, the traces add up to the force given.
+    #[test]
+    fn shares_become_one_trace_per_section() {
+        let none = WireShare::default();
+        let sh = |section: u16, force_n: f64| WireShare { section, force_n };
+        let x = [0.0, 1.0, 2.0, 3.0, 4.0];
+        let steps = [
+            [sh(0, 100.0), none],
+            [sh(0, 70.0), sh(1, 30.0)],
+            [sh(1, 60.0), sh(0, 40.0)],
+            [sh(1, 90.0), none],
+            [none, none],
+        ];
+        let t = ShareTrace::of_steps(&x, &steps);
+        assert_eq!(t.len(), 2);
+        assert_eq!((t[0].section, t[1].section), (0, 1));
+        assert_eq!(t[0].x_m, [0.0, 1.0, 2.0]);
+        assert_eq!(t[0].force_n, [100.0, 70.0, 40.0]);
+        assert_eq!(t[1].x_m, [1.0, 2.0, 3.0]);
+        assert_eq!(t[1].force_n, [30.0, 60.0, 90.0]);
+        // a line of one section keeps its figure: no share traces
+        let p = ForcePlot {
+            pantographs: vec![PantographTrace {
+                x_m: x.to_vec(),
+                ..Default::default()
+            }],
+            ..Default::default()
+        };
+        assert!(
+            p.with_shares(false, &[steps.to_vec()]).pantographs[0]
+                .shares
+                .is_empty()
+        );
+    }
+}
