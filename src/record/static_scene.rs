@@ -396,7 +396,7 @@ fn hue(h: f32) -> Color {
 /// What every view and colour means (the `legend` document).
 fn legend(s: &Scene) -> String {
     let k = fmt_k(s.k);
-    format!(
+    let text = format!(
         "# Legend\n\n\
          Pantographs are numbered **P1, P2, …** as in the report and the CSV (`x_m` is P1, \
          `x2_m` P2). Supports (masts) are **M1, M2, …**, spans **1, 2, …** (span j between \
@@ -424,5 +424,18 @@ fn legend(s: &Scene) -> String {
         pz = fmt_k(PROFILE_Z_SCALE / PROFILE_X_SCALE),
         pk = fmt_k(PROFILE_DISP_SCALE),
         fx = fmt_k(FORCE_X_SCALE_PER_N),
+    );
+    if !s.sectioned() {
+        return text;
+    }
+    format!(
+        "{text}\n\n**Tension sections:** each section's contact wire and messenger is drawn \
+         over its own length, so an overlap shows both (contact wires orange / pale yellow, \
+         messengers blue / pale blue, alternating by section); in 3-D they are drawn \
+         {y:.1} m either side of the track axis (a real overlap has them about 0.2 m apart; \
+         the model holds them in one vertical plane). Droppers hang from their own section's \
+         wires. The force plot adds each section's contact-wire share (`section k`, raw); \
+         the raw force is their sum.",
+        y = SECTION_Y_M
     )
 }
