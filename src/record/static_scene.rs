@@ -40,16 +40,27 @@ fn log_static_world(lg: &mut Logger, s: &Scene) {
     for origin in &origins {
         lg.log_static(origin.as_str(), &ViewCoordinates::RIGHT_HAND_Z_UP(), origin);
     }
+    let (cw, mw) = if s.sectioned() {
+        (
+            s.section_strips(true, None, &all, WORLD).0,
+            s.section_strips(false, None, &all, WORLD).0,
+        )
+    } else {
+        (
+            vec![s.wire(&g.contact_wire_z_m, None, all.clone(), WORLD)],
+            vec![s.wire(&g.messenger_z_m, None, all.clone(), WORLD)],
+        )
+    };
     lg.log_static(
         "world/catenary/undeformed/contact_wire",
-        &LineStrips3D::new([s.wire(&g.contact_wire_z_m, None, all.clone(), WORLD)])
+        &LineStrips3D::new(cw)
             .with_colors([faint])
             .with_radii([Radius::new_ui_points(0.75)]),
         "undeformed contact wire",
     );
     lg.log_static(
         "world/catenary/undeformed/messenger_wire",
-        &LineStrips3D::new([s.wire(&g.messenger_z_m, None, all.clone(), WORLD)])
+        &LineStrips3D::new(mw)
             .with_colors([faint])
             .with_radii([Radius::new_ui_points(0.75)]),
         "undeformed messenger wire",
@@ -309,6 +320,17 @@ fn log_plot_styles(lg: &mut Logger, s: &Scene) {
         for (leaf, style) in styles {
             lg.log_static(format!("{base}/{leaf}"), &style, "series style");
         }
+        for k in 0..s.section_count() {
+            lg.log_static(
+                super::logger::share_path(i, k),
+                &line(
+                    format!("{pl} section {} contact wire (N)", k + 1),
+                    SHARE_COLORS[k % SHARE_COLORS.len()],
+                    1.25,
+                ),
+                "wire share style",
+            );
+        }
         lg.log_static(
             format!("{base}/losses"),
             &SeriesPoints::new()
@@ -353,6 +375,15 @@ fn log_plot_styles(lg: &mut Logger, s: &Scene) {
     lg.log_static("legend", &TextDocument::from_markdown(legend(s)), "legend");
 }
 
+/// The force shares of the sections' contact wires (section 1, 2, ...), apart from the raw
+/// and filtered sums' colours.
+const SHARE_COLORS: [Color; 4] = [
+    rgb(255, 120, 60),
+    rgb(120, 230, 120),
+    rgb(230, 120, 255),
+    rgb(255, 230, 90),
+];
+
 /// A saturated colour of hue h ∈ [0, 1).
 fn hue(h: f32) -> Color {
     let f = |n: f32| {
@@ -365,7 +396,7 @@ fn hue(h: f32) -> Color {
 /// What every view and colour means (the `legend` document).
 fn legend(s: &Scene) -> String {
     let k = fmt_k(s.k);
-    format!(
+    let text = format!(
         "# Legend\n\n\
          Pantographs are numbered **P1, P2, …** as in the report and the CSV (`x_m` is P1, \
          `x2_m` P2). Supports (masts) are **M1, M2, …**, spans **1, 2, …** (span j between \
@@ -393,5 +424,18 @@ fn legend(s: &Scene) -> String {
         pz = fmt_k(PROFILE_Z_SCALE / PROFILE_X_SCALE),
         pk = fmt_k(PROFILE_DISP_SCALE),
         fx = fmt_k(FORCE_X_SCALE_PER_N),
+    );
+    if !s.sectioned() {
+        return text;
+    }
+    format!(
+        "{text}\n\n**Tension sections:** each section's contact wire and messenger is drawn \
+         over its own length, so an overlap shows both (contact wires orange / pale yellow, \
+         messengers blue / pale blue, alternating by section); in 3-D they are drawn \
+         {y:.1} m either side of the track axis (a real overlap has them about 0.2 m apart; \
+         the model holds them in one vertical plane). Droppers hang from their own section's \
+         wires. The force plot adds each section's contact-wire share (`section k`, raw); \
+         the raw force is their sum.",
+        y = SECTION_Y_M
     )
 }

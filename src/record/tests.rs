@@ -38,6 +38,7 @@ pub(super) fn geometry() -> LineGeometry {
         dropper_node: vec![10, 20, 30, 50, 60, 70, 90, 100, 110],
         dropper_static_force_n: vec![100.0; 9],
         dropper_top_z_m: Vec::new(),
+        dropper_section: Vec::new(),
         stitch_wires: Vec::new(),
         section_wires: Vec::new(),
         analysis_window_m: [20.0, 40.0],
@@ -49,7 +50,7 @@ pub(super) fn geometry() -> LineGeometry {
     }
 }
 
-fn temp_path(name: &str) -> PathBuf {
+pub(super) fn temp_path(name: &str) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("pantocat-record-test-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join(name);
@@ -60,7 +61,7 @@ fn temp_path(name: &str) -> PathBuf {
     path
 }
 
-fn options(sink: Sink) -> RecordOptions {
+pub(super) fn options(sink: Sink) -> RecordOptions {
     RecordOptions {
         sink,
         recording_name: "test".into(),
