@@ -97,9 +97,14 @@ fn an_overlap_line_balances_its_weight_and_keeps_every_wire_at_its_design_height
     let mut worst = 0.0f64;
     for (k, s) in sections.iter().enumerate() {
         let (c, m) = (contact_wire_of(k), contact_wire_of(k) + 1);
-        for j in s.first_support..=s.last_support {
+        for (j, &xj) in x
+            .iter()
+            .enumerate()
+            .take(s.last_support + 1)
+            .skip(s.first_support)
+        {
             let raise = s.raise_at(j);
-            let n = node(x[j]);
+            let n = node(xj);
             worst = worst.max((cat.wire_height(c, n) - (z0 + raise)).abs());
             let mw = z0 + case.line.encumbrance_m + raise;
             worst = worst.max((cat.wire_height(m, n) - mw).abs());
@@ -153,10 +158,13 @@ fn an_overlap_widens_the_band_to_nine() {
     assert_eq!(simple.half_bandwidth(), 5);
 }
 
-/// The frames of a run: position, contact force and the two wires' shares.
+/// One frame: position, contact force and the two wires' shares (section, N).
+type ShareRow = (f64, f64, [(u16, f64); 2]);
+
+/// The frames of a run.
 #[derive(Default)]
 struct Shares {
-    rows: Vec<(f64, f64, [(u16, f64); 2])>,
+    rows: Vec<ShareRow>,
 }
 
 impl Observer for Shares {
