@@ -159,7 +159,11 @@ fn table(
             dropper,
             e.duration_s * 1e3,
             e.max_gap_mm,
-            if e.in_window { "yes" } else { "no" }
+            match (e.in_window, e.overlap) {
+                (w, Some(k)) => format!("{}, in overlap {k}", if w { "yes" } else { "no" }),
+                (true, None) => "yes".into(),
+                (false, None) => "no".into(),
+            }
         );
     }
     o

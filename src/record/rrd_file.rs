@@ -192,6 +192,7 @@ impl RrdFile {
             let (start_m, end_m) = (f("start_m")?, f("end_m")?);
             let (offset, gap) = (f("dropper_offset_m")?, f("max_gap_mm")?);
             let (pantograph, span, dropper) = (u("pantograph")?, u("span")?, u("dropper")?);
+            let overlap = column(&chunk, "overlap", u32_at);
             let in_window =
                 column(&chunk, "in_window", bool_at).ok_or_else(|| missing("in_window"))?;
             for row in 0..chunk.num_rows() {
@@ -211,6 +212,11 @@ impl RrdFile {
                         dropper: dropper[row].unwrap_or(0) as usize,
                         dropper_offset_m: offset[row].unwrap_or(0.0),
                         max_gap_mm: gap[row].unwrap_or(0.0),
+                        // a column of lines of several sections only (from 1)
+                        overlap: overlap
+                            .as_ref()
+                            .and_then(|o| o[row])
+                            .map(|k| k as usize),
                     },
                 ));
             }

@@ -41,6 +41,10 @@ pub struct EventSummary {
     /// elevation minus the head's, both from the contact wire's height at the supports.
     #[serde(default)]
     pub max_gap_mm: f64,
+    /// The overlap it starts in, numbered from 1 along the line (none on a line of one
+    /// tension section, or outside the overlaps).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub overlap: Option<usize>,
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -258,6 +262,7 @@ fn pantograph_summary(
                 dropper: place.dropper,
                 dropper_offset_m: place.dropper_offset_m,
                 max_gap_mm: max_gap_m * 1e3,
+                overlap: e.overlap.map(|k| k + 1),
             }
         })
         .collect();
@@ -424,12 +429,14 @@ fn pantograph_rows(o: &mut String, i: usize, p: &PantographSummary, cutoff_hz: f
     for e in p.contact_loss_events.iter().take(10) {
         let _ = writeln!(
             o,
-            "    t {:.4}-{:.4} s  x {:.2}-{:.2} m  ({:.1} ms){}",
+            "    t {:.4}-{:.4} s  x {:.2}-{:.2} m  ({:.1} ms){}{}",
             e.start_s,
             e.end_s,
             e.start_m,
             e.end_m,
             e.duration_s * 1e3,
+            e.overlap
+                .map_or(String::new(), |k| format!("  in overlap {k}")),
             if e.in_window {
                 ""
             } else {
