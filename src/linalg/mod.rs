@@ -530,6 +530,121 @@ pub(crate) mod tests {
         }
     }
 
+    /// A random SPD matrix whose half-bandwidth is 9 in the rows `wide` and 5 elsewhere (a
+    /// line of tension sections: an overlap's stations of 8 DOFs among simple ones of 4):
+    /// row i's entries towards its lower neighbours reach k ≤ 9 in `wide`, k ≤ 5 elsewhere;
+    /// diagonally dominant plus `mass`.
+    fn random_profile_band(
+        n: usize,
+        wide: &[std::ops::Range<usize>],
+        mass: f64,
+        seed: u64,
+    ) -> Triplets {
+        let mut next = uniform(seed);
+        let mut t = Triplets::new(n);
+        let mut row_sum = vec![0.0; n];
+        for i in 0..n {
+            let b = if wide.iter().any(|w| w.contains(&i)) {
+                9
+            } else {
+                5
+            };
+            for k in (1..=b).filter(|&k| k <= i) {
+                let mut v = next();
+                if k == b && v.abs() < 0.1 {
+                    v = if v < 0.0 { -0.1 } else { 0.1 };
+                }
+                t.add_sym(i, i - k, v);
+                row_sum[i] += v.abs();
+                row_sum[i - k] += v.abs();
+            }
+        }
+        for (i, s) in row_sum.iter().enumerate() {
+            t.add_sym(i, i, s + 1.5 + 0.5 * next() + mass);
+        }
+        t
+    }
+
+    /// The solve by regions of bandwidth, on random SPD matrices banded 9 on two stretches
+    /// (one on each chain, not mirrored, so the steps' widths are the union of both chains')
+    /// and 5 elsewhere: the regions are found (width 5 on most steps, 9 over the wide rows),
+    /// and the 1–3-column solve gives the bits of the uniform b = 9 path (the same
+    /// operations but the (±0)·w terms) and of the portable kernel, agrees with the reference
+    /// path and the one-sided factor and solves A·x = rhs to round-off; the row-major solve
+    /// and the local column solve give the single solve's bits. Fails if a region runs a
+    /// width that drops a non-zero term, or a region boundary reloads the wrong window.
+    #[test]
+    fn twisted_regions_of_bandwidth_keep_the_bits() {
+        std::thread::spawn(|| {
+            let _ftz = crate::linalg::flush_denormals();
+            for n in [2001, 2002, 4001] {
+                let wide = [n / 5..n / 5 + n / 12, 3 * n / 4..3 * n / 4 + n / 20];
+                let what = format!("profile n {n}");
+                let t = random_profile_band(n, &wide, 0.0, n as u64 + 5);
+                let a = combine_upper(&[(1.0, &t)]);
+                let band = BandLdlt::new(&a).unwrap();
+                assert_eq!(band.bandwidth_of_factor(), 9, "{what}");
+                let tw = TwistedLdlt::new(&a).unwrap();
+                for (side, regions) in tw.chain_regions().iter().enumerate() {
+                    let steps = |w: usize| -> usize {
+                        regions.iter().filter(|r| r.2 == w).map(|r| r.1).sum()
+                    };
+                    let all: usize = regions.iter().map(|r| r.1).sum();
+                    assert!(steps(5) > all / 2, "{what} side {side}: {regions:?}");
+                    assert!(
+                        steps(9) >= n / 12 && steps(9) < all / 2,
+                        "{what}: {regions:?}"
+                    );
+                }
+                assert_packed_solves(&t, &tw, &band, &what);
+                let mut next = uniform(n as u64 + 3);
+                for k in 1..=3 {
+                    let rhs: Vec<f64> = (0..k * n).map(|_| next()).collect();
+                    let (mut x, mut xu) = (rhs.clone(), rhs.clone());
+                    tw.solve_in_place(&mut x, k);
+                    tw.solve_in_place_uniform(&mut xu, k);
+                    for i in 0..k * n {
+                        assert_eq!(x[i].to_bits(), xu[i].to_bits(), "{what} k {k} entry {i}");
+                    }
+                }
+                for w in [1, 2, 3, 8, 16] {
+                    let cols: Vec<Vec<f64>> =
+                        (0..w).map(|_| (0..n).map(|_| next()).collect()).collect();
+                    assert_rows_are_single_columns(&tw, &cols, &what);
+                }
+            }
+            // the local solve of loads in both kinds of region, K_eff-like
+            let n = 4001;
+            let wide = [700..1000, 2900..3200];
+            let t = random_profile_band(n, &wide, 2000.0, 9);
+            let tw = TwistedLdlt::new(&combine_upper(&[(1.0, &t)])).unwrap();
+            for first in [40, 400, 850, 1500, 2500, 3050, 3950] {
+                let mut full = vec![0.0; n];
+                for (m, d) in [first, first + 1, first + 8, first + 9]
+                    .into_iter()
+                    .enumerate()
+                {
+                    full[d] += [0.3, -0.02, 0.7, 0.05][m];
+                }
+                let mut local = full.clone();
+                tw.solve_in_place(&mut full, 1);
+                let (lo, hi) = tw
+                    .solve_local(&mut local, first, first + 9)
+                    .unwrap_or_else(|| panic!("load at {first} solved locally"));
+                assert!(lo <= first && hi > first + 9 && hi - lo < n / 2);
+                for i in 0..n {
+                    assert_eq!(
+                        full[i].to_bits(),
+                        local[i].to_bits(),
+                        "load at {first}, row {i}"
+                    );
+                }
+            }
+        })
+        .join()
+        .unwrap();
+    }
+
     /// The row-major mass product equals the single product bit for bit, remainder list too.
     #[test]
     fn dia_row_major_product_is_bitwise_the_single_product() {

@@ -46,9 +46,101 @@ pub struct TwistedLdlt {
     inv_dt: Vec<f64>,
     lb: Vec<f64>,
     inv_db: Vec<f64>,
-    /// The chain rows interleaved for the AVX2 kernel (half-bandwidth 5 only).
+    /// The forward chain steps B..p in runs of the narrowest kernel their factor rows need
+    /// (`Region`), and the backward steps 0..p likewise by the factor's columns.
+    fwd_regions: Vec<Region>,
+    bwd_regions: Vec<Region>,
+    /// The chain rows interleaved for the AVX2 kernel of half-bandwidth 5 (a factor of
+    /// b = 5, or the regions of width 5 of a wider one: the first 5 terms of every row).
     #[cfg(target_arch = "x86_64")]
     pairs: avx2::Pairs,
+}
+
+/// A run of chain steps whose factor entries beyond `b` terms (of the factor's
+/// half-bandwidth) are exactly zero in both chains: the kernel of half-bandwidth `b` runs
+/// them, on the factor's storage of stride b.
+///
+/// On a line of several tension sections the stations carry 4 DOFs (half-bandwidth 5) on
+/// the simple stretches and 8 (9) in the overlaps, and L has no fill beyond the matrix's own
+/// profile: most rows of the b = 9 factor hold at most 5 non-zero terms. A row's far sum is
+/// taken from +0 in decreasing k, so its dropped terms are the first ones, each (±0)·w = ±0
+/// for a finite w, and +0 + (±0) = +0: the sum, and the result, keep their bits. (With a
+/// non-finite w the entry w's own row is non-finite in both solves.)
+#[derive(Clone, Debug, PartialEq)]
+struct Region {
+    steps: std::ops::Range<usize>,
+    b: usize,
+}
+
+/// How `solve_packed` runs the chains.
+#[derive(Clone, Copy, PartialEq)]
+enum Chains {
+    /// Every step at the factor's half-bandwidth (the path the regions are checked against).
+    Uniform,
+    /// By regions, all on the generic kernel.
+    Regions,
+    /// By regions, those of width 5 on the hand-written AVX2 kernel (the CPU has AVX2).
+    RegionsAvx2,
+}
+
+/// Shortest run of steps a `Region` has: shorter runs are gathered into one of the widest
+/// width among them (reloading the window costs a few loads per region).
+const MIN_REGION: usize = 32;
+
+/// The half-bandwidths with packed kernels.
+const KERNEL_WIDTHS: [usize; 4] = [5, 7, 9, 11];
+
+/// The runs of `steps` by the kernel width they need: `need(step)` is the largest k whose
+/// term is non-zero in either chain at that step, made the smallest kernel width ≥ it and
+/// ≤ `b`; runs shorter than `MIN_REGION` are gathered with their short neighbours at the
+/// widest of them. Width `b` for every step when `b` has no packed kernel.
+fn regions(b: usize, steps: std::ops::Range<usize>, need: impl Fn(usize) -> usize) -> Vec<Region> {
+    let width = |w: usize| {
+        KERNEL_WIDTHS
+            .into_iter()
+            .find(|&k| k >= w && k <= b)
+            .unwrap_or(b)
+    };
+    let mut runs: Vec<Region> = Vec::new();
+    for t in steps {
+        let w = if KERNEL_WIDTHS.contains(&b) {
+            width(need(t))
+        } else {
+            b
+        };
+        match runs.last_mut() {
+            Some(r) if r.b == w => r.steps.end = t + 1,
+            _ => runs.push(Region {
+                steps: t..t + 1,
+                b: w,
+            }),
+        }
+    }
+    let mut merged: Vec<Region> = Vec::new();
+    let mut open = false; // whether the last region gathers short runs
+    for r in runs {
+        let short = r.steps.len() < MIN_REGION;
+        match merged.last_mut() {
+            Some(last) if short && open => {
+                last.steps.end = r.steps.end;
+                last.b = last.b.max(r.b);
+                open = last.steps.len() < MIN_REGION;
+            }
+            _ => {
+                open = short;
+                merged.push(r);
+            }
+        }
+    }
+    // neighbours of one width joined again
+    let mut out: Vec<Region> = Vec::new();
+    for r in merged {
+        match out.last_mut() {
+            Some(last) if last.b == r.b => last.steps.end = r.steps.end,
+            _ => out.push(r),
+        }
+    }
+    out
 }
 
 impl TwistedLdlt {
@@ -103,6 +195,17 @@ impl TwistedLdlt {
                 at(i, j)
             }
         })?;
+        // the widest non-zero term of a factor row (forward) and column (backward)
+        let row_width = |l: &[f64], i: usize| (1..=b).rev().find(|&k| l[i * b + k - 1] != 0.0);
+        let col_width =
+            |l: &[f64], i: usize| (1..=b).rev().find(|&k| l[(i + k) * b + k - 1] != 0.0);
+        let fwd_regions = regions(b, b..p, |i| {
+            row_width(&lt, i).max(row_width(&lb, i)).unwrap_or(0)
+        });
+        let bwd_regions = regions(b, 0..p, |j| {
+            let (i, ip) = (p - 1 - j, nb - 1 - j);
+            col_width(&lt, i).max(col_width(&lb, ip)).unwrap_or(0)
+        });
         #[allow(unused_mut)]
         let mut f = TwistedLdlt {
             n,
@@ -113,6 +216,8 @@ impl TwistedLdlt {
             inv_dt: dt.iter().map(|d| 1.0 / d).collect(),
             lb,
             inv_db: db.iter().map(|d| 1.0 / d).collect(),
+            fwd_regions,
+            bwd_regions,
             #[cfg(target_arch = "x86_64")]
             pairs: avx2::Pairs::empty(),
         };
@@ -227,14 +332,47 @@ impl TwistedLdlt {
     /// Stages: the short first rows of both chains, the chains forward, the separator (and
     /// the bottom chain's extra row), the chains backward, the bottom chain's last rows. The
     /// chain stages are the long ones; the AVX2 kernel replaces just those two.
+    ///
+    /// The chains run by regions of the kernel width their factor rows need (`Region`:
+    /// the same bits), or at B throughout when `uniform` (the path the regions are checked
+    /// against).
     #[inline(always)]
-    fn solve_packed<const B: usize, const K: usize, const L: usize>(&self, x: &mut [f64]) {
+    fn solve_packed<const B: usize, const K: usize, const L: usize>(
+        &self,
+        x: &mut [f64],
+        chains: Chains,
+    ) {
         self.check_packed::<B, K>(x);
+        let (all_fwd, all_bwd) = self.uniform_regions();
+        let (fwd, bwd) = if chains == Chains::Uniform {
+            (&all_fwd[..], &all_bwd[..])
+        } else {
+            (&self.fwd_regions[..], &self.bwd_regions[..])
+        };
+        let avx5 = chains == Chains::RegionsAvx2;
         self.forward_short_rows::<B, K>(x);
-        self.forward_chains::<B, K, L>(x);
+        self.forward_chains::<B, K, L>(x, fwd, avx5);
         self.separator::<B, K>(x);
-        self.backward_chains::<B, K, L>(x);
+        self.backward_chains::<B, K, L>(x, bwd, avx5);
         self.backward_last_rows::<B, K>(x);
+    }
+
+    /// One region of the factor's width over all forward and all backward steps.
+    #[inline(always)]
+    fn uniform_regions(&self) -> ([Region; 1], [Region; 1]) {
+        let (b, p) = (self.b, self.p);
+        ([Region { steps: b..p, b }], [Region { steps: 0..p, b }])
+    }
+
+    /// The regions' widths and lengths, forward then backward (for tests and benchmarks):
+    /// (first step, steps, width).
+    pub fn chain_regions(&self) -> [Vec<(usize, usize, usize)>; 2] {
+        let list = |r: &[Region]| {
+            r.iter()
+                .map(|r| (r.steps.start, r.steps.len(), r.b))
+                .collect()
+        };
+        [list(&self.fwd_regions), list(&self.bwd_regions)]
     }
 
     /// The shape the packed stages rely on (so their unchecked accesses stay in bounds).
@@ -264,31 +402,67 @@ impl TwistedLdlt {
         }
     }
 
-    /// Forward, both chains: top row i and bottom row n − 1 − i, for i = B … p − 1.
+    /// Forward, both chains: top row i and bottom row n − 1 − i, for i = B … p − 1, each
+    /// region by the kernel of its width.
+    #[inline(always)]
+    fn forward_chains<const B: usize, const K: usize, const L: usize>(
+        &self,
+        x: &mut [f64],
+        regions: &[Region],
+        avx5: bool,
+    ) {
+        for r in regions {
+            match r.b {
+                #[cfg(target_arch = "x86_64")]
+                5 if avx5 => {
+                    // SAFETY: `avx5` is set only where the CPU has AVX2 and `pairs` holds the
+                    // first 5 terms of every chain row (`avx2::Pairs::of`); the steps lie in
+                    // the chains' rows and x holds K columns (checked by `check_packed`).
+                    unsafe { avx2::forward_steps::<K>(self, x, r.steps.clone()) }
+                }
+                w if w == B => self.forward_chains_w::<B, K, L>(x, r.steps.clone()),
+                5 => self.forward_chains_w::<5, K, L>(x, r.steps.clone()),
+                7 => self.forward_chains_w::<7, K, L>(x, r.steps.clone()),
+                9 => self.forward_chains_w::<9, K, L>(x, r.steps.clone()),
+                w => unreachable!("no region of width {w} in a factor of {B}"),
+            }
+        }
+    }
+
+    /// The forward chain steps `steps` (within B..p) with the terms k ≤ W of every row
+    /// (the factor's stride is its own half-bandwidth b ≥ W); the window of the W last
+    /// results is read from x at the start.
     #[inline(always)]
     #[allow(clippy::needless_range_loop)]
-    fn forward_chains<const B: usize, const K: usize, const L: usize>(&self, x: &mut [f64]) {
-        let (n, p) = (self.n, self.p);
-        assert!(L == 2 * K);
+    fn forward_chains_w<const W: usize, const K: usize, const L: usize>(
+        &self,
+        x: &mut [f64],
+        steps: std::ops::Range<usize>,
+    ) {
+        let (n, p, sb) = (self.n, self.p, self.b);
+        assert!(L == 2 * K && W <= sb && steps.start >= sb && steps.end <= p);
+        assert!(x.len() == n * K && self.lt.len() >= p * sb && self.lb.len() >= p * sb);
         let (lt, lb) = (&self.lt[..], &self.lb[..]);
         let xp = x.as_mut_ptr();
         // the window: win[k − 1] holds every lane's value k rows back along its chain
-        let mut win = [[0.0f64; L]; B];
-        for k in 1..=B {
+        let i0 = steps.start;
+        let mut win = [[0.0f64; L]; W];
+        for k in 1..=W {
             for c in 0..K {
-                win[k - 1][2 * c] = x[c * n + B - k];
-                win[k - 1][2 * c + 1] = x[c * n + n - 1 - (B - k)];
+                win[k - 1][2 * c] = x[c * n + i0 - k];
+                win[k - 1][2 * c + 1] = x[c * n + n - 1 - (i0 - k)];
             }
         }
-        for i in B..p {
+        for i in steps {
             let r = n - 1 - i;
+            let (rt, rb) = (&lt[i * sb..i * sb + W], &lb[i * sb..i * sb + W]);
             // term k's factor entry in every lane: top chain's in even, bottom chain's in odd
             let f = |k: usize| -> [f64; L] {
-                let (a, b) = (lt[i * B + k - 1], lb[i * B + k - 1]);
+                let (a, b) = (rt[k - 1], rb[k - 1]);
                 std::array::from_fn(|l| if l % 2 == 0 { a } else { b })
             };
             let mut far = [0.0f64; L];
-            for k in (2..=B).rev() {
+            for k in (2..=W).rev() {
                 let fk = f(k);
                 for l in 0..L {
                     far[l] += fk[l] * win[k - 1][l];
@@ -313,7 +487,7 @@ impl TwistedLdlt {
                     *xp.add(c * n + r) = v[2 * c + 1];
                 }
             }
-            for k in (1..B).rev() {
+            for k in (1..W).rev() {
                 win[k] = win[k - 1];
             }
             win[0] = v;
@@ -367,32 +541,68 @@ impl TwistedLdlt {
     }
 
     /// Backward, both chains from the separator outwards: pair j has top row p − 1 − j and
-    /// bottom row nb − 1 − j (reversed index), the pairs of the reference order.
+    /// bottom row nb − 1 − j (reversed index), the pairs of the reference order; each
+    /// region by the kernel of its width.
+    #[inline(always)]
+    fn backward_chains<const B: usize, const K: usize, const L: usize>(
+        &self,
+        x: &mut [f64],
+        regions: &[Region],
+        avx5: bool,
+    ) {
+        for r in regions {
+            match r.b {
+                #[cfg(target_arch = "x86_64")]
+                5 if avx5 => {
+                    // SAFETY: `avx5` is set only where the CPU has AVX2 and `pairs` holds the
+                    // first 5 terms of every chain row (`avx2::Pairs::of`); the steps lie in
+                    // the chains' rows and x holds K columns (checked by `check_packed`).
+                    unsafe { avx2::backward_steps::<K>(self, x, r.steps.clone()) }
+                }
+                w if w == B => self.backward_chains_w::<B, K, L>(x, r.steps.clone()),
+                5 => self.backward_chains_w::<5, K, L>(x, r.steps.clone()),
+                7 => self.backward_chains_w::<7, K, L>(x, r.steps.clone()),
+                9 => self.backward_chains_w::<9, K, L>(x, r.steps.clone()),
+                w => unreachable!("no region of width {w} in a factor of {B}"),
+            }
+        }
+    }
+
+    /// The backward pairs `steps` (within 0..p) with the terms k ≤ W of every column (the
+    /// factor's stride is b ≥ W); the window is read from x at the start.
     #[inline(always)]
     #[allow(clippy::needless_range_loop)]
-    fn backward_chains<const B: usize, const K: usize, const L: usize>(&self, x: &mut [f64]) {
-        let (n, p, nb) = (self.n, self.p, self.nb);
+    fn backward_chains_w<const W: usize, const K: usize, const L: usize>(
+        &self,
+        x: &mut [f64],
+        steps: std::ops::Range<usize>,
+    ) {
+        let (n, p, nb, sb) = (self.n, self.p, self.nb, self.b);
+        assert!(L == 2 * K && W <= sb && steps.end <= p && nb >= p);
+        assert!(x.len() == n * K && self.lt.len() >= (p + sb) * sb);
+        assert!(self.lb.len() >= (nb + sb) * sb);
         let (lt, lb) = (&self.lt[..], &self.lb[..]);
         let xp = x.as_mut_ptr();
         let (inv_dt, inv_db) = (&self.inv_dt[..p], &self.inv_db[..nb]);
         let r0 = n - nb;
-        let mut win = [[0.0f64; L]; B];
-        for k in 1..=B {
+        let j0 = steps.start;
+        let mut win = [[0.0f64; L]; W];
+        for k in 1..=W {
             for c in 0..K {
-                win[k - 1][2 * c] = x[c * n + p - 1 + k];
-                win[k - 1][2 * c + 1] = x[c * n + r0 - k];
+                win[k - 1][2 * c] = x[c * n + p - 1 - j0 + k];
+                win[k - 1][2 * c + 1] = x[c * n + r0 + j0 - k];
             }
         }
-        for j in 0..p {
+        for j in steps {
             let i = p - 1 - j;
             let ip = nb - 1 - j;
             let r = n - 1 - ip;
             let f = |k: usize| -> [f64; L] {
-                let (a, b) = (lt[(i + k) * B + k - 1], lb[(ip + k) * B + k - 1]);
+                let (a, b) = (lt[(i + k) * sb + k - 1], lb[(ip + k) * sb + k - 1]);
                 std::array::from_fn(|l| if l % 2 == 0 { a } else { b })
             };
             let mut far = [0.0f64; L];
-            for k in (2..=B).rev() {
+            for k in (2..=W).rev() {
                 let fk = f(k);
                 for l in 0..L {
                     far[l] += fk[l] * win[k - 1][l];
@@ -418,7 +628,7 @@ impl TwistedLdlt {
                     *xp.add(c * n + r) = v[2 * c + 1];
                 }
             }
-            for k in (1..B).rev() {
+            for k in (1..W).rev() {
                 win[k] = win[k - 1];
             }
             win[0] = v;
@@ -470,11 +680,18 @@ impl TwistedLdlt {
         self.solve_packed_portable_b::<B>(x, k)
     }
 
-    /// [`TwistedLdlt::solve_packed_portable_b`] compiled for AVX2.
+    /// [`TwistedLdlt::solve_packed_portable_b`] compiled for AVX2, the regions of width 5
+    /// on the hand-written AVX2 kernel (the same IEEE operations in the same order).
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2")]
     unsafe fn solve_packed_avx2_b<const B: usize>(&self, x: &mut [f64], k: usize) {
-        self.solve_packed_portable_b::<B>(x, k)
+        // the regions of width 5 on the hand-written kernel when its pairs were made
+        let chains = if self.pairs.is_empty() {
+            Chains::Regions
+        } else {
+            Chains::RegionsAvx2
+        };
+        self.solve_packed_k::<B>(x, k, chains)
     }
 
     #[inline(always)]
@@ -485,11 +702,31 @@ impl TwistedLdlt {
     /// The portable packed kernel of half-bandwidth `B`, 1–3 columns.
     #[inline(always)]
     fn solve_packed_portable_b<const B: usize>(&self, x: &mut [f64], k: usize) {
+        self.solve_packed_k::<B>(x, k, Chains::Regions)
+    }
+
+    /// `solve_packed` for 1–3 columns, by regions or (`uniform`) at B throughout.
+    #[inline(always)]
+    fn solve_packed_k<const B: usize>(&self, x: &mut [f64], k: usize, chains: Chains) {
         match k {
-            1 => self.solve_packed::<B, 1, 2>(x),
-            2 => self.solve_packed::<B, 2, 4>(x),
-            3 => self.solve_packed::<B, 3, 6>(x),
+            1 => self.solve_packed::<B, 1, 2>(x, chains),
+            2 => self.solve_packed::<B, 2, 4>(x, chains),
+            3 => self.solve_packed::<B, 3, 6>(x, chains),
             _ => unreachable!("1 to 3 columns"),
+        }
+    }
+
+    /// The packed kernel without regions: every chain step at the factor's half-bandwidth
+    /// (portable code; 1–3 columns, b = 5, 7, 9 or 11). The path before the regions, which
+    /// they must match bit for bit.
+    pub fn solve_in_place_uniform(&self, x: &mut [f64], k: usize) {
+        assert!((1..=3).contains(&k) && x.len() == self.n * k);
+        match self.b {
+            5 => self.solve_packed_k::<5>(x, k, Chains::Uniform),
+            7 => self.solve_packed_k::<7>(x, k, Chains::Uniform),
+            9 => self.solve_packed_k::<9>(x, k, Chains::Uniform),
+            11 => self.solve_packed_k::<11>(x, k, Chains::Uniform),
+            b => panic!("no packed kernel of half-bandwidth {b}"),
         }
     }
 }

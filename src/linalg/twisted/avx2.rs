@@ -52,16 +52,20 @@ impl Pairs {
         }
     }
 
-    /// The interleaved copy of `t`'s chain rows (empty unless the half-bandwidth is B).
+    /// The interleaved copy of the first B terms of `t`'s chain rows: all of them when the
+    /// half-bandwidth is B; for a wider factor with regions of width B (whose terms beyond B
+    /// are zero), those of every row, which the kernel reads in those regions only; else
+    /// empty.
     pub(super) fn of(t: &TwistedLdlt) -> Pairs {
-        if t.b != B {
+        let narrow = |r: &[super::Region]| r.iter().any(|r| r.b == B);
+        if t.b < B || (t.b > B && !(narrow(&t.fwd_regions) || narrow(&t.bwd_regions))) {
             return Pairs::empty();
         }
-        let (p, nb) = (t.p, t.nb);
+        let (p, nb, s) = (t.p, t.nb, t.b);
         let mut fwd = vec![Pair::default(); p * B];
         for i in 0..p {
             for k in 0..B {
-                fwd[i * B + k] = Pair([t.lt[i * B + k], t.lb[i * B + k]]);
+                fwd[i * B + k] = Pair([t.lt[i * s + k], t.lb[i * s + k]]);
             }
         }
         let mut bwd = vec![Pair::default(); p * (B + 1)];
@@ -69,12 +73,49 @@ impl Pairs {
             let (i, ip) = (p - 1 - j, nb - 1 - j);
             for k in 1..=B {
                 bwd[j * (B + 1) + k - 1] =
-                    Pair([t.lt[(i + k) * B + k - 1], t.lb[(ip + k) * B + k - 1]]);
+                    Pair([t.lt[(i + k) * s + k - 1], t.lb[(ip + k) * s + k - 1]]);
             }
             bwd[j * (B + 1) + B] = Pair([t.inv_dt[i], t.inv_db[ip]]);
         }
         Pairs { fwd, bwd }
     }
+
+    pub(super) fn is_empty(&self) -> bool {
+        self.fwd.is_empty()
+    }
+}
+
+/// The forward chain steps `steps` (within B..p) of a factor with pairs, on this file's
+/// kernel (a region of width B of a wider factor, whose terms beyond B are zero).
+///
+/// # Safety
+/// The CPU supports AVX2; `t.pairs` is filled; x holds K columns of `t.n`.
+#[target_feature(enable = "avx2")]
+pub(super) unsafe fn forward_steps<const K: usize>(
+    t: &TwistedLdlt,
+    x: &mut [f64],
+    steps: std::ops::Range<usize>,
+) {
+    assert!(t.pairs.fwd.len() == t.p * B && x.len() == t.n * K);
+    assert!(steps.start >= B && steps.end <= t.p);
+    // SAFETY: checked above: the steps' rows and their windows lie in the chains' rows.
+    unsafe { forward::<K>(t, x.as_mut_ptr(), steps) }
+}
+
+/// The backward pairs `steps` (within 0..p) as [`forward_steps`].
+///
+/// # Safety
+/// As for [`forward_steps`].
+#[target_feature(enable = "avx2")]
+pub(super) unsafe fn backward_steps<const K: usize>(
+    t: &TwistedLdlt,
+    x: &mut [f64],
+    steps: std::ops::Range<usize>,
+) {
+    assert!(t.pairs.bwd.len() == t.p * (B + 1) && x.len() == t.n * K);
+    assert!(steps.end <= t.p && t.nb >= t.p);
+    // SAFETY: checked above.
+    unsafe { backward::<K>(t, x.as_mut_ptr(), steps) }
 }
 
 /// Solves `k` (1–3) column-major columns in place: the portable stages around the two
@@ -99,10 +140,10 @@ fn solve_k<const K: usize>(t: &TwistedLdlt, x: &mut [f64]) {
     t.forward_short_rows::<B, K>(x);
     // SAFETY: checked above: x holds K columns of n, the pairs cover the chain rows, and
     // the chains' rows B ≤ i < p and r = n−1−i (bottom) lie inside a column.
-    unsafe { forward::<K>(t, x.as_mut_ptr()) };
+    unsafe { forward::<K>(t, x.as_mut_ptr(), B..t.p) };
     t.separator::<B, K>(x);
     // SAFETY: as above (backward rows: top i < p, bottom r ≥ n − nb).
-    unsafe { backward::<K>(t, x.as_mut_ptr()) };
+    unsafe { backward::<K>(t, x.as_mut_ptr(), 0..t.p) };
     t.backward_last_rows::<B, K>(x);
 }
 
@@ -228,20 +269,22 @@ fn step<const K: usize>(v: Lanes, f: &[Lanes; B], w: &[Lanes; B]) -> Lanes {
     out
 }
 
-/// Forward, both chains, rows B ≤ i < p (top) and n − 1 − i (bottom).
+/// Forward, both chains, rows i in `steps` (within B ≤ i < p: top) and n − 1 − i (bottom);
+/// the window read from x at the first.
 ///
 /// # Safety
-/// `x` holds K columns of `t.n`; `t.pairs` is filled (see [`solve_k`]).
+/// `x` holds K columns of `t.n`; `t.pairs` is filled (see [`solve_k`]); `steps` within B..p.
 #[target_feature(enable = "avx2")]
-unsafe fn forward<const K: usize>(t: &TwistedLdlt, x: *mut f64) {
-    let (n, p) = (t.n, t.p);
+unsafe fn forward<const K: usize>(t: &TwistedLdlt, x: *mut f64, steps: std::ops::Range<usize>) {
+    let n = t.n;
     let fwd = t.pairs.fwd.as_ptr();
+    let i0 = steps.start;
     unsafe {
         let mut w = [load::<K>(x, n, 0, n - 1); B];
         for k in 1..=B {
-            w[k - 1] = load::<K>(x, n, B - k, n - 1 - (B - k));
+            w[k - 1] = load::<K>(x, n, i0 - k, n - 1 - (i0 - k));
         }
-        for i in B..p {
+        for i in steps {
             let r = n - 1 - i;
             let c = fwd.add(i * B);
             let f = coefficients(c);
@@ -252,22 +295,24 @@ unsafe fn forward<const K: usize>(t: &TwistedLdlt, x: *mut f64) {
     }
 }
 
-/// Backward, both chains from the separator outwards: pair j has top row p − 1 − j and
-/// bottom row nb − 1 − j (reversed index); each entry scaled by its 1/d first.
+/// Backward, both chains from the separator outwards: pair j (in `steps`, within 0..p) has
+/// top row p − 1 − j and bottom row nb − 1 − j (reversed index); each entry scaled by its
+/// 1/d first; the window read from x at the first.
 ///
 /// # Safety
-/// As for [`forward`].
+/// As for [`forward`], `steps` within 0..p.
 #[target_feature(enable = "avx2")]
-unsafe fn backward<const K: usize>(t: &TwistedLdlt, x: *mut f64) {
+unsafe fn backward<const K: usize>(t: &TwistedLdlt, x: *mut f64, steps: std::ops::Range<usize>) {
     let (n, p, nb) = (t.n, t.p, t.nb);
     let bwd = t.pairs.bwd.as_ptr();
     let r0 = n - nb;
+    let j0 = steps.start;
     unsafe {
         let mut w = [load::<K>(x, n, p, r0 - 1); B];
         for k in 1..=B {
-            w[k - 1] = load::<K>(x, n, p - 1 + k, r0 - k);
+            w[k - 1] = load::<K>(x, n, p - 1 - j0 + k, r0 + j0 - k);
         }
-        for j in 0..p {
+        for j in steps {
             let (i, r) = (p - 1 - j, r0 + j);
             let c = bwd.add(j * (B + 1));
             let f = coefficients(c);
