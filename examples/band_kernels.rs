@@ -11,7 +11,10 @@
 //! 11); a round's figure is the thread's CPU time per solve over a batch of ≈ 0.2 s.
 //! Printed: the median over the rounds of each path and of its per-round ratio to
 //! `solve_in_place`, for 1 column, then 2 and 3. The paths' results are checked against
-//! each other first (bit for bit between the packed kernels).
+//! each other first (bit for bit between the packed kernels). Last, a matrix banded 9 on
+//! 12 % of its rows (two stretches of 6 %, one in each half: two overlaps of a
+//! three-section line) and 5 elsewhere: `solve_in_place` (by regions of bandwidth) against
+//! the uniform b = 9 path (`solve_in_place_uniform`, bit for bit the same results).
 
 use pantocat::internals::{Triplets, TwistedLdlt, combine_upper};
 
@@ -31,6 +34,32 @@ fn band_matrix(n: usize, b: usize) -> TwistedLdlt {
             t.add_sym(i, i + k, v);
             row_sum[i] += v.abs();
             row_sum[i + k] += v.abs();
+        }
+    }
+    for (i, s) in row_sum.iter().enumerate() {
+        t.add_sym(i, i, s + 100.0);
+    }
+    TwistedLdlt::new(&combine_upper(&[(1.0, &t)])).expect("SPD")
+}
+
+/// As `band_matrix` for b = 9 on the rows of `wide` and b = 5 elsewhere (row i's entries
+/// towards its lower neighbours reach 9 or 5): a line of tension sections, whose overlaps'
+/// stations carry 8 DOFs among simple stations of 4.
+fn profile_matrix(n: usize, wide: &[std::ops::Range<usize>]) -> TwistedLdlt {
+    let mut t = Triplets::new(n);
+    let mut row_sum = vec![0.0; n];
+    for i in 0..n {
+        let b = if wide.iter().any(|w| w.contains(&i)) {
+            9
+        } else {
+            5
+        };
+        for k in (1..=b).filter(|&k| k <= i) {
+            let v = 0.1 + ((i * 31 + k * 17) % 13) as f64 / 13.0;
+            let v = if k % 2 == 0 { v } else { -v };
+            t.add_sym(i, i - k, v);
+            row_sum[i] += v.abs();
+            row_sum[i - k] += v.abs();
         }
     }
     for (i, s) in row_sum.iter().enumerate() {
@@ -71,6 +100,7 @@ type Path = (fn(&TwistedLdlt, &mut [f64], usize), bool);
 const FAST: Path = (|t, x, k| t.solve_in_place(x, k), true);
 const PORTABLE: Path = (|t, x, k| t.solve_in_place_portable(x, k), true);
 const REFERENCE: Path = (|t, x, k| t.solve_in_place_reference(x, k), false);
+const UNIFORM: Path = (|t, x, k| t.solve_in_place_uniform(x, k), true);
 
 /// `k` columns solved by every path, which must agree (the packed kernels bit for bit, the
 /// reference to round-off); then `rounds` rounds with the paths in turn in each. Returns
@@ -166,5 +196,33 @@ fn main() {
                 m[1].1,
             );
         }
+    }
+    let wide = [
+        n / 5..n / 5 + 6 * n / 100,
+        3 * n / 4..3 * n / 4 + 6 * n / 100,
+    ];
+    let mixed = profile_matrix(n, &wide);
+    let steps = |w: usize| -> usize {
+        mixed.chain_regions()[0]
+            .iter()
+            .filter(|r| r.2 == w)
+            .map(|r| r.1)
+            .sum()
+    };
+    println!(
+        "\nbanded 9 on 12 % of the rows, 5 elsewhere (forward chain steps of width 5 / 9: {} / {}):",
+        steps(5),
+        steps(9)
+    );
+    println!("| columns | by regions (solve_in_place) µs | uniform b = 9 µs | uniform / regions |");
+    println!("|---|---|---|---|");
+    for k in [1, 2, 3] {
+        let m = measure(&mixed, n, k, &[FAST, UNIFORM], rounds);
+        println!(
+            "| {k} | {:.1} | {:.1} | {:.2}× |",
+            m[0].0 * 1e6,
+            m[1].0 * 1e6,
+            m[1].1,
+        );
     }
 }

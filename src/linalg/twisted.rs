@@ -717,10 +717,29 @@ impl TwistedLdlt {
     }
 
     /// The packed kernel without regions: every chain step at the factor's half-bandwidth
-    /// (portable code; 1–3 columns, b = 5, 7, 9 or 11). The path before the regions, which
+    /// (the generic code, compiled for AVX2 where the CPU has it; 1–3 columns, b = 5, 7, 9
+    /// or 11). The path before the regions, which
     /// they must match bit for bit.
     pub fn solve_in_place_uniform(&self, x: &mut [f64], k: usize) {
         assert!((1..=3).contains(&k) && x.len() == self.n * k);
+        #[cfg(target_arch = "x86_64")]
+        if std::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU supports AVX2 (checked above).
+            return unsafe { self.solve_uniform_avx2(x, k) };
+        }
+        self.solve_uniform_portable(x, k)
+    }
+
+    /// [`TwistedLdlt::solve_uniform_portable`] compiled for AVX2 (as the wide bands' path
+    /// before the regions was).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    unsafe fn solve_uniform_avx2(&self, x: &mut [f64], k: usize) {
+        self.solve_uniform_portable(x, k)
+    }
+
+    #[inline(always)]
+    fn solve_uniform_portable(&self, x: &mut [f64], k: usize) {
         match self.b {
             5 => self.solve_packed_k::<5>(x, k, Chains::Uniform),
             7 => self.solve_packed_k::<7>(x, k, Chains::Uniform),
