@@ -420,27 +420,28 @@ impl TwistedLdlt {
                     // the chains' rows and x holds K columns (checked by `check_packed`).
                     unsafe { avx2::forward_steps::<K>(self, x, r.steps.clone()) }
                 }
-                w if w == B => self.forward_chains_w::<B, K, L>(x, r.steps.clone()),
-                5 => self.forward_chains_w::<5, K, L>(x, r.steps.clone()),
-                7 => self.forward_chains_w::<7, K, L>(x, r.steps.clone()),
-                9 => self.forward_chains_w::<9, K, L>(x, r.steps.clone()),
+                w if w == B => self.forward_chains_w::<B, B, K, L>(x, r.steps.clone()),
+                5 => self.forward_chains_w::<5, B, K, L>(x, r.steps.clone()),
+                7 => self.forward_chains_w::<7, B, K, L>(x, r.steps.clone()),
+                9 => self.forward_chains_w::<9, B, K, L>(x, r.steps.clone()),
                 w => unreachable!("no region of width {w} in a factor of {B}"),
             }
         }
     }
 
     /// The forward chain steps `steps` (within B..p) with the terms k ≤ W of every row
-    /// (the factor's stride is its own half-bandwidth b ≥ W); the window of the W last
-    /// results is read from x at the start.
+    /// (the factor's stride is its own half-bandwidth S = b ≥ W, a constant so that the
+    /// row's entries are found as before the regions); the window of the W last results is
+    /// read from x at the start.
     #[inline(always)]
     #[allow(clippy::needless_range_loop)]
-    fn forward_chains_w<const W: usize, const K: usize, const L: usize>(
+    fn forward_chains_w<const W: usize, const S: usize, const K: usize, const L: usize>(
         &self,
         x: &mut [f64],
         steps: std::ops::Range<usize>,
     ) {
-        let (n, p, sb) = (self.n, self.p, self.b);
-        assert!(L == 2 * K && W <= sb && steps.start >= sb && steps.end <= p);
+        let (n, p, sb) = (self.n, self.p, S);
+        assert!(L == 2 * K && self.b == S && W <= sb && steps.start >= sb && steps.end <= p);
         assert!(x.len() == n * K && self.lt.len() >= p * sb && self.lb.len() >= p * sb);
         let (lt, lb) = (&self.lt[..], &self.lb[..]);
         let xp = x.as_mut_ptr();
@@ -559,10 +560,10 @@ impl TwistedLdlt {
                     // the chains' rows and x holds K columns (checked by `check_packed`).
                     unsafe { avx2::backward_steps::<K>(self, x, r.steps.clone()) }
                 }
-                w if w == B => self.backward_chains_w::<B, K, L>(x, r.steps.clone()),
-                5 => self.backward_chains_w::<5, K, L>(x, r.steps.clone()),
-                7 => self.backward_chains_w::<7, K, L>(x, r.steps.clone()),
-                9 => self.backward_chains_w::<9, K, L>(x, r.steps.clone()),
+                w if w == B => self.backward_chains_w::<B, B, K, L>(x, r.steps.clone()),
+                5 => self.backward_chains_w::<5, B, K, L>(x, r.steps.clone()),
+                7 => self.backward_chains_w::<7, B, K, L>(x, r.steps.clone()),
+                9 => self.backward_chains_w::<9, B, K, L>(x, r.steps.clone()),
                 w => unreachable!("no region of width {w} in a factor of {B}"),
             }
         }
@@ -572,13 +573,13 @@ impl TwistedLdlt {
     /// factor's stride is b ≥ W); the window is read from x at the start.
     #[inline(always)]
     #[allow(clippy::needless_range_loop)]
-    fn backward_chains_w<const W: usize, const K: usize, const L: usize>(
+    fn backward_chains_w<const W: usize, const S: usize, const K: usize, const L: usize>(
         &self,
         x: &mut [f64],
         steps: std::ops::Range<usize>,
     ) {
-        let (n, p, nb, sb) = (self.n, self.p, self.nb, self.b);
-        assert!(L == 2 * K && W <= sb && steps.end <= p && nb >= p);
+        let (n, p, nb, sb) = (self.n, self.p, self.nb, S);
+        assert!(L == 2 * K && self.b == S && W <= sb && steps.end <= p && nb >= p);
         assert!(x.len() == n * K && self.lt.len() >= (p + sb) * sb);
         assert!(self.lb.len() >= (nb + sb) * sb);
         let (lt, lb) = (&self.lt[..], &self.lb[..]);
