@@ -36,35 +36,8 @@ pub use validate::fmt_num;
 /// case error is now a [`crate::Error::Input`] (or [`crate::Error::File`] for a file).
 pub type CaseError = crate::Error;
 
-/// Built-in cases, usable by name.
-pub const BUILTIN: &[(&str, &str)] = &[
-    ("en50318", include_str!("../../assets/cases/en50318.toml")),
-    (
-        "zhou-zhang-2011",
-        include_str!("../../assets/cases/zhou-zhang-2011.toml"),
-    ),
-    (
-        "benchmark-55m",
-        include_str!("../../assets/cases/benchmark-55m.toml"),
-    ),
-    (
-        "cn-simple-irregular",
-        include_str!("../../assets/cases/cn-simple-irregular.toml"),
-    ),
-    ("system25", include_str!("../../assets/cases/system25.toml")),
-    (
-        "system25-overlaps",
-        include_str!("../../assets/cases/system25-overlaps.toml"),
-    ),
-    (
-        "en50318-overlaps",
-        include_str!("../../assets/cases/en50318-overlaps.toml"),
-    ),
-    (
-        "system25-unstitched",
-        include_str!("../../assets/cases/system25-unstitched.toml"),
-    ),
-];
+mod builtin;
+pub use builtin::BUILTIN;
 
 /// The files a case refers to (its `irregularity.profile_file`), given by their text instead
 /// of being read from the disk: the path as the case writes it → the file's text. A job

@@ -213,10 +213,7 @@ impl RrdFile {
                         dropper_offset_m: offset[row].unwrap_or(0.0),
                         max_gap_mm: gap[row].unwrap_or(0.0),
                         // a column of lines of several sections only (from 1)
-                        overlap: overlap
-                            .as_ref()
-                            .and_then(|o| o[row])
-                            .map(|k| k as usize),
+                        overlap: overlap.as_ref().and_then(|o| o[row]).map(|k| k as usize),
                     },
                 ));
             }

@@ -1,6 +1,7 @@
 //! Tests of a lane's pantographs: where they start and what they carry on a rigid line.
 
 use super::*;
+use crate::case::Case;
 use crate::catenary::CW_T;
 use crate::dynamics::newmark::Load4;
 
