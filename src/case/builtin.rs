@@ -17,15 +17,15 @@ pub const BUILTIN: &[(&str, &str)] = &[
     ),
     ("system25", include_str!("../../assets/cases/system25.toml")),
     (
-        "system25-overlaps",
-        include_str!("../../assets/cases/system25-overlaps.toml"),
+        "system25-unstitched",
+        include_str!("../../assets/cases/system25-unstitched.toml"),
     ),
     (
         "en50318-overlaps",
         include_str!("../../assets/cases/en50318-overlaps.toml"),
     ),
     (
-        "system25-unstitched",
-        include_str!("../../assets/cases/system25-unstitched.toml"),
+        "system25-overlaps",
+        include_str!("../../assets/cases/system25-overlaps.toml"),
     ),
 ];

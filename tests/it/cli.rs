@@ -234,7 +234,9 @@ fn cases_lists_the_builtins() {
             "benchmark-55m",
             "cn-simple-irregular",
             "system25",
-            "system25-unstitched"
+            "system25-unstitched",
+            "en50318-overlaps",
+            "system25-overlaps",
         ],
         "{stdout}"
     );
