@@ -24,7 +24,7 @@ mod validate;
 pub use limits::{FILTER_ORDER, MAX_PANTOGRAPHS, MAX_STAGES, band_indices};
 pub use names::{readable_name, unit_of};
 pub use path::{FieldPath, SET_COMMENT, Segment};
-pub use sections::{Overlap, SectionGeometry, TensionSection};
+pub use sections::{Overlap, SectionGeometry, TensionSection, overlap_index};
 pub use source::{
     Loaded, MAX_CASE_FILE_BYTES, case_dir, describe, load, load_text, load_text_with, provenance,
     read_source,

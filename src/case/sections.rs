@@ -144,10 +144,14 @@ impl Case {
 
     /// The overlap (index) whose stretch holds `x_m`, if any.
     pub fn overlap_at(&self, x_m: f64) -> Option<usize> {
-        self.overlap_ranges_m()
-            .iter()
-            .position(|r| x_m >= r[0] && x_m <= r[1])
+        overlap_index(&self.overlap_ranges_m(), x_m)
     }
+}
+
+/// The overlap (index in `ranges_m`, as [`Case::overlap_ranges_m`] gives them) whose stretch
+/// holds `x_m`, if any: for callers that keep the ranges (the time loop, at each loss).
+pub fn overlap_index(ranges_m: &[[f64; 2]], x_m: f64) -> Option<usize> {
+    ranges_m.iter().position(|r| x_m >= r[0] && x_m <= r[1])
 }
 
 #[cfg(test)]

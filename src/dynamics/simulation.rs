@@ -252,9 +252,12 @@ impl<'m> Lane<'m> {
                 dropper_force_n: vec![0.0; nd],
                 dropper_slack: vec![false; nd],
                 section_wires_m: if cat.sections() > 1 {
-                    cat.section_wire_shapes()
+                    // one value per node of each section wire (the order of
+                    // `section_wire_shapes`: the stitch wires left out)
+                    cat.wires
                         .iter()
-                        .map(|(_, _, z)| vec![0.0; z.len()])
+                        .filter(|w| !matches!(w.role, crate::catenary::WireRole::Stitch { .. }))
+                        .map(|w| vec![0.0; w.last_node - w.first_node + 1])
                         .collect()
                 } else {
                     Vec::new()
@@ -640,9 +643,7 @@ fn head_force_n(contacts: &[ContactPoint]) -> f64 {
 
 /// The event, with the overlap it began in (if any).
 fn in_overlap(mut ev: ContactLossEvent, overlaps_m: &[[f64; 2]]) -> ContactLossEvent {
-    ev.overlap = overlaps_m
-        .iter()
-        .position(|r| ev.start_m >= r[0] && ev.start_m <= r[1]);
+    ev.overlap = crate::case::overlap_index(overlaps_m, ev.start_m);
     ev
 }
 

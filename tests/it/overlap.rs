@@ -279,7 +279,7 @@ fn lanes_through_an_overlap_equal_separate_runs() {
             .map(|(x, y)| (x - y).abs())
             .fold(0.0, f64::max);
         assert!(worst <= 1e-9 * scale, "lane against its run: {worst:e} N");
-        // the overlap is where the second wire took a share
+        // the lane carried force (it did not lose contact from the start)
         assert!(a.iter().any(|&f| f > 0.0));
     }
 }
