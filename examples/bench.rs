@@ -172,7 +172,7 @@ fn main() {
             } else {
                 x + step_m
             };
-            m.stresses(cat, &u_dyn, &a_dyn, &[(x, true)], |_| 150.0);
+            m.stresses(cat, &u_dyn, &a_dyn, &[(x, true)], |_| [150.0, 0.0]);
         })
     };
     let (t_stress, t_every) = (stress_time(false), stress_time(true));

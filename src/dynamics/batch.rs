@@ -37,7 +37,7 @@
 
 use crate::case::Case;
 use crate::case::MAX_PANTOGRAPHS;
-use crate::catenary::Catenary;
+use crate::catenary::{Catenary, MAX_WIRES_AT_HEAD};
 use crate::dynamics::contact::{ColumnCache, Predictor, Terms};
 use crate::dynamics::newmark::{Load4, Solver, Stepper, flush_denormals, held_in};
 use crate::dynamics::node_columns::NodeColumns;
@@ -431,13 +431,14 @@ fn plan_dropper_passes(terms: &[Terms], passes: &mut Vec<(usize, [f64; MAX_LANES
 }
 
 /// One pass of the wire stresses for all lanes: `u`, `a` the row-major state, the heads
-/// (shared by the lanes) and each lane's contact forces (`forces[l][i]`: lane l, head i).
+/// (shared by the lanes) and each lane's contact forces (`forces[l][i][s]`: lane l, head i,
+/// the wire of slot s).
 struct StressPass<'a> {
     cat: &'a Catenary,
     u: &'a [f64],
     a: &'a [f64],
     heads: &'a [(f64, bool)],
-    forces: &'a [[f64; MAX_PANTOGRAPHS]],
+    forces: &'a [[[f64; MAX_WIRES_AT_HEAD]; MAX_PANTOGRAPHS]],
 }
 
 avx2_or_portable! {
@@ -455,7 +456,7 @@ fn stresses_pass_k<const K: usize>(pass: &StressPass, lanes: &mut Stresses) {
     let acc = pass.a.as_chunks::<K>().0;
     let forces = pass.forces;
     lanes.update::<K>(pass.cat, rows, acc, pass.heads, |i| {
-        std::array::from_fn(|l| forces[l][i])
+        std::array::from_fn(|s| std::array::from_fn(|l| forces[l][i][s]))
     })
 }
 
@@ -579,10 +580,10 @@ impl<'m> Batch<'m> {
         let model = self.lanes[0].model;
         let heads = self.lanes[0].heads();
         let n_heads = model.pantographs.len();
-        let mut forces = [[0.0; MAX_PANTOGRAPHS]; MAX_LANES];
+        let mut forces = [[[0.0; MAX_WIRES_AT_HEAD]; MAX_PANTOGRAPHS]; MAX_LANES];
         for (f, lane) in forces.iter_mut().zip(&self.lanes) {
             for (i, x) in f.iter_mut().take(n_heads).enumerate() {
-                *x = lane.contact_force_n(i);
+                *x = lane.contact_forces_by_wire_n(i);
             }
         }
         let pass = StressPass {

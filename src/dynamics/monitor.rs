@@ -3,7 +3,7 @@
 //! `stresses`) and the divergence check. Nothing here changes the state.
 
 use crate::case::Case;
-use crate::catenary::{CW_W, Catenary, Dropper, MW_W};
+use crate::catenary::{CW_W, Catenary, Dropper, MAX_WIRES_AT_HEAD, MW_W};
 use crate::dynamics::stresses::Stresses;
 pub use crate::dynamics::stresses::WireStress;
 
@@ -35,7 +35,10 @@ pub struct Extremes {
     /// Wire stresses per span (axial + bending at the extreme fibre; docs/stresses.md):
     /// the largest over the run at any tracked section (Pa), where it was (m), the smallest
     /// (the other fibre), the largest range max − min of one section over the run and where
-    /// it was, and the largest in the static state. Contact wire, then messenger.
+    /// it was, and the largest in the static state. Contact wire, then messenger, then the
+    /// stitch wires (empty on a line without them; −∞ and NaN in a span none reaches). On a
+    /// line of several tension sections a span's figure is the worst of its wires of that
+    /// kind (both wires of an overlap).
     pub contact_wire_stress_max_pa: Vec<f64>,
     pub messenger_stress_max_pa: Vec<f64>,
     pub contact_wire_stress_max_at_m: Vec<f64>,
@@ -48,6 +51,12 @@ pub struct Extremes {
     pub messenger_stress_range_at_m: Vec<f64>,
     pub contact_wire_stress_static_pa: Vec<f64>,
     pub messenger_stress_static_pa: Vec<f64>,
+    pub stitch_wire_stress_max_pa: Vec<f64>,
+    pub stitch_wire_stress_max_at_m: Vec<f64>,
+    pub stitch_wire_stress_min_pa: Vec<f64>,
+    pub stitch_wire_stress_range_pa: Vec<f64>,
+    pub stitch_wire_stress_range_at_m: Vec<f64>,
+    pub stitch_wire_stress_static_pa: Vec<f64>,
 }
 
 /// Force in a dropper (N): 0 while slack (its correction λ > 0 cancels the compression the
@@ -213,7 +222,8 @@ impl Monitor {
 
     /// The wire stresses of the new state: `u` and `a` the dynamic displacement and the
     /// acceleration, `heads` each contact point (m) and whether it is over the line,
-    /// `force_n` each head's contact force. A single run's state is one slice here, so the
+    /// `force_n` each head's contact force on each wire it can touch (by slot, the wire in
+    /// running first: [`Catenary::contact_wires_at`]; 0 on a slot with no wire). A single run's state is one slice here, so the
     /// uplift envelope (when tracked) takes it too, in one contiguous pass; the
     /// [`Monitor::catenary`] that follows does not take it again.
     pub fn stresses(
@@ -222,17 +232,17 @@ impl Monitor {
         u: &[f64],
         a: &[f64],
         heads: &[(f64, bool)],
-        force_n: impl Fn(usize) -> f64,
+        force_n: impl Fn(usize) -> [f64; MAX_WIRES_AT_HEAD],
     ) {
         self.envelope.take_slice(u);
         let (u, a) = (u.as_chunks::<1>().0, a.as_chunks::<1>().0);
         self.stresses
-            .update::<1>(cat, u, a, heads, |i| [force_n(i)]);
+            .update::<1>(cat, u, a, heads, |i| force_n(i).map(|f| [f]));
     }
 
     /// The extremes of the run, with the wire stresses per span.
     pub fn finish(mut self, cat: &Catenary) -> Extremes {
-        let [c, m] = self.stresses.per_span(cat);
+        let [c, m, s] = self.stresses.per_span(cat);
         let ex = &mut self.extremes;
         let env = &self.envelope;
         let [cw, mw] = &self.vertical_dofs;
@@ -265,6 +275,12 @@ impl Monitor {
         ex.messenger_stress_range_pa = m.range_pa;
         ex.messenger_stress_range_at_m = m.range_at_m;
         ex.messenger_stress_static_pa = m.static_pa;
+        ex.stitch_wire_stress_max_pa = s.max_pa;
+        ex.stitch_wire_stress_max_at_m = s.max_at_m;
+        ex.stitch_wire_stress_min_pa = s.min_pa;
+        ex.stitch_wire_stress_range_pa = s.range_pa;
+        ex.stitch_wire_stress_range_at_m = s.range_at_m;
+        ex.stitch_wire_stress_static_pa = s.static_pa;
         self.extremes
     }
 }

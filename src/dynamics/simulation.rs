@@ -21,7 +21,7 @@
 //! pantograph and the wire, so the momentum exchanged between them is exact.
 
 use crate::case::{MAX_PANTOGRAPHS, MAX_STAGES};
-use crate::catenary::{CW_W, MW_W};
+use crate::catenary::{CW_W, MAX_WIRES_AT_HEAD, MW_W};
 use crate::dynamics::contact::{
     ActiveSet, ColumnCache, ContactPoint, MAX_ITERATIONS, NotSettled, Predictor,
 };
@@ -345,9 +345,9 @@ impl<'m> Lane<'m> {
     pub(crate) fn monitor(&mut self, t: f64, u: &[f64], a: &[f64]) {
         let cat = &self.model.catenary;
         let heads = self.heads();
-        let mut forces = [0.0; MAX_PANTOGRAPHS];
+        let mut forces = [[0.0; MAX_WIRES_AT_HEAD]; MAX_PANTOGRAPHS];
         for (i, f) in forces.iter_mut().enumerate().take(self.pans.len()) {
-            *f = self.contact_force_n(i);
+            *f = self.contact_forces_by_wire_n(i);
         }
         self.monitor
             .stresses(cat, u, a, &heads[..self.pans.len()], |i| forces[i]);
@@ -363,6 +363,17 @@ impl<'m> Lane<'m> {
             .zip(self.pans.iter().zip(self.contacts.chunks_exact(k)))
         {
             *o = (p.x_m, cs[0].on_line);
+        }
+        out
+    }
+
+    /// Head i's contact force of this step on each wire it can touch (N), by slot (the wire
+    /// in running first, as [`Catenary::contact_wires_at`]; 0 on a slot with no wire).
+    pub(crate) fn contact_forces_by_wire_n(&self, i: usize) -> [f64; MAX_WIRES_AT_HEAD] {
+        let k = self.wires_at_head;
+        let mut out = [0.0; MAX_WIRES_AT_HEAD];
+        for (o, c) in out.iter_mut().zip(&self.contacts[i * k..(i + 1) * k]) {
+            *o = c.force_n;
         }
         out
     }

@@ -1,5 +1,7 @@
-//! The wire stresses of a run: the curvature of both wires at the sections where it peaks,
-//! every step, and its extremes (docs/stresses.md defines what is reported).
+//! The wire stresses of a run: the curvature of every wire at the sections where it peaks,
+//! every step, and its extremes (docs/stresses.md defines what is reported). The contact
+//! wire and messenger in running are read here over the whole line; the wires out of running
+//! (stitch wires, an overlap's second wires) in `others`, at the same kinds of section.
 //!
 //! The curvature at a section is recovered from the element's exact solution
 //! ([`crate::catenary::bending`]), a dot product with the end values and the nodal
@@ -9,7 +11,8 @@
 //!   stress peaks, and where the waves that run ahead of a pantograph and behind it move the
 //!   forces;
 //! - the contact wire's nodes within [`HEAD_WINDOW_NODES`] of each head, where the contact
-//!   force's kink passes;
+//!   force's kink passes (on each contact wire the head touches, the kink of its own share of
+//!   the head's force);
 //! - the contact point itself (a section that moves with the head: its maximum and minimum
 //!   count, not its range, which is a quantity of one place).
 //!
@@ -30,7 +33,7 @@
 use crate::case::MAX_PANTOGRAPHS;
 use crate::case::{Case, Wire};
 use crate::catenary::bending::Coefficients;
-use crate::catenary::{CW_T, CW_W, Catenary, MW_T, MW_W};
+use crate::catenary::{CW_T, CW_W, Catenary, MAX_WIRES_AT_HEAD, MW_T, MW_W, WireRole};
 
 /// Contact-wire nodes either side of a head's element tracked every step (the node pairs
 /// of `HEAD_WINDOW_NODES` elements): the contact force's kink decays as e^{−x/λ_v}, λ_v ≈
@@ -85,9 +88,11 @@ impl WireStress {
     }
 }
 
+use others::{Family, OtherWire};
 pub(crate) use sections::FIXED_DOF;
 use sections::{Stations, WireSections};
 
+mod others;
 mod sections;
 #[cfg(test)]
 mod tests;
@@ -101,9 +106,15 @@ struct HeadTerms {
     element: usize,
     x_m: f64,
     span: usize,
-    /// First node of the window and the curvature a unit force adds at each of its nodes.
+    /// The contact wires the head can touch, by slot (the wire in running first;
+    /// `usize::MAX`: none), as [`Catenary::contact_wires_at`].
+    wires: [usize; MAX_WIRES_AT_HEAD],
+    /// First node of the window and the curvature a unit force adds at each of its nodes,
+    /// and the slot of the wire the running pair reads at each (`NO_SLOT`: one the head does
+    /// not touch).
     lo: usize,
     at_node: [f64; WINDOW],
+    at_slot: [u8; WINDOW],
     /// The curvature at this head's contact point per newton of each head's force, and
     /// the recovery's coefficients there.
     at_contact: [f64; MAX_PANTOGRAPHS],
@@ -113,15 +124,30 @@ struct HeadTerms {
 /// Nodes in a head's window.
 const WINDOW: usize = 2 * HEAD_WINDOW_NODES;
 
+/// A window node whose wire the head does not touch.
+const NO_SLOT: u8 = u8::MAX;
+
 impl HeadTerms {
+    /// The slot of contact wire `wire` under this head, if the head is on the line and the
+    /// wire is one it can touch.
+    #[inline(always)]
+    fn slot_of(&self, wire: usize) -> Option<usize> {
+        if !self.on_line {
+            return None;
+        }
+        self.wires.iter().position(|&w| w == wire)
+    }
+
     /// A head off the line: no terms.
     const OFF: HeadTerms = HeadTerms {
         on_line: false,
         element: 0,
         x_m: 0.0,
         span: 0,
+        wires: [usize::MAX; MAX_WIRES_AT_HEAD],
         lo: 0,
         at_node: [0.0; WINDOW],
+        at_slot: [NO_SLOT; WINDOW],
         at_contact: [0.0; MAX_PANTOGRAPHS],
         contact: Coefficients {
             cu: [0.0; 4],
@@ -154,6 +180,9 @@ pub(crate) struct Stresses {
     /// Span(s) of each node: a support node is the end of one span and the start of the next.
     node_spans: Vec<(u16, u16)>,
     spans: usize,
+    /// The wires out of running: stitch wires, and each section's wires beyond the middle of
+    /// its overlaps (none on a simple catenary of one section).
+    others: Vec<OtherWire>,
     /// Every node of both wires every step (the brute force).
     every_node: bool,
     /// The heads of the current step (scratch).
@@ -204,10 +233,19 @@ impl Stresses {
             .filter(|s| s.cw_dof.is_some())
             .map(|s| s.node as u32)
             .chain(cat.droppers.iter().map(|d| d.node as u32))
+            // a stitch wire's clamps: its ends, a point load on it and on the messenger
+            .chain(
+                cat.wires
+                    .iter()
+                    .filter(|w| matches!(w.role, WireRole::Stitch { .. }))
+                    .flat_map(|w| [w.first_node as u32, w.last_node as u32]),
+            )
             .collect();
         load_nodes.sort_unstable();
         load_nodes.dedup();
+        let others = OtherWire::all(cat, &load_nodes, spans, case.speed_mps());
         Stresses {
+            others,
             k: 1,
             stations: Stations::new(cat, &wires),
             static_kappa,
@@ -259,6 +297,18 @@ impl Stresses {
             contact_min_at_m: weave(&|s| &s.contact_min_at_m),
             node_spans: first.node_spans.clone(),
             spans: first.spans,
+            others: (0..first.others.len())
+                .map(|o| {
+                    let mut w = first.others[o].clone();
+                    w.kappa_max = weave(&|s| &s.others[o].kappa_max);
+                    w.kappa_min = weave(&|s| &s.others[o].kappa_min);
+                    w.contact_max = weave(&|s| &s.others[o].contact_max);
+                    w.contact_min = weave(&|s| &s.others[o].contact_min);
+                    w.contact_max_at_m = weave(&|s| &s.others[o].contact_max_at_m);
+                    w.contact_min_at_m = weave(&|s| &s.others[o].contact_min_at_m);
+                    w
+                })
+                .collect(),
             every_node: first.every_node,
             heads: Vec::with_capacity(MAX_PANTOGRAPHS),
         }
@@ -280,11 +330,20 @@ impl Stresses {
         take(&self.contact_min, &mut one.contact_min);
         take(&self.contact_max_at_m, &mut one.contact_max_at_m);
         take(&self.contact_min_at_m, &mut one.contact_min_at_m);
+        for (from, to) in self.others.iter().zip(&mut one.others) {
+            take(&from.kappa_max, &mut to.kappa_max);
+            take(&from.kappa_min, &mut to.kappa_min);
+            take(&from.contact_max, &mut to.contact_max);
+            take(&from.contact_min, &mut to.contact_min);
+            take(&from.contact_max_at_m, &mut to.contact_max_at_m);
+            take(&from.contact_min_at_m, &mut to.contact_min_at_m);
+        }
     }
 
     /// One step for K lanes: `u`, `a` give a DOF's dynamic displacement and acceleration in
     /// each lane, `heads` the heads on the line (at `x_m`) and `force` head i's contact force
-    /// in each lane.
+    /// on each contact wire it can touch in each lane, by slot (the wire in running first, as
+    /// [`Catenary::contact_wires_at`]; a line of one section has slot 0 only).
     #[inline(always)]
     pub(crate) fn update<const K: usize>(
         &mut self,
@@ -292,15 +351,15 @@ impl Stresses {
         u: &[[f64; K]],
         a: &[[f64; K]],
         heads: &[(f64, bool)],
-        force: impl Fn(usize) -> [f64; K],
+        force: impl Fn(usize) -> [[f64; K]; MAX_WIRES_AT_HEAD],
     ) {
         assert!(self.k == K);
         self.place_heads(cat, heads);
-        let forces: [[f64; K]; MAX_PANTOGRAPHS] = std::array::from_fn(|i| {
+        let forces: [[[f64; K]; MAX_WIRES_AT_HEAD]; MAX_PANTOGRAPHS] = std::array::from_fn(|i| {
             if i < self.heads.len() {
                 force(i)
             } else {
-                [0.0; K]
+                [[0.0; K]; MAX_WIRES_AT_HEAD]
             }
         });
         let forces = &forces[..self.heads.len()];
@@ -325,6 +384,9 @@ impl Stresses {
         }
         for h in 0..self.heads.len() {
             self.fold_contact::<K>(h, u, a, forces);
+        }
+        for o in &mut self.others {
+            o.update::<K>(u, a, &self.heads, forces, self.every_node);
         }
     }
 
@@ -383,13 +445,28 @@ impl Stresses {
                 }
                 *t = g[i + 1][2] - taken;
             }
+            // the slot of the wire in running at each window node (a one-section line: 0)
+            let wires = cat.contact_wires_at(x_m);
+            let mut at_slot = [NO_SLOT; WINDOW];
+            for (i, slot) in at_slot
+                .iter_mut()
+                .enumerate()
+                .take((last + 1).saturating_sub(lo))
+            {
+                let running = cat.running_wire_at_node(lo + i);
+                if let Some(k) = wires.iter().position(|&w| w == running) {
+                    *slot = k as u8;
+                }
+            }
             self.heads.push(HeadTerms {
                 on_line: true,
                 element: e,
                 x_m,
                 span: cat.span_of_element(e).min(self.spans - 1),
+                wires,
                 lo,
                 at_node,
+                at_slot,
                 at_contact: [0.0; MAX_PANTOGRAPHS],
                 contact: wire.bending.coefficients(s),
             });
@@ -439,7 +516,7 @@ impl Stresses {
         j: usize,
         u: &[[f64; K]],
         a: &[[f64; K]],
-        forces: &[[f64; K]],
+        forces: &[[[f64; K]; MAX_WIRES_AT_HEAD]],
     ) {
         let [mut kc, km] = match self.stations.first_dof[j] {
             FIXED_DOF => [
@@ -454,7 +531,11 @@ impl Stresses {
             if !hd.on_line || j < hd.lo || j >= hd.lo + WINDOW {
                 continue;
             }
-            let g = hd.at_node[j - hd.lo];
+            let (g, slot) = (hd.at_node[j - hd.lo], hd.at_slot[j - hd.lo]);
+            if slot == NO_SLOT {
+                continue;
+            }
+            let p = &p[slot as usize];
             for l in 0..K {
                 kc[l] += g * p[l];
             }
@@ -483,7 +564,7 @@ impl Stresses {
         h: usize,
         u: &[[f64; K]],
         a: &[[f64; K]],
-        forces: &[[f64; K]],
+        forces: &[[[f64; K]; MAX_WIRES_AT_HEAD]],
     ) {
         let hd = self.heads[h];
         if !hd.on_line {
@@ -503,8 +584,13 @@ impl Stresses {
                 *kl += c.ca[k] * al;
             }
         }
-        for (g, p) in hd.at_contact.iter().zip(forces) {
-            for (kl, pl) in kap.iter_mut().zip(p) {
+        // every head's force on the wire in running under this head
+        let wire = hd.wires[0];
+        for ((g, other), p) in hd.at_contact.iter().zip(&self.heads).zip(forces) {
+            let Some(slot) = other.slot_of(wire) else {
+                continue;
+            };
+            for (kl, pl) in kap.iter_mut().zip(&p[slot]) {
                 *kl += g * pl;
             }
         }
@@ -522,63 +608,113 @@ impl Stresses {
         }
     }
 
-    /// The per-span stresses of a one-lane tracker: contact wire, messenger.
-    pub(crate) fn per_span(&self, cat: &Catenary) -> [SpanStresses; 2] {
+    /// The per-span stresses of a one-lane tracker: contact wire, messenger, stitch wire
+    /// (its vectors empty on a line without one; −∞ and NaN in a span it does not reach).
+    /// Where a span has several wires of one kind (an overlap's two contact wires and two
+    /// messengers) its figures are the worst of them: the largest maximum and range, the
+    /// smallest minimum.
+    pub(crate) fn per_span(&self, cat: &Catenary) -> [SpanStresses; 3] {
         assert!(self.k == 1);
         let x = &cat.node_x_m;
-        [0, 1].map(|w| {
-            let wire = &self.wires[w];
-            let st = wire.stress;
-            let n = self.spans;
-            let mut out = SpanStresses {
-                max_pa: vec![f64::NEG_INFINITY; n],
-                min_pa: vec![f64::INFINITY; n],
-                range_pa: vec![0.0; n],
-                static_pa: vec![f64::NEG_INFINITY; n],
-                max_at_m: vec![f64::NAN; n],
-                range_at_m: vec![f64::NAN; n],
-            };
-            let mut fold = |s: usize, peak: f64, range: f64, stat: f64, at: f64| {
+        let n = self.spans;
+        let empty = || SpanStresses {
+            max_pa: vec![f64::NEG_INFINITY; n],
+            min_pa: vec![f64::INFINITY; n],
+            range_pa: vec![0.0; n],
+            static_pa: vec![f64::NEG_INFINITY; n],
+            max_at_m: vec![f64::NAN; n],
+            range_at_m: vec![f64::NAN; n],
+        };
+        let mut out = [empty(), empty(), empty()];
+        // node j's extremes into the spans it belongs to
+        let node_spans = &self.node_spans;
+        let fold_node = |out: &mut SpanStresses, st: WireStress, j: usize, k: [f64; 3]| {
+            let [kmax, kmin, kstatic] = k;
+            let peak = st.at(kmax.max(-kmin));
+            let range = st.bending_pa_per_curvature * (kmax - kmin);
+            let stat = st.at(kstatic);
+            let (before, after) = node_spans[j];
+            for s in [before, after]
+                .into_iter()
+                .take(if after != before { 2 } else { 1 })
+            {
+                let s = s as usize;
                 if peak > out.max_pa[s] {
                     out.max_pa[s] = peak;
-                    out.max_at_m[s] = at;
+                    out.max_at_m[s] = x[j];
                 }
                 out.min_pa[s] = out.min_pa[s].min(2.0 * st.axial_pa - peak);
                 if range > out.range_pa[s] {
                     out.range_pa[s] = range;
-                    out.range_at_m[s] = at;
+                    out.range_at_m[s] = x[j];
                 }
                 out.static_pa[s] = out.static_pa[s].max(stat);
-            };
-            for (j, &(before, after)) in self.node_spans.iter().enumerate() {
-                let (kmax, kmin) = (self.kappa_max[w][j], self.kappa_min[w][j]);
-                let peak = st.at(kmax.max(-kmin));
-                let range = st.bending_pa_per_curvature * (kmax - kmin);
-                let stat = st.at(wire.nodes[j].kappa_static);
-                fold(before as usize, peak, range, stat, x[j]);
-                if after != before {
-                    fold(after as usize, peak, range, stat, x[j]);
-                }
             }
-            if w == 0 {
-                for s in 0..n {
-                    let (kmax, kmin) = (self.contact_max[s], self.contact_min[s]);
-                    if kmax.is_finite() {
-                        let at = if kmax >= -kmin {
-                            self.contact_max_at_m[s]
-                        } else {
-                            self.contact_min_at_m[s]
-                        };
-                        let peak = st.at(kmax.max(-kmin));
-                        if peak > out.max_pa[s] {
-                            out.max_pa[s] = peak;
-                            out.max_at_m[s] = at;
-                        }
-                        out.min_pa[s] = out.min_pa[s].min(2.0 * st.axial_pa - peak);
+        };
+        // a contact point's extremes per span (no range: it does not stay at one place)
+        let fold_contact = |out: &mut SpanStresses, st: WireStress, c: [&[f64]; 4]| {
+            let [cmax, cmin, at_max, at_min] = c;
+            for s in 0..n {
+                let (kmax, kmin) = (cmax[s], cmin[s]);
+                if kmax.is_finite() {
+                    let at = if kmax >= -kmin { at_max[s] } else { at_min[s] };
+                    let peak = st.at(kmax.max(-kmin));
+                    if peak > out.max_pa[s] {
+                        out.max_pa[s] = peak;
+                        out.max_at_m[s] = at;
                     }
+                    out.min_pa[s] = out.min_pa[s].min(2.0 * st.axial_pa - peak);
                 }
             }
-            out
-        })
+        };
+        for (w, out_w) in out.iter_mut().enumerate().take(2) {
+            let wire = &self.wires[w];
+            for j in 0..node_spans.len() {
+                let k = [
+                    self.kappa_max[w][j],
+                    self.kappa_min[w][j],
+                    wire.nodes[j].kappa_static,
+                ];
+                fold_node(out_w, wire.stress, j, k);
+            }
+        }
+        let st = self.wires[0].stress;
+        let contact = [
+            &self.contact_max[..],
+            &self.contact_min,
+            &self.contact_max_at_m,
+            &self.contact_min_at_m,
+        ];
+        fold_contact(&mut out[0], st, contact);
+        for o in &self.others {
+            let f = match o.family {
+                Family::ContactWire => 0,
+                Family::Messenger => 1,
+                Family::Stitch => 2,
+            };
+            let st = o.sections.stress;
+            for &j in &o.every {
+                let i = j as usize - o.first_node;
+                let k = [
+                    o.kappa_max[i],
+                    o.kappa_min[i],
+                    o.sections.nodes[i].kappa_static,
+                ];
+                fold_node(&mut out[f], st, j as usize, k);
+            }
+            if o.family == Family::ContactWire {
+                let contact = [
+                    &o.contact_max[..],
+                    &o.contact_min,
+                    &o.contact_max_at_m,
+                    &o.contact_min_at_m,
+                ];
+                fold_contact(&mut out[0], st, contact);
+            }
+        }
+        if !self.others.iter().any(|o| o.family == Family::Stitch) {
+            out[2] = SpanStresses::default();
+        }
+        out
     }
 }

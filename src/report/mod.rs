@@ -2,8 +2,8 @@
 //! statistics over the analysis window, contact-loss events, uplift at the supports, dropper
 //! forces and wire stresses; as a text table, JSON and CSV.
 
-use crate::catenary::Catenary;
 use crate::catenary::waves::LineFigures;
+use crate::catenary::{Catenary, WireRole};
 use crate::dynamics::output::LinePlace;
 use crate::dynamics::simulation::{Extremes, Model, RunResult};
 use crate::metrics::{self, ForceStatistics};
@@ -80,11 +80,26 @@ pub struct SupportUplift {
     pub uplift_mm: f64,
 }
 
-/// One value per span (span 1 first) for each wire.
+/// One value per span (span 1 first) for each wire. On a line of several tension sections a
+/// span's value is the worst of its wires of that kind (an overlap's two contact wires, two
+/// messengers).
 #[derive(Clone, Debug, Default, Serialize, Deserialize)]
 pub struct PerWire {
     pub contact_wire: Vec<f64>,
     pub messenger: Vec<f64>,
+    /// The stitch wires (absent on a line without them; null in a span none reaches).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub stitch_wire: Vec<Option<f64>>,
+}
+
+/// One value per span (span 1 first) for the droppers of each kind, by the wire they hang
+/// from (None: the span has none of that kind).
+#[derive(Clone, Debug, Default, Serialize, Deserialize)]
+pub struct PerHanger {
+    pub messenger: Vec<Option<f64>>,
+    /// The droppers hung from stitch wires (absent on a line without them).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub stitch_wire: Vec<Option<f64>>,
 }
 
 /// What the report says about the catenary (also the `catenary` object of `--json`).
@@ -99,6 +114,13 @@ pub struct CatenarySummary {
     pub dropper_force_max_n: f64,
     pub dropper_static_force_min_n: f64,
     pub dropper_static_force_max_n: f64,
+    /// Per span, the largest and smallest force over the run of its droppers (N; a dropper
+    /// at a support counts in both spans), by the wire they hang from (absent in results
+    /// written before they existed).
+    #[serde(default)]
+    pub dropper_force_max_per_span_n: PerHanger,
+    #[serde(default)]
+    pub dropper_force_min_per_span_n: PerHanger,
     /// How many droppers went slack at least once.
     pub droppers_slack: usize,
     /// Where they are (m).
@@ -302,13 +324,22 @@ fn catenary_summary(
     support_uplift: Vec<SupportUplift>,
     uplift_max_mm: f64,
 ) -> CatenarySummary {
-    let mpa = |cw: &[f64], mw: &[f64]| PerWire {
+    // a stitch wire's value in a span, if one reaches it (its maximum is finite there)
+    let reached = |v: &[f64], scale: f64| -> Vec<Option<f64>> {
+        v.iter()
+            .zip(&ex.stitch_wire_stress_max_pa)
+            .map(|(x, m)| m.is_finite().then_some(x * scale))
+            .collect()
+    };
+    let mpa = |cw: &[f64], mw: &[f64], st: &[f64]| PerWire {
         contact_wire: cw.iter().map(|v| v * 1e-6).collect(),
         messenger: mw.iter().map(|v| v * 1e-6).collect(),
+        stitch_wire: reached(st, 1e-6),
     };
-    let at = |cw: &[f64], mw: &[f64]| PerWire {
+    let at = |cw: &[f64], mw: &[f64], st: &[f64]| PerWire {
         contact_wire: cw.to_vec(),
         messenger: mw.to_vec(),
+        stitch_wire: reached(st, 1.0),
     };
     let fold_max = |v: &[f64]| v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
     let fold_min = |v: &[f64]| v.iter().copied().fold(f64::INFINITY, f64::min);
@@ -320,7 +351,10 @@ fn catenary_summary(
         .filter(|(_, s)| **s > 0)
         .map(|(d, _)| d.x_m)
         .collect();
+    let (dropper_force_max_per_span_n, dropper_force_min_per_span_n) = droppers_per_span(cat, ex);
     CatenarySummary {
+        dropper_force_max_per_span_n,
+        dropper_force_min_per_span_n,
         uplift_at_supports: support_uplift,
         uplift_max_mm,
         dropper_force_min_n: fold_min(&ex.dropper_force_min_n),
@@ -329,25 +363,72 @@ fn catenary_summary(
         dropper_static_force_max_n: fold_max(&statics),
         droppers_slack: slack_droppers_m.len(),
         slack_droppers_m,
-        stress_max_mpa: mpa(&ex.contact_wire_stress_max_pa, &ex.messenger_stress_max_pa),
+        stress_max_mpa: mpa(
+            &ex.contact_wire_stress_max_pa,
+            &ex.messenger_stress_max_pa,
+            &ex.stitch_wire_stress_max_pa,
+        ),
         stress_max_at_m: at(
             &ex.contact_wire_stress_max_at_m,
             &ex.messenger_stress_max_at_m,
+            &ex.stitch_wire_stress_max_at_m,
         ),
-        stress_min_mpa: mpa(&ex.contact_wire_stress_min_pa, &ex.messenger_stress_min_pa),
+        stress_min_mpa: mpa(
+            &ex.contact_wire_stress_min_pa,
+            &ex.messenger_stress_min_pa,
+            &ex.stitch_wire_stress_min_pa,
+        ),
         stress_range_mpa: mpa(
             &ex.contact_wire_stress_range_pa,
             &ex.messenger_stress_range_pa,
+            &ex.stitch_wire_stress_range_pa,
         ),
         stress_range_at_m: at(
             &ex.contact_wire_stress_range_at_m,
             &ex.messenger_stress_range_at_m,
+            &ex.stitch_wire_stress_range_at_m,
         ),
         stress_static_mpa: mpa(
             &ex.contact_wire_stress_static_pa,
             &ex.messenger_stress_static_pa,
+            &ex.stitch_wire_stress_static_pa,
         ),
     }
+}
+
+/// Per span, the largest and the smallest dropper force over the run, by the wire the
+/// droppers hang from (messenger, stitch wire); a dropper at a support counts in both spans.
+fn droppers_per_span(cat: &Catenary, ex: &Extremes) -> (PerHanger, PerHanger) {
+    let spans = cat.supports.len().saturating_sub(1).max(1);
+    let stitched = cat
+        .wires
+        .iter()
+        .any(|w| matches!(w.role, WireRole::Stitch { .. }));
+    let mut max = [vec![None; spans], vec![None; spans]];
+    let mut min = max.clone();
+    for (j, d) in cat.droppers.iter().enumerate() {
+        let (Some(&hi), Some(&lo)) = (ex.dropper_force_max_n.get(j), ex.dropper_force_min_n.get(j))
+        else {
+            continue;
+        };
+        let kind = usize::from(matches!(
+            cat.wires.get(d.hangs_from).map(|w| w.role),
+            Some(WireRole::Stitch { .. })
+        ));
+        let after = cat.span_of_element(d.node.min(cat.n_nodes().saturating_sub(2)));
+        let before = cat.span_of_element(d.node.saturating_sub(1));
+        for s in [before, after] {
+            let m: &mut Option<f64> = &mut max[kind][s];
+            *m = Some(m.map_or(hi, |v: f64| v.max(hi)));
+            let n: &mut Option<f64> = &mut min[kind][s];
+            *n = Some(n.map_or(lo, |v: f64| v.min(lo)));
+        }
+    }
+    let per = |[messenger, stitch]: [Vec<Option<f64>>; 2]| PerHanger {
+        messenger,
+        stitch_wire: if stitched { stitch } else { Vec::new() },
+    };
+    (per(max), per(min))
 }
 
 /// The report table printed by `pantocat run`.
@@ -491,6 +572,21 @@ fn catenary_rows(o: &mut String, c: &CatenarySummary) {
             rg.contact_wire[i],
             rg.messenger[i]
         );
+    }
+    if mx.stitch_wire.is_empty() {
+        return;
+    }
+    let _ = writeln!(
+        o,
+        "  stitch wire stress per span (MPa, axial + bending; spans a stitch wire reaches)"
+    );
+    let _ = writeln!(o, "    span     max (static)   range (max - min, fatigue)");
+    for i in 0..mx.stitch_wire.len() {
+        if let (Some(m), Some(s), Some(r)) =
+            (mx.stitch_wire[i], st.stitch_wire[i], rg.stitch_wire[i])
+        {
+            let _ = writeln!(o, "    {:>3}: {m:>7.2}   ({s:.2})   {r:>7.2}", i + 1);
+        }
     }
 }
 

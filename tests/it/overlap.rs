@@ -18,7 +18,7 @@ const INC: [f64; 4] = [0.5, 0.0, 0.0, 0.0];
 
 /// The EN 50318 wires in three sections of 6 spans of 60 m, 3-span overlaps (12 spans),
 /// with a presag in every span so that the designed heights are not flat.
-fn three_sections() -> Case {
+pub(crate) fn three_sections() -> Case {
     common::builtin_with("en50318", |c| {
         c.line.spans = 12;
         c.line.presag_m = vec![0.0, 0.01, 0.02, 0.03, 0.035, 0.03, 0.02, 0.01, 0.0];

@@ -273,3 +273,80 @@ fn a_stitch_wire_that_does_not_fit_is_refused_naming_the_field() {
         assert!(e.contains(field) && e.contains(says), "{edit}: {e}");
     }
 }
+
+/// A stitched run reports its stitch wires' stresses and their droppers' forces per span
+/// (the report's JSON keys), consistent with the whole line's extremes: each span's stitch
+/// wire stress is at least its axial stress T/A (from the case) and its maximum at least its
+/// static figure; the per-span dropper forces' largest and smallest, over the spans and both
+/// kinds of dropper, are the line's; a line without stitch wires has no such keys.
+#[test]
+fn a_stitched_run_reports_its_stitch_wires_per_span() {
+    use pantocat::report;
+    let case = common::builtin_with("system25", |c| {
+        c.run.end_m = Some(360.0);
+        c.run.analysis_window_m = Some([180.0, 300.0]);
+    });
+    let (model, result) = common::run_case(&case);
+    let summary = report::analyse(&model, &result).summary;
+    let c = &summary.catenary;
+    let st = case.stitch_wire.as_ref().expect("stitch wire");
+    let axial_mpa = st.tension_n / st.cross_section_m2 * 1e-6;
+    let spans = case.line.spans;
+    assert_eq!(c.stress_max_mpa.stitch_wire.len(), spans);
+    for s in 0..spans {
+        // every span of system25 has a stitch wire at one of its supports at least
+        let max = c.stress_max_mpa.stitch_wire[s].expect("a stitch wire in every span");
+        let stat = c.stress_static_mpa.stitch_wire[s].expect("static");
+        let min = c.stress_min_mpa.stitch_wire[s].expect("min");
+        let range = c.stress_range_mpa.stitch_wire[s].expect("range");
+        assert!(
+            stat > axial_mpa && max >= stat,
+            "span {}: {stat} {max} (T/A {axial_mpa})",
+            s + 1
+        );
+        assert!(
+            (max + min - 2.0 * axial_mpa).abs() < 1e-9 * max,
+            "span {}: fibres",
+            s + 1
+        );
+        assert!(
+            range > 0.0 && range <= 2.0 * (max - axial_mpa) + 1e-9,
+            "span {}",
+            s + 1
+        );
+        let at = c.stress_max_at_m.stitch_wire[s].expect("where");
+        let (a, b) = (60.0 * s as f64, 60.0 * (s + 1) as f64);
+        assert!(at >= a && at <= b, "span {}: at {at} m", s + 1);
+    }
+    let fold = |v: &[Option<f64>], pick: fn(f64, f64) -> f64| {
+        v.iter().flatten().copied().reduce(pick).expect("values")
+    };
+    let (mx, mn) = (
+        &c.dropper_force_max_per_span_n,
+        &c.dropper_force_min_per_span_n,
+    );
+    assert_eq!(mx.stitch_wire.len(), spans);
+    let hi = fold(&mx.messenger, f64::max).max(fold(&mx.stitch_wire, f64::max));
+    let lo = fold(&mn.messenger, f64::min).min(fold(&mn.stitch_wire, f64::min));
+    assert_eq!(hi, c.dropper_force_max_n);
+    assert_eq!(lo, c.dropper_force_min_n);
+    let json = serde_json::to_value(&summary).expect("json");
+    assert!(json["catenary"]["stress_max_mpa"]["stitch_wire"].is_array());
+    // the simple catenary: no stitch wire keys
+    let plain = common::builtin_with("en50318", |c| {
+        c.run.end_m = Some(200.0);
+        c.run.analysis_window_m = Some([60.0, 180.0]);
+    });
+    let (model, result) = common::run_case(&plain);
+    let json = serde_json::to_value(report::analyse(&model, &result).summary).expect("json");
+    assert!(
+        json["catenary"]["stress_max_mpa"]
+            .get("stitch_wire")
+            .is_none()
+    );
+    assert!(
+        json["catenary"]["dropper_force_max_per_span_n"]
+            .get("stitch_wire")
+            .is_none()
+    );
+}

@@ -45,7 +45,51 @@ pub(super) struct WireSections {
 }
 
 impl WireSections {
+    /// The running pair's wire `w` (CW_W: contact wire, MW_W: messenger; `t` its θ) over
+    /// the whole line: each node read on the wire in running there.
     pub(super) fn new(cat: &Catenary, wire: &Wire, w: usize, t: usize, speed_mps: f64) -> Self {
+        debug_assert_eq!(t, w + 1);
+        // the wire's index within its section's pair (contact wire 0, messenger 1): each
+        // node's section is read on the wire in running there, the same wire for all the
+        // nodes of its stencil (in an overlap, where the running wire changes, a stencil
+        // never mixes two sections' wires)
+        let offset = w / 2;
+        let last = cat.n_nodes() - 1;
+        Self::build(
+            cat,
+            wire,
+            (0, last),
+            |j| cat.running_wire_at_node(j) + offset,
+            |e| cat.running_wire(e) + offset,
+            speed_mps,
+        )
+    }
+
+    /// One wire of the mesh (index `index` in [`Catenary::wires`]) over its own nodes, node
+    /// `j` of the line at `nodes[j − first_node]`: its ends are the wire's ends (an anchor,
+    /// or a stitch wire's clamp), where a node has one element.
+    pub(super) fn on_wire(cat: &Catenary, index: usize, speed_mps: f64) -> Self {
+        let mw = &cat.wires[index];
+        Self::build(
+            cat,
+            &mw.wire,
+            (mw.first_node, mw.last_node),
+            |_| index,
+            |_| index,
+            speed_mps,
+        )
+    }
+
+    /// The sections of nodes `first..=last`, node j read on wire `node_wire(j)` and element
+    /// e on `element_wire(e)` (indices in [`Catenary::wires`]).
+    fn build(
+        cat: &Catenary,
+        wire: &Wire,
+        (first, last): (usize, usize),
+        node_wire: impl Fn(usize) -> usize,
+        element_wire: impl Fn(usize) -> usize,
+        speed_mps: f64,
+    ) -> Self {
         let h = cat.element_length_m;
         let bending = Bending::new(
             wire.bending_stiffness_nm2,
@@ -54,31 +98,23 @@ impl WireSections {
             h,
         );
         let weight_n_per_m = -wire.linear_density_kg_per_m * GRAVITY;
-        let n_nodes = cat.n_nodes();
-        let last = n_nodes - 1;
-        debug_assert_eq!(t, w + 1);
-        // the wire's index within its section's pair (contact wire 0, messenger 1): each
-        // node's section is read on the wire in running there, the same wire for all the
-        // nodes of its stencil (in an overlap, where the running wire changes, a stencil
-        // never mixes two sections' wires)
-        let offset = w / 2;
         let lookup = |wire: usize, nd: usize, k: usize| match cat.wires[wire].dof(nd, k) {
             Some(d) => (d as u32, cat.static_u[d]),
             None => (FIXED_DOF, 0.0),
         };
-        let element_dofs: Vec<[(u32, f64); 4]> = (0..last)
+        let element_dofs: Vec<[(u32, f64); 4]> = (first..last)
             .map(|e| {
-                let wire = cat.running_wire(e) + offset;
+                let wire = element_wire(e);
                 std::array::from_fn(|k| lookup(wire, e + k / 2, k % 2))
             })
             .collect();
         // end curvature of the element before (at s = h) and after (at s = 0)
         let (before, after) = (bending.coefficients(h), bending.coefficients(0.0));
         let mut weights: Vec<([f64; 6], [f64; 6])> = Vec::new();
-        let mut nodes = Vec::with_capacity(n_nodes);
-        for j in 0..n_nodes {
-            let sides = [(j > 0, &before, 0usize), (j < last, &after, 2usize)];
-            let share = if j > 0 && j < last { 0.5 } else { 1.0 };
+        let mut nodes = Vec::with_capacity(last + 1 - first);
+        for j in first..=last {
+            let sides = [(j > first, &before, 0usize), (j < last, &after, 2usize)];
+            let share = if j > first && j < last { 0.5 } else { 1.0 };
             let (mut cu, mut ca, mut cq) = ([0.0; 6], [0.0; 6], 0.0);
             for (present, c, at) in sides {
                 if present {
@@ -91,9 +127,11 @@ impl WireSections {
             }
             let mut dofs = [0u32; 6];
             let mut kappa_static = cq * weight_n_per_m;
-            let wire = cat.running_wire_at_node(j) + offset;
+            let wire = node_wire(j);
             for k in 0..6 {
-                let nd = (j + k / 2).checked_sub(1).filter(|&n| n < n_nodes);
+                let nd = (j + k / 2)
+                    .checked_sub(1)
+                    .filter(|&n| n >= first && n <= last);
                 let (d, st) = nd.map_or((FIXED_DOF, 0.0), |n| lookup(wire, n, k % 2));
                 if d == FIXED_DOF {
                     cu[k] = 0.0;

@@ -119,63 +119,200 @@ fn node_sections_are_the_elements_mean() {
 }
 
 /// K lanes updated at once and given back are, bit for bit, what each lane's own one-lane
-/// tracker gives, over steps at several head positions (the ends and two heads in one
-/// element included), with displacements, accelerations and forces of both signs.
+/// tracker gives, over steps at several head positions (the ends, two heads in one element,
+/// inside an overlap), with displacements, accelerations and forces of both signs on both
+/// wires a head can touch: on en50318 and on a stitched line of three sections (its wires
+/// out of running: the stitch wires and the overlaps' second wires).
 #[test]
 fn lanes_are_each_lanes_own() {
     const K: usize = 3;
-    let (case, _) = Case::load("en50318").expect("case");
+    for name in ["en50318", "system25-overlaps"] {
+        let (case, _) = Case::load(name).expect("case");
+        let model = crate::dynamics::simulation::Model::build(&case).expect("model");
+        let cat = &model.catenary;
+        let n = cat.n_free;
+        let mut alone: Vec<Stresses> = (0..K).map(|_| Stresses::new(&case, cat)).collect();
+        let mut lanes = Stresses::interleave(&alone.iter().collect::<Vec<_>>());
+        let mut seed: u64 = 12345;
+        let mut rnd = move || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        let line = case.line_length_m();
+        let overlap = case
+            .overlap_ranges_m()
+            .first()
+            .map_or(0.5 * line, |r| 0.5 * (r[0] + r[1]));
+        let (mut u, mut a) = (vec![0.0; n * K], vec![0.0; n * K]);
+        for x in [
+            0.0,
+            0.3 * line,
+            0.3 * line + 7.0,
+            120.1,
+            overlap,
+            overlap + 0.1,
+            line,
+        ] {
+            for (v, s) in u.iter_mut().zip(a.iter_mut()) {
+                *v = 0.1 * rnd();
+                *s = 40.0 * rnd();
+            }
+            let heads = [(x, x < line), (x - 0.05, x - 0.05 > 0.0)];
+            let forces: Vec<[[f64; 2]; 2]> = (0..K)
+                .map(|_| {
+                    [
+                        [200.0 * (rnd() + 0.5), 150.0 * rnd()],
+                        [100.0 * (rnd() + 0.5), 80.0 * rnd()],
+                    ]
+                })
+                .collect();
+            for (l, s) in alone.iter_mut().enumerate() {
+                let lane = |v: &[f64]| (0..n).map(|d| [v[d * K + l]]).collect::<Vec<[f64; 1]>>();
+                s.update::<1>(cat, &lane(&u), &lane(&a), &heads, |i| {
+                    forces[l][i].map(|f| [f])
+                });
+            }
+            let (ru, ra) = (u.as_chunks::<K>().0, a.as_chunks::<K>().0);
+            lanes.update::<K>(cat, ru, ra, &heads, |i| {
+                std::array::from_fn(|w| std::array::from_fn(|l| forces[l][i][w]))
+            });
+        }
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        for (l, s) in alone.iter().enumerate() {
+            let mut given = Stresses::new(&case, cat);
+            lanes.give_back(l, &mut given);
+            for w in 0..2 {
+                assert_eq!(
+                    bits(&s.kappa_max[w]),
+                    bits(&given.kappa_max[w]),
+                    "{name} lane {l}"
+                );
+                assert_eq!(
+                    bits(&s.kappa_min[w]),
+                    bits(&given.kappa_min[w]),
+                    "{name} lane {l}"
+                );
+            }
+            assert_eq!(
+                bits(&s.contact_max),
+                bits(&given.contact_max),
+                "{name} lane {l}"
+            );
+            assert_eq!(
+                bits(&s.contact_min_at_m),
+                bits(&given.contact_min_at_m),
+                "{name} lane {l}"
+            );
+            assert_eq!(s.others.len(), given.others.len());
+            for (o, g) in s.others.iter().zip(&given.others) {
+                assert_eq!(bits(&o.kappa_max), bits(&g.kappa_max), "{name} lane {l}");
+                assert_eq!(bits(&o.kappa_min), bits(&g.kappa_min), "{name} lane {l}");
+                assert_eq!(
+                    bits(&o.contact_max),
+                    bits(&g.contact_max),
+                    "{name} lane {l}"
+                );
+                assert_eq!(
+                    bits(&o.contact_min),
+                    bits(&g.contact_min),
+                    "{name} lane {l}"
+                );
+            }
+            let moved = s.kappa_max[0]
+                .iter()
+                .zip(&s.wires[0].nodes)
+                .filter(|(k, n)| **k > n.kappa_static)
+                .count();
+            assert!(moved > 100, "{name} lane {l}: {moved} sections moved");
+            if name != "en50318" {
+                // the wires out of running were read (stitch wires, overlaps' second wires),
+                // and the second contact wire's contact point inside the overlap
+                let moved: usize = s
+                    .others
+                    .iter()
+                    .map(|o| {
+                        o.kappa_max
+                            .iter()
+                            .zip(&o.sections.nodes)
+                            .filter(|(k, n)| **k > n.kappa_static)
+                            .count()
+                    })
+                    .sum();
+                assert!(
+                    moved > 100,
+                    "{name} lane {l}: {moved} sections out of running moved"
+                );
+                assert!(
+                    s.others
+                        .iter()
+                        .any(|o| o.contact_max.iter().any(|c| c.is_finite())),
+                    "{name} lane {l}: no contact point on a wire out of running"
+                );
+            }
+        }
+    }
+}
+
+/// In an overlap each contact wire's sections see the kink of its own share of the head's
+/// force only: at the static state, a force on the wire in running (slot 0) moves that wire's
+/// contact-point curvature and not the other's, a force on the second wire (slot 1) the
+/// second wire's and not the running one's.
+#[test]
+fn each_wire_of_an_overlap_feels_its_own_share() {
+    let (case, _) = Case::load("system25-overlaps").expect("case");
     let model = crate::dynamics::simulation::Model::build(&case).expect("model");
     let cat = &model.catenary;
-    let n = cat.n_free;
-    let mut alone: Vec<Stresses> = (0..K).map(|_| Stresses::new(&case, cat)).collect();
-    let mut lanes = Stresses::interleave(&alone.iter().collect::<Vec<_>>());
-    let mut seed: u64 = 12345;
-    let mut rnd = move || {
-        seed = seed
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-    };
-    let line = case.line_length_m();
-    let (mut u, mut a) = (vec![0.0; n * K], vec![0.0; n * K]);
-    for x in [0.0, 0.3 * line, 0.3 * line + 7.0, 120.1, line] {
-        for (v, s) in u.iter_mut().zip(a.iter_mut()) {
-            *v = 0.1 * rnd();
-            *s = 40.0 * rnd();
-        }
-        let heads = [(x, x < line), (x - 0.05, x - 0.05 > 0.0)];
-        let forces: Vec<[f64; 2]> = (0..K)
-            .map(|_| [200.0 * (rnd() + 0.5), 150.0 * rnd()])
-            .collect();
-        for (l, s) in alone.iter_mut().enumerate() {
-            let lane = |v: &[f64]| (0..n).map(|d| [v[d * K + l]]).collect::<Vec<[f64; 1]>>();
-            s.update::<1>(cat, &lane(&u), &lane(&a), &heads, |i| [forces[l][i]]);
-        }
-        let (ru, ra) = (u.as_chunks::<K>().0, a.as_chunks::<K>().0);
-        lanes.update::<K>(cat, ru, ra, &heads, |i| {
-            std::array::from_fn(|l| forces[l][i])
-        });
-    }
-    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
-    for (l, s) in alone.iter().enumerate() {
-        let mut given = Stresses::new(&case, cat);
-        lanes.give_back(l, &mut given);
-        for w in 0..2 {
-            assert_eq!(bits(&s.kappa_max[w]), bits(&given.kappa_max[w]), "lane {l}");
-            assert_eq!(bits(&s.kappa_min[w]), bits(&given.kappa_min[w]), "lane {l}");
-        }
-        assert_eq!(bits(&s.contact_max), bits(&given.contact_max), "lane {l}");
-        assert_eq!(
-            bits(&s.contact_min_at_m),
-            bits(&given.contact_min_at_m),
-            "lane {l}"
-        );
-        let moved = s.kappa_max[0]
+    let r = case.overlap_ranges_m()[0];
+    let x = 0.5 * (r[0] + r[1]) + 0.1;
+    let wires = cat.contact_wires_at(x);
+    assert!(wires[1] != usize::MAX, "two contact wires at {x} m");
+    let zero = vec![[0.0]; cat.n_free];
+    // (running wire's contact-point extremes, the second wire's) after one step
+    let contact = |forces: [f64; 2]| {
+        let mut s = Stresses::new(&case, cat);
+        s.update::<1>(cat, &zero, &zero, &[(x, true)], |_| forces.map(|f| [f]));
+        let second = s
+            .others
             .iter()
-            .zip(&s.wires[0].nodes)
-            .filter(|(k, n)| **k > n.kappa_static)
-            .count();
-        assert!(moved > 100, "lane {l}: {moved} sections moved");
-    }
+            .find(|o| o.index == wires[1])
+            .expect("the second wire is out of running");
+        let finite = |v: &[f64]| {
+            v.iter()
+                .copied()
+                .filter(|c| c.is_finite())
+                .collect::<Vec<_>>()
+        };
+        (
+            [finite(&s.contact_max), finite(&s.contact_min)],
+            [finite(&second.contact_max), finite(&second.contact_min)],
+        )
+    };
+    let none = contact([0.0, 0.0]);
+    let on_running = contact([150.0, 0.0]);
+    let on_second = contact([0.0, 150.0]);
+    assert_eq!(none.0[0].len(), 1, "one span's contact point");
+    assert_eq!(
+        none.1[0].len(),
+        1,
+        "one span's contact point on the second wire"
+    );
+    assert_ne!(on_running.0, none.0, "the running wire feels its force");
+    assert_eq!(
+        on_running.1, none.1,
+        "the second wire does not feel the running wire's"
+    );
+    assert_eq!(
+        on_second.0, none.0,
+        "the running wire does not feel the second wire's"
+    );
+    assert_ne!(on_second.1, none.1, "the second wire feels its force");
+    // alike wires at the static state: the same kink for the same force
+    let kink = |c: &[Vec<f64>; 2], n: &[Vec<f64>; 2]| c[1][0] - n[1][0];
+    let (k0, k1) = (kink(&on_running.0, &none.0), kink(&on_second.1, &none.1));
+    assert!(
+        k0 < 0.0 && (k0 - k1).abs() < 1e-9 * k0.abs(),
+        "{k0} vs {k1}"
+    );
 }
