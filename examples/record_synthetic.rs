@@ -143,6 +143,8 @@ fn geometry() -> LineGeometry {
         dropper_section: Vec::new(),
         section_wires: Vec::new(),
         stitch_wires: Vec::new(),
+        stitch_wire_section: Vec::new(),
+        dropper_stitch_wire: Vec::new(),
         analysis_window_m: [2.0 * SPAN_M, 8.0 * SPAN_M],
         pantograph_stages: vec![2],
         pantograph_stage_names: vec![vec!["head".into(), "frame".into()]],
@@ -350,6 +352,7 @@ fn main() {
                 dropper_force_n,
                 dropper_slack,
                 section_wires_m: Vec::new(),
+                stitch_wires_m: Vec::new(),
             }));
         }
         step_us_total += ts.elapsed().as_secs_f64() * 1e6;

@@ -35,6 +35,12 @@ pub struct LineGeometry {
     pub dropper_section: Vec<usize>,
     /// Every stitch wire's static shape (none on a simple catenary).
     pub stitch_wires: Vec<WireShape>,
+    /// Tension section of every stitch wire (that of the messenger it hangs from); empty:
+    /// section 0 (a line of one section).
+    pub stitch_wire_section: Vec<usize>,
+    /// Per dropper, the stitch wire it hangs from (index in `stitch_wires`), or None where it
+    /// hangs from the messenger; empty: every dropper hangs from the messenger.
+    pub dropper_stitch_wire: Vec<Option<usize>>,
     /// On a line of several tension sections, each section's contact wire and messenger
     /// over its own length (empty on a line of one section, whose wires are
     /// `contact_wire_z_m` and `messenger_z_m`). `contact_wire_z_m` and `messenger_z_m` are
@@ -189,6 +195,10 @@ pub struct Snapshot {
     /// On a line of several tension sections, the displacement of each wire of
     /// [`LineGeometry::section_wires`] at each of its nodes (m); empty otherwise.
     pub section_wires_m: Vec<Vec<f64>>,
+    /// The displacement of each stitch wire of [`LineGeometry::stitch_wires`] at each of its
+    /// nodes (m); empty on a simple catenary. Its end values are the messenger's there (the
+    /// stitch wire is clamped to it: one w DOF).
+    pub stitch_wires_m: Vec<Vec<f64>>,
 }
 
 /// One interval of contact loss (raw force ≤ 0).

@@ -262,6 +262,13 @@ impl<'m> Lane<'m> {
                 } else {
                     Vec::new()
                 },
+                // one value per node of each stitch wire (the order of `stitch_wire_shapes`)
+                stitch_wires_m: cat
+                    .wires
+                    .iter()
+                    .filter(|w| matches!(w.role, crate::catenary::WireRole::Stitch { .. }))
+                    .map(|w| vec![0.0; w.last_node - w.first_node + 1])
+                    .collect(),
             },
             events: Vec::new(),
             step: 0,
@@ -510,6 +517,17 @@ impl<'m> Lane<'m> {
                 *v = w.dof(node, 0).map_or(0.0, |d| u[d]);
             }
         }
+        // the stitch wires, in the order of `stitch_wire_shapes`; their ends read the
+        // messenger's w (the DOF they share)
+        let stitch_wires = cat
+            .wires
+            .iter()
+            .filter(|w| matches!(w.role, crate::catenary::WireRole::Stitch { .. }));
+        for (out, w) in snap.stitch_wires_m.iter_mut().zip(stitch_wires) {
+            for (v, node) in out.iter_mut().zip(w.first_node..=w.last_node) {
+                *v = w.dof(node, 0).map_or(0.0, |d| u[d]);
+            }
+        }
         &self.snapshot
     }
 
@@ -612,6 +630,12 @@ impl<'m> Simulation<'m> {
         // 5. monitor
         lane.monitor(t, &self.stepper.u, &self.stepper.a);
         lane.status(t, solved)
+    }
+
+    /// The catenary's displacement from its static state at the last step, by free DOF (m
+    /// for a w, rad for a θ; `MeshWire::dof` maps a wire's node to it).
+    pub fn displacement_m(&self) -> &[f64] {
+        &self.stepper.u
     }
 
     /// The deformed shape of the line and the dropper forces at the last step.

@@ -40,6 +40,8 @@ pub(super) fn geometry() -> LineGeometry {
         dropper_top_z_m: Vec::new(),
         dropper_section: Vec::new(),
         stitch_wires: Vec::new(),
+        stitch_wire_section: Vec::new(),
+        dropper_stitch_wire: Vec::new(),
         section_wires: Vec::new(),
         analysis_window_m: [20.0, 40.0],
         pantograph_stages: vec![3, 2],
@@ -115,6 +117,7 @@ fn send_run_losing_at(tx: &Sender<Frame>, steps: u64, loss: u64) {
                 dropper_force_n: vec![50.0; 9],
                 dropper_slack: (0..9).map(|j| j == 4).collect(),
                 section_wires_m: Vec::new(),
+                stitch_wires_m: Vec::new(),
             }))
             .unwrap();
         }

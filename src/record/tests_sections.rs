@@ -117,6 +117,7 @@ fn send_run(tx: &crossbeam_channel::Sender<Frame>, g: &LineGeometry, steps: u64)
                     .iter()
                     .map(|w| vec![0.01; w.shape.z_m.len()])
                     .collect(),
+                stitch_wires_m: Vec::new(),
             }))
             .unwrap();
         }
@@ -169,7 +170,10 @@ fn component<'a>(c: &'a rerun::log::Chunk, name: &str) -> Option<&'a ListArray> 
 }
 
 /// The number of strips in every row of an entity's `strips` (rows without any left out).
-fn strips_per_row(all: &BTreeMap<String, Vec<rerun::log::Chunk>>, entity: &str) -> Vec<usize> {
+fn strips_per_row(
+    all: &BTreeMap<String, Vec<rerun::log::Chunk>>,
+    entity: &str,
+) -> Vec<usize> {
     all.get(entity)
         .unwrap_or_else(|| panic!("no entity {entity}"))
         .iter()

@@ -102,6 +102,10 @@ impl Model {
     pub fn geometry(&self) -> LineGeometry {
         let c = &self.catenary;
         let (cw, mw) = c.static_heights();
+        // the stitch wires' indices in `c.wires`, in the order of `stitch_wire_shapes`
+        let stitch: Vec<usize> = (0..c.wires.len())
+            .filter(|&w| matches!(c.wires[w].role, crate::catenary::WireRole::Stitch { .. }))
+            .collect();
         LineGeometry {
             node_x_m: c.node_x_m.clone(),
             contact_wire_z_m: cw,
@@ -122,6 +126,19 @@ impl Model {
                 .into_iter()
                 .map(|(first_node, z_m)| WireShape { first_node, z_m })
                 .collect(),
+            stitch_wire_section: if c.sections() > 1 {
+                stitch.iter().map(|&w| c.wires[w].section).collect()
+            } else {
+                Vec::new()
+            },
+            dropper_stitch_wire: if stitch.is_empty() {
+                Vec::new()
+            } else {
+                c.droppers
+                    .iter()
+                    .map(|d| stitch.iter().position(|&w| w == d.hangs_from))
+                    .collect()
+            },
             section_wires: if c.sections() > 1 {
                 c.section_wire_shapes()
                     .into_iter()
