@@ -43,6 +43,8 @@
 //!   over its own length, both wires of an overlap), the 3-D ones at y = ∓[`SECTION_Y_M`]
 //!   (even / odd sections) and coloured by section; each dropper hangs from its own section's
 //!   wires (`LineGeometry::dropper_section`). A line of one section is drawn as before.
+//! * `world/catenary/undeformed/stitch_wires` on a stitched line: every stitch wire's static
+//!   shape (`LineGeometry::stitch_wires`), at its section's y.
 //! * `world/supports`: masts and cantilevers, labelled M1, M2, ...
 //! * `world/track`, `world/analysis_window`: rails and the analysis window on the ground.
 //! * `profile/{catenary/undeformed,supports,analysis_window,scale}`: the 2-D side profile
@@ -56,6 +58,10 @@
 //! * `world/catenary/{contact_wire,messenger_wire}`: deformed shape, z = static z + K ×
 //!   displacement, where K = [`RecordOptions::exaggerate`]; `world/catenary/droppers`: one
 //!   2-point strip per dropper, slack ones red; the same in `profile/catenary/...`.
+//!   `world/catenary/stitch_wires` (stitched lines): one strip per stitch wire over its own
+//!   nodes, moved as the other wires (`Snapshot::stitch_wires_m`; its ends on the
+//!   messenger, whose w they share); a dropper that hangs from a stitch wire is drawn from
+//!   it (`LineGeometry::dropper_stitch_wire`).
 //! * `closeup/p{n}/{catenary/...,supports}`: within ±[`CLOSEUP_HALF_WIDTH_M`] of pantograph
 //!   n, drawn at x' = (x − x_head) × [`CLOSEUP_X_SCALE`], z as in `world`.
 //! * `plots/droppers/force_n` (bar chart, D1 first, slack = 0), `plots/uplift/m{j}_mm` (the
@@ -150,6 +156,7 @@ mod serve;
 mod snapshot;
 mod snapshot_rows;
 mod static_scene;
+mod stitch;
 mod studies;
 mod thread;
 mod viewer;
@@ -651,3 +658,5 @@ impl Drop for Recorder {
 mod tests;
 #[cfg(test)]
 mod tests_sections;
+#[cfg(test)]
+mod tests_stitch;

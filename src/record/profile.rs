@@ -16,33 +16,21 @@ pub(super) fn log_static_profile(lg: &mut Logger, s: &Scene) {
         |z: &[f64]| -> Vec<[f32; 2]> { (0..n).map(|i| profile_xy(g.node_x_m[i], z[i])).collect() };
     lg.log_static(
         "profile/catenary/undeformed",
-        &LineStrips2D::new(if s.sectioned() {
-            let mut strips = s.section_profile(true, None, 0.0, usize::MAX).0;
-            strips.extend(s.section_profile(false, None, 0.0, usize::MAX).0);
+        &LineStrips2D::new({
+            let mut strips = if s.sectioned() {
+                let mut strips = s.section_profile(true, None, 0.0, usize::MAX).0;
+                strips.extend(s.section_profile(false, None, 0.0, usize::MAX).0);
+                strips
+            } else {
+                vec![wire(&g.contact_wire_z_m), wire(&g.messenger_z_m)]
+            };
+            strips.extend(s.stitch_profile(None, 0.0, 1));
             strips
-        } else {
-            vec![wire(&g.contact_wire_z_m), wire(&g.messenger_z_m)]
         })
         .with_colors([faint])
         .with_radii([Radius::new_ui_points(0.75)]),
         "profile undeformed wires",
     );
-    if !g.stitch_wires.is_empty() {
-        let strips = g.stitch_wires.iter().map(|w| {
-            w.z_m
-                .iter()
-                .enumerate()
-                .map(|(k, &z)| profile_xy(g.node_x_m[w.first_node + k], z))
-                .collect::<Vec<_>>()
-        });
-        lg.log_static(
-            "profile/catenary/stitch_wires",
-            &LineStrips2D::new(strips)
-                .with_colors([COLOR_STITCH])
-                .with_radii([Radius::new_ui_points(1.0)]),
-            "profile stitch wires",
-        );
-    }
     let top = |x: f64| s.zm(x).max(s.zc(x)) + 0.4;
     lg.log_static(
         "profile/supports",
@@ -86,7 +74,11 @@ pub(super) fn log_static_profile(lg: &mut Logger, s: &Scene) {
         ("profile/catenary/contact_wire", COLOR_CONTACT, 1.75),
         ("profile/catenary/messenger_wire", COLOR_MESSENGER, 1.25),
         ("profile/catenary/droppers", COLOR_DROPPER, 0.75),
-    ] {
+        ("profile/catenary/stitch_wires", COLOR_STITCH, 1.0),
+    ]
+    .into_iter()
+    .filter(|(path, ..)| s.stitched() || !path.ends_with("stitch_wires"))
+    {
         lg.log_static(
             path,
             &LineStrips2D::update_fields()

@@ -51,8 +51,9 @@ pub(super) const fn rgb(r: u8, g: u8, b: u8) -> Color {
 
 pub(super) const COLOR_CONTACT: Color = rgb(255, 165, 40);
 pub(super) const COLOR_MESSENGER: Color = rgb(110, 180, 255);
-/// Stitch wires (drawn static: the snapshots carry the contact wire and the messenger).
-pub(super) const COLOR_STITCH: Color = rgb(255, 170, 60);
+/// Stitch wires (Y-lines), per snapshot (`stitch.rs`): violet, apart from the contact wire's
+/// orange and the messenger's blue they hang between.
+pub(super) const COLOR_STITCH: Color = rgb(200, 140, 255);
 /// On a line of several tension sections, the odd sections' contact wire and messenger (the
 /// even ones' are [`COLOR_CONTACT`], [`COLOR_MESSENGER`]), so the two wires of an overlap
 /// differ in the side profile too.
@@ -325,9 +326,9 @@ impl Scene {
     }
 
     /// A dropper's two ends on a line of several sections: (top z, bottom z, y), the top on
-    /// the wire it hangs from (its static height, moved as its section's messenger), the
-    /// bottom on its own section's contact wire ([`LineGeometry::dropper_section`]); both
-    /// with displacements × `scale`.
+    /// the wire it hangs from (a stitch wire, or its section's messenger), the bottom on its
+    /// own section's contact wire ([`LineGeometry::dropper_section`]); both with
+    /// displacements × `scale`.
     pub(super) fn section_dropper(
         &self,
         j: usize,
@@ -340,9 +341,14 @@ impl Scene {
         let cw = self.section_wire(section, true)?;
         let mw = self.section_wire(section, false)?;
         let bottom = self.section_z(cw, node, snap, scale)?;
-        let m0 = self.section_z(mw, node, None, 0.0)?;
-        let m = self.section_z(mw, node, snap, scale)?;
-        let top = g.dropper_top_z_m.get(j).copied().unwrap_or(m0) + (m - m0);
+        let top = match self.stitch_dropper_top(j, snap, scale) {
+            Some(top) => top,
+            None => {
+                let m0 = self.section_z(mw, node, None, 0.0)?;
+                let m = self.section_z(mw, node, snap, scale)?;
+                g.dropper_top_z_m.get(j).copied().unwrap_or(m0) + (m - m0)
+            }
+        };
         Some((top, bottom, Self::section_y(section)))
     }
 
@@ -374,24 +380,18 @@ impl Scene {
                 }
                 continue;
             }
-            let (wc, wm, slack) = match snap {
+            let (wc, slack) = match snap {
                 Some(s) => (
                     s.contact_wire_m.get(i).copied().unwrap_or(0.0),
-                    s.messenger_m.get(i).copied().unwrap_or(0.0),
                     s.dropper_slack.get(j).copied().unwrap_or(false),
                 ),
-                None => (0.0, 0.0, false),
+                None => (0.0, false),
             };
             let x = at.x(g.node_x_m[i]);
-            // the top on the wire it hangs from (a stitch wire's static height, moved as
-            // the messenger there: the snapshots do not carry the stitch wires)
-            let top = g
-                .dropper_top_z_m
-                .get(j)
-                .copied()
-                .unwrap_or(g.messenger_z_m[i]);
+            // the top on the wire it hangs from: a stitch wire or the messenger
+            let top = self.dropper_top(j, snap, self.k);
             strips.push([
-                [x, 0.0, (top + self.k * wm) as f32],
+                [x, 0.0, top as f32],
                 [x, 0.0, (g.contact_wire_z_m[i] + self.k * wc) as f32],
             ]);
             colors.push(if slack { COLOR_SLACK } else { COLOR_DROPPER });

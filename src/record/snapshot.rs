@@ -88,21 +88,25 @@ impl Logger {
                 .push([prof(&g.contact_wire_z_m, &s.contact_wire_m)]);
             rows.profile_messenger
                 .push([prof(&g.messenger_z_m, &s.messenger_m)]);
-            rows.profile_droppers.push(g.dropper_node.iter().map(|&n| {
-                let w = |v: &[f64]| v.get(n).copied().unwrap_or(0.0);
-                [
-                    profile_xy(g.node_x_m[n], g.messenger_z_m[n] + pk * w(&s.messenger_m)),
-                    profile_xy(
-                        g.node_x_m[n],
-                        g.contact_wire_z_m[n] + pk * w(&s.contact_wire_m),
-                    ),
-                ]
-            }));
+            rows.profile_droppers
+                .push(g.dropper_node.iter().enumerate().map(|(j, &n)| {
+                    let wc = s.contact_wire_m.get(n).copied().unwrap_or(0.0);
+                    [
+                        profile_xy(g.node_x_m[n], scene.dropper_top(j, Some(s), pk)),
+                        profile_xy(g.node_x_m[n], g.contact_wire_z_m[n] + pk * wc),
+                    ]
+                }));
             rows.profile_droppers.colors.extend(
                 s.dropper_slack
                     .iter()
                     .map(|&slack| if slack { COLOR_SLACK } else { COLOR_DROPPER }),
             );
+        }
+        if scene.stitched() {
+            rows.stitch_wires
+                .push(scene.stitch_strips(Some(s), &all, WORLD));
+            rows.profile_stitch_wires
+                .push(scene.stitch_profile(Some(s), pk, stride));
         }
         // Dropper forces (slack = 0 N), now as bars and kept for the map at the end.
         rows.dropper_forces.push(s.dropper_force_n.clone());
@@ -154,6 +158,7 @@ impl Logger {
             c.droppers.colors.extend(colors);
             let mut undeformed = scene.section_strips(true, None, &range, near).0;
             undeformed.extend(scene.section_strips(false, None, &range, near).0);
+            undeformed.extend(scene.stitch_strips(None, &range, near));
             c.undeformed.push(undeformed);
         } else {
             c.contact_wire.push([scene.wire(
@@ -171,10 +176,16 @@ impl Logger {
             let (strips, colors) = scene.droppers(Some(s), &range, near);
             c.droppers.push(strips);
             c.droppers.colors.extend(colors);
-            c.undeformed.push([
+            let mut undeformed = vec![
                 scene.wire(&g.contact_wire_z_m, None, range.clone(), near),
                 scene.wire(&g.messenger_z_m, None, range.clone(), near),
-            ]);
+            ];
+            undeformed.extend(scene.stitch_strips(None, &range, near));
+            c.undeformed.push(undeformed);
+        }
+        if scene.stitched() {
+            c.stitch_wires
+                .push(scene.stitch_strips(Some(s), &range, near));
         }
         let supports: Vec<(usize, f64)> = g
             .support_x_m

@@ -81,6 +81,8 @@ impl Strips<2> {
 pub(super) struct Closeup {
     pub(super) contact_wire: Strips<3>,
     pub(super) messenger: Strips<3>,
+    /// Only on a stitched line (no rows otherwise).
+    pub(super) stitch_wires: Strips<3>,
     pub(super) droppers: Strips<3>,
     pub(super) undeformed: Strips<3>,
     pub(super) supports: Strips<3>,
@@ -96,9 +98,12 @@ pub(super) struct SnapshotRows {
     pub(super) dists: Vec<i64>,
     pub(super) contact_wire: Strips<3>,
     pub(super) messenger: Strips<3>,
+    /// Only on a stitched line (no rows otherwise), as `profile_stitch_wires`.
+    pub(super) stitch_wires: Strips<3>,
     pub(super) droppers: Strips<3>,
     pub(super) profile_contact_wire: Strips<2>,
     pub(super) profile_messenger: Strips<2>,
+    pub(super) profile_stitch_wires: Strips<2>,
     pub(super) profile_droppers: Strips<2>,
     pub(super) dropper_forces: Vec<Vec<f64>>,
     /// Per support, its uplift at every snapshot (mm).
@@ -117,11 +122,15 @@ impl SnapshotRows {
             .send(rec, "world/catenary/contact_wire", t())?;
         self.messenger
             .send(rec, "world/catenary/messenger_wire", t())?;
+        self.stitch_wires
+            .send(rec, "world/catenary/stitch_wires", t())?;
         self.droppers.send(rec, "world/catenary/droppers", t())?;
         self.profile_contact_wire
             .send(rec, "profile/catenary/contact_wire", t())?;
         self.profile_messenger
             .send(rec, "profile/catenary/messenger_wire", t())?;
+        self.profile_stitch_wires
+            .send(rec, "profile/catenary/stitch_wires", t())?;
         self.profile_droppers
             .send(rec, "profile/catenary/droppers", t())?;
         let rows = self.times.len();
@@ -151,6 +160,8 @@ impl SnapshotRows {
                 .send(rec, &format!("{base}/catenary/contact_wire"), t())?;
             c.messenger
                 .send(rec, &format!("{base}/catenary/messenger_wire"), t())?;
+            c.stitch_wires
+                .send(rec, &format!("{base}/catenary/stitch_wires"), t())?;
             c.droppers
                 .send(rec, &format!("{base}/catenary/droppers"), t())?;
             c.undeformed

@@ -65,20 +65,13 @@ fn log_static_world(lg: &mut Logger, s: &Scene) {
             .with_radii([Radius::new_ui_points(0.75)]),
         "undeformed messenger wire",
     );
-    if !g.stitch_wires.is_empty() {
-        let strips = g.stitch_wires.iter().map(|w| {
-            let z: Vec<f64> = (0..w.first_node)
-                .map(|_| 0.0)
-                .chain(w.z_m.iter().copied())
-                .collect();
-            s.wire(&z, None, w.first_node..w.first_node + w.z_m.len(), WORLD)
-        });
+    if s.stitched() {
         lg.log_static(
-            "world/catenary/stitch_wires",
-            &LineStrips3D::new(strips)
-                .with_colors([COLOR_STITCH])
-                .with_radii([Radius::new_ui_points(1.0)]),
-            "stitch wires",
+            "world/catenary/undeformed/stitch_wires",
+            &LineStrips3D::new(s.stitch_strips(None, &all, WORLD))
+                .with_colors([faint])
+                .with_radii([Radius::new_ui_points(0.75)]),
+            "undeformed stitch wires",
         );
     }
     let (strips, _) = s.droppers(None, &all, WORLD);
@@ -147,6 +140,15 @@ fn log_snapshot_styles(lg: &mut Logger, s: &Scene) {
                 .with_radii([Radius::new_ui_points(1.5)]),
             "messenger style",
         );
+        if s.stitched() {
+            lg.log_static(
+                format!("{prefix}/catenary/stitch_wires"),
+                &LineStrips3D::update_fields()
+                    .with_colors([COLOR_STITCH])
+                    .with_radii([Radius::new_ui_points(1.25)]),
+                "stitch wire style",
+            );
+        }
         lg.log_static(
             format!("{prefix}/catenary/droppers"),
             &LineStrips3D::update_fields().with_radii([Radius::new_ui_points(1.0)]),
@@ -425,6 +427,15 @@ fn legend(s: &Scene) -> String {
         pk = fmt_k(PROFILE_DISP_SCALE),
         fx = fmt_k(FORCE_X_SCALE_PER_N),
     );
+    let text = if s.stitched() {
+        format!(
+            "{text}\n\n**Stitch wires (Y-lines):** violet, at the supports, hung from the \
+             messenger at their ends and moved with the other wires (displacement ×{k}); the \
+             droppers near a support hang from its stitch wire."
+        )
+    } else {
+        text
+    };
     if !s.sectioned() {
         return text;
     }

@@ -146,7 +146,7 @@ fn send_run(tx: &crossbeam_channel::Sender<Frame>, g: &LineGeometry, steps: u64)
 }
 
 /// What a recording holds, entity by entity: its chunks.
-fn chunks(path: &std::path::Path) -> BTreeMap<String, Vec<rerun::log::Chunk>> {
+pub(super) fn chunks(path: &std::path::Path) -> BTreeMap<String, Vec<rerun::log::Chunk>> {
     let file = RrdFile::load(path, "").unwrap();
     let mut out: BTreeMap<String, Vec<rerun::log::Chunk>> = BTreeMap::new();
     for m in &file.messages {
@@ -161,7 +161,7 @@ fn chunks(path: &std::path::Path) -> BTreeMap<String, Vec<rerun::log::Chunk>> {
 }
 
 /// A component of a chunk by the end of its name (`strips`, `scalars`, `text`).
-fn component<'a>(c: &'a rerun::log::Chunk, name: &str) -> Option<&'a ListArray> {
+pub(super) fn component<'a>(c: &'a rerun::log::Chunk, name: &str) -> Option<&'a ListArray> {
     c.components()
         .0
         .values()
@@ -170,7 +170,7 @@ fn component<'a>(c: &'a rerun::log::Chunk, name: &str) -> Option<&'a ListArray> 
 }
 
 /// The number of strips in every row of an entity's `strips` (rows without any left out).
-fn strips_per_row(
+pub(super) fn strips_per_row(
     all: &BTreeMap<String, Vec<rerun::log::Chunk>>,
     entity: &str,
 ) -> Vec<usize> {
