@@ -181,7 +181,7 @@ pub fn line_layout(info: &RecordingInfo, salt: u64, playback: Playback) -> Layou
     )
     .contents(&["+ /droppers/**", "- /droppers/force_map_n"]);
     let stress = View::bar_chart(
-        "Max stress per span (MPa; x = span, contact wire orange, messenger blue)",
+        "Max stress per span (MPa; x = span, contact wire orange, messenger blue, stitch wire violet)",
         "/plots/stress",
     );
     let docs: Vec<Item> = vec![

@@ -167,29 +167,45 @@ impl Logger {
     }
 
     /// Maximum stress per span, one bar per span and wire at x = the span's number (the
-    /// contact wire just left of it, the messenger just right).
+    /// contact wire just left of it, the messenger just right; on a stitched line the
+    /// stitch wire in the middle, no bar in a span no stitch wire reaches).
     fn stress_bars(&mut self, s: &Summary) {
         let m = &s.catenary.stress_max_mpa;
+        let stitch: Vec<f64> = m.stitch_wire.iter().map(|v| v.unwrap_or(0.0)).collect();
+        let (width, side) = if stitch.is_empty() {
+            (0.38f32, 0.2)
+        } else {
+            (0.26, 0.27)
+        };
         for (path, values, color, dx) in [
             (
                 "plots/stress/contact_wire_max_mpa",
                 &m.contact_wire,
                 COLOR_CONTACT,
-                -0.2,
+                -side,
             ),
             (
                 "plots/stress/messenger_max_mpa",
                 &m.messenger,
                 COLOR_MESSENGER,
-                0.2,
+                side,
+            ),
+            (
+                "plots/stress/stitch_wire_max_mpa",
+                &stitch,
+                COLOR_STITCH,
+                0.0,
             ),
         ] {
+            if values.is_empty() {
+                continue;
+            }
             let spans: Vec<f64> = (1..=values.len()).map(|j| j as f64 + dx).collect();
             self.log_static(
                 path,
                 &BarChart::new(values.clone())
                     .with_abscissa(spans)
-                    .with_widths([0.38f32])
+                    .with_widths([width])
                     .with_color(color),
                 "stress per span",
             );
