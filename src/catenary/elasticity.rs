@@ -11,9 +11,20 @@
 //! one solve per point on one factor of `K` (band LDLᵀ, linear in the line's length). The
 //! model is the linear one about the static state: droppers that a large force would slacken
 //! stay taut, so `e` is the small-force elasticity (a 1 N force changes a dropper's static
-//! force of 70–90 N by less than 1 N). Where several contact wires run side by side (an
-//! overlap), the force acts on the wire that the pantograph touches and `e` is that wire's;
-//! today's lines have one.
+//! force of 70–90 N by less than 1 N).
+//!
+//! Where two contact wires run side by side (an overlap), the head touches the lower, and the
+//! other too once the head's force lifts the lower up to it: with the static force P of the
+//! pantograph on a rigid head, each wire's force F_i ≥ 0, ΣF_i = P, and every wire touched at
+//! the head's height y,
+//!
+//! `h_i + Σ_j e_ij·F_j = y` (touched), `h_i + Σ_j e_ij·F_j ≥ y` (not), `e_ij = N_iᵀ·K⁻¹·N_j`,
+//!
+//! `h_i` the wires' static heights; then `e(x) = (y − h_low)/P`, the head's rise per newton (the
+//! secant, as a line test's elasticity is measured). With one wire in reach this is the linear
+//! `e(x)` above for any P; with both at working height it is the two wires in parallel,
+//! 1/e = 1/e₁₁ + 1/e₂₂ (the sections' wires are not coupled: e₁₂ = 0), and it goes over
+//! continuously where the raised wire comes down to the head.
 //!
 //! The stretch is a span (by default the central one: the middle span of an odd count, the
 //! first of the two middle ones of an even count, which lies in the default analysis window)
@@ -34,6 +45,8 @@ pub struct Elasticity<'a> {
     catenary: &'a Catenary,
     factor: BandLdlt,
     rhs: Vec<f64>,
+    /// A second right-hand side (the second wire of an overlap).
+    rhs2: Vec<f64>,
 }
 
 impl<'a> Elasticity<'a> {
@@ -47,7 +60,38 @@ impl<'a> Elasticity<'a> {
             catenary,
             factor,
             rhs: vec![0.0; catenary.n_free],
+            rhs2: vec![0.0; catenary.n_free],
         })
+    }
+
+    /// `e(x)` in m/N under a head pressing with `head_force_n` (N > 0): [`Elasticity::at`]
+    /// where one contact wire runs; where two do (an overlap), the head's rise per newton with
+    /// each wire touched or not as the contact problem of the module doc decides.
+    pub fn under_head(&mut self, x_m: f64, head_force_n: f64) -> f64 {
+        let cat = self.catenary;
+        let wires = cat.contact_wires_at(x_m);
+        if wires[1] == usize::MAX {
+            return self.at(x_m);
+        }
+        let (da, na) = cat.contact_interpolation_on(wires[0], x_m);
+        let (db, nb) = cat.contact_interpolation_on(wires[1], x_m);
+        for (rhs, (d, n)) in [(&mut self.rhs, (da, na)), (&mut self.rhs2, (db, nb))] {
+            rhs.iter_mut().for_each(|v| *v = 0.0);
+            for k in 0..4 {
+                rhs[d[k]] += n[k];
+            }
+            self.factor.solve_in_place(rhs, 1);
+        }
+        let dot =
+            |d: [usize; 4], n: [f64; 4], z: &[f64]| (0..4).map(|k| n[k] * z[d[k]]).sum::<f64>();
+        let (e_aa, e_bb) = (dot(da, na, &self.rhs), dot(db, nb, &self.rhs2));
+        // symmetric: the mean of the two products
+        let e_ab = 0.5 * (dot(db, nb, &self.rhs) + dot(da, na, &self.rhs2));
+        let heights = [
+            cat.static_contact_wire_on(wires[0], x_m),
+            cat.static_contact_wire_on(wires[1], x_m),
+        ];
+        head_rise_per_n([[e_aa, e_ab], [e_ab, e_bb]], heights, head_force_n)
     }
 
     /// `e(x)` in m/N: the contact wire's static uplift at `x` under a unit upward force at
@@ -61,6 +105,24 @@ impl<'a> Elasticity<'a> {
         self.factor.solve_in_place(&mut self.rhs, 1);
         (0..4).map(|k| n[k] * self.rhs[dofs[k]]).sum()
     }
+}
+
+/// The head's rise per newton (m/N) above the lower wire's static height, for two wires of
+/// compliances `e` (m/N) and static heights `h` (m) under a rigid head pressing with `p` (N):
+/// the lower alone if that leaves the other above the head, else both at the head's height.
+pub fn head_rise_per_n(e: [[f64; 2]; 2], h: [f64; 2], p: f64) -> f64 {
+    let (a, b) = if h[0] <= h[1] { (0, 1) } else { (1, 0) };
+    // the lower alone: the head at h_a + e_aa·P; the other's height there h_b + e_ba·P
+    let alone = h[a] + e[a][a] * p;
+    if h[b] + e[b][a] * p >= alone {
+        return e[a][a];
+    }
+    // both: h_a + e_aa·F_a + e_ab·F_b = h_b + e_ba·F_a + e_bb·F_b, F_a + F_b = P
+    let den = e[a][a] + e[b][b] - 2.0 * e[a][b];
+    let f_a = ((h[b] - h[a]) + (e[b][b] - e[a][b]) * p) / den;
+    let f_a = f_a.clamp(0.0, p);
+    let y = h[a] + e[a][a] * f_a + e[a][b] * (p - f_a);
+    (y - h[a]) / p
 }
 
 /// A stretch of the line: an interval, and the span it is when it is one (1 = the first).
@@ -217,13 +279,27 @@ fn sample_points(s: &Stretch, step_m: f64, flag: &str) -> Result<Vec<f64>> {
 }
 
 /// The elasticity along `stretch` every `step_m` (`flag` names the step's argument in an
-/// error), with its summary and the values at the supports, droppers and mid-spans.
-pub fn profile(cat: &Catenary, stretch: Stretch, step_m: f64, flag: &str) -> Result<Profile> {
+/// error), with its summary and the values at the supports, droppers and mid-spans; where
+/// two contact wires run, under a head pressing with `head_force_n` (the pantograph's static
+/// force: [`Elasticity::under_head`]).
+pub fn profile(
+    cat: &Catenary,
+    stretch: Stretch,
+    step_m: f64,
+    flag: &str,
+    head_force_n: f64,
+) -> Result<Profile> {
+    if !(head_force_n.is_finite() && head_force_n > 0.0) {
+        return Err(Error::input(
+            "--force",
+            format!("{head_force_n} N is not allowed: the head's force must be > 0"),
+        ));
+    }
     let xs = sample_points(&stretch, step_m, flag)?;
     let mut e = Elasticity::new(cat)?;
     let mut at = |x: f64| Point {
         x_m: x,
-        elasticity_mm_per_n: e.at(x) * 1e3,
+        elasticity_mm_per_n: e.under_head(x, head_force_n) * 1e3,
     };
     let points: Vec<Point> = xs.iter().map(|&x| at(x)).collect();
     let supports: Vec<f64> = cat
@@ -296,11 +372,11 @@ pub fn profile(cat: &Catenary, stretch: Stretch, step_m: f64, flag: &str) -> Res
 pub const DEFAULT_STEP_M: f64 = 0.5;
 
 /// The summary of the central span's profile at the default step: the elasticity figures of
-/// a run's report and of `show`.
-pub fn central_summary(cat: &Catenary) -> Result<ElasticitySummary> {
+/// a run's report and of `show` (`head_force_n` as [`profile`]).
+pub fn central_summary(cat: &Catenary, head_force_n: f64) -> Result<ElasticitySummary> {
     let stretch = Stretch::central(cat);
     let step = DEFAULT_STEP_M.min(stretch.to_m - stretch.from_m);
-    Ok(profile(cat, stretch, step, "step")?.summary)
+    Ok(profile(cat, stretch, step, "step", head_force_n)?.summary)
 }
 
 impl ElasticitySummary {

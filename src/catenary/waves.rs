@@ -104,7 +104,10 @@ impl LineFigures {
             v_over_c_warning: v / c > V_OVER_C_LIMIT,
             doppler: alpha,
             amplification: r / alpha,
-            elasticity: catenary.and_then(|cat| elasticity::central_summary(cat).ok()),
+            elasticity: catenary.and_then(|cat| {
+                let force = case.pantographs.first().map_or(1.0, |p| p.static_force_n);
+                elasticity::central_summary(cat, force).ok()
+            }),
         }
     }
 

@@ -472,6 +472,10 @@ pub struct ElasticityArgs {
     /// Draw the profile: SVG, or PNG if the name ends in .png.
     #[arg(long, value_name = "F.svg|F.png")]
     pub plot: Option<PathBuf>,
+    /// The head's force where two contact wires run (an overlap), N > 0 [default: the first
+    /// pantograph's static force]; elsewhere e(x) does not depend on it.
+    #[arg(long, value_name = "N", allow_negative_numbers = true)]
+    pub force: Option<f64>,
 }
 
 /// The exit codes of `assess` (shown by `assess --help`).

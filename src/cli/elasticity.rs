@@ -81,6 +81,16 @@ fn text(case: &str, p: &Profile) -> String {
 
 pub fn elasticity(args: ElasticityArgs) -> Result<()> {
     let (case, _) = load(&args.case.case, None, &args.case.set)?;
+    let head_force_n = match args.force {
+        Some(f) => f,
+        None => case.pantographs.first().map_or(1.0, |p| p.static_force_n),
+    };
+    if !(head_force_n.is_finite() && head_force_n > 0.0) {
+        return Err(Error::input(
+            "--force",
+            format!("{head_force_n} N is not allowed: the head's force must be > 0"),
+        ));
+    }
     let format = args
         .plot
         .as_deref()
@@ -109,14 +119,20 @@ pub fn elasticity(args: ElasticityArgs) -> Result<()> {
             ));
         }
     };
-    let profile = elasticity::profile(&cat, stretch, args.step, "--step")?;
+    let profile = elasticity::profile(&cat, stretch, args.step, "--step", head_force_n)?;
     print!("{}", text(&case.name, &profile));
+    if cat.sections() > 1 {
+        println!(
+            "  where two contact wires run (an overlap): the head's rise per newton under {head_force_n} N, each wire touched or not (--force)"
+        );
+    }
     // every output is attempted even if one fails; the first failure is reported
     let mut written: Result<()> = Ok(());
     if let Some(t) = planned.take("--json") {
         let doc = serde_json::json!({
             "case": case.name,
             "force_n": 1.0,
+            "head_force_n": head_force_n,
             "summary": profile.summary,
             "at_droppers": profile.at_droppers,
             "points": profile.points,

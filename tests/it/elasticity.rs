@@ -95,7 +95,7 @@ fn profile(text: &str) -> Vec<(f64, f64)> {
     let cat = Catenary::build(&case).unwrap();
     let stretch = Stretch::between(&cat, 0.0, L).unwrap();
     assert_eq!(stretch.span, Some(1));
-    elasticity::profile(&cat, stretch, 2.5, "step")
+    elasticity::profile(&cat, stretch, 2.5, "step", 120.0)
         .unwrap()
         .points
         .iter()
@@ -164,7 +164,7 @@ fn en50318s_central_span_is_symmetric() {
     let cat = Catenary::build(&case).unwrap();
     let s = Stretch::central(&cat);
     assert_eq!((s.from_m, s.to_m, s.span), (240.0, 300.0, Some(5)));
-    let p = elasticity::profile(&cat, s, 0.5, "step").unwrap();
+    let p = elasticity::profile(&cat, s, 0.5, "step", 120.0).unwrap();
     let n = p.points.len();
     assert_eq!(n, 121);
     for i in 0..n {
@@ -284,4 +284,132 @@ fn bad_stretches_are_refused_naming_the_flag() {
         assert!(err.contains(flag), "{args:?} should name {flag}: {err}");
         assert!(!json.exists(), "{args:?} left {json:?}");
     }
+}
+
+/// Across an overlap the head presses on whichever wires it reaches: against an independent
+/// computation of the same contact problem (the compliances from faer's sparse Cholesky of the
+/// static stiffness, AMD order, and the head's rise found by minimising the wires' static
+/// energy ½FᵀEF + hᵀF over the force shares F_a + F_b = P, F ≥ 0, by golden section), every
+/// 2 m over the overlap of a three-section line; where both wires are at working height
+/// alike wires act in parallel (e about half of one wire's); one wire's e outside the overlap
+/// is `Elasticity::at` exactly, whatever the force; and the profile is continuous where the
+/// raised wire comes down to the head.
+#[test]
+fn an_overlap_is_two_wires_under_the_head() {
+    use faer::linalg::solvers::Solve;
+    use faer::sparse::{SparseColMat, Triplet};
+    use pantocat::catenary::elasticity::Elasticity;
+    let case = crate::overlap::three_sections();
+    let cat = Catenary::build(&case).expect("catenary");
+    let p = case.pantographs[0].static_force_n;
+    let [a, b] = case.overlap_ranges_m()[0];
+    // the static stiffness's upper triangle, factored by faer (its own ordering)
+    let upper: Vec<Triplet<u32, u32, f64>> = cat
+        .stiffness
+        .entries
+        .iter()
+        .filter(|e| e.row <= e.col)
+        .map(|e| Triplet::new(e.row, e.col, e.val))
+        .collect();
+    let n_free = cat.n_free;
+    let k = SparseColMat::<u32, f64>::try_new_from_triplets(n_free, n_free, &upper).expect("K");
+    let llt = k
+        .sp_cholesky(faer::Side::Upper)
+        .expect("K is positive definite");
+    let column = |w: usize, x: f64| {
+        let (d, n) = cat.contact_interpolation_on(w, x);
+        let mut z = vec![0.0; n_free];
+        for i in 0..4 {
+            z[d[i]] += n[i];
+        }
+        llt.solve_in_place(faer::MatMut::from_column_major_slice_mut(&mut z, n_free, 1));
+        (d, n, z)
+    };
+    let mut e = Elasticity::new(&cat).expect("factor");
+    let mut x = a;
+    let (mut both, mut changes, mut previous) = (0, 0, None::<(f64, bool)>);
+    while x <= b + 1e-9 {
+        let wires = cat.contact_wires_at(x);
+        let got = e.under_head(x, p);
+        if wires[1] == usize::MAX {
+            assert_eq!(got.to_bits(), e.at(x).to_bits(), "one wire at {x} m");
+        } else {
+            let (da, na, za) = column(wires[0], x);
+            let (db, nb, zb) = column(wires[1], x);
+            let dot =
+                |d: [usize; 4], n: [f64; 4], z: &[f64]| (0..4).map(|i| n[i] * z[d[i]]).sum::<f64>();
+            let (eaa, ebb, eab) = (dot(da, na, &za), dot(db, nb, &zb), dot(db, nb, &za));
+            let h = [
+                cat.static_contact_wire_on(wires[0], x),
+                cat.static_contact_wire_on(wires[1], x),
+            ];
+            // the static energy of the wires under the shares (F_a, P − F_a)
+            let energy = |fa: f64| {
+                let fb = p - fa;
+                0.5 * (eaa * fa * fa + 2.0 * eab * fa * fb + ebb * fb * fb) + h[0] * fa + h[1] * fb
+            };
+            let (mut lo, mut hi) = (0.0, p);
+            let g = 0.5 * (5f64.sqrt() - 1.0);
+            for _ in 0..200 {
+                let (m1, m2) = (hi - g * (hi - lo), lo + g * (hi - lo));
+                if energy(m1) < energy(m2) {
+                    hi = m2;
+                } else {
+                    lo = m1;
+                }
+            }
+            let fa = 0.5 * (lo + hi);
+            let fb = p - fa;
+            // the head is at the height of a wire it presses (the one carrying more)
+            let y = if fa >= fb {
+                h[0] + eaa * fa + eab * fb
+            } else {
+                h[1] + eab * fa + ebb * fb
+            };
+            let want = (y - h[0].min(h[1])) / p;
+            assert!(
+                (got - want).abs() < 1e-6 * want,
+                "{x} m: {got} against {want} m/N (F_a {fa:.2} N of {p} N)"
+            );
+            if (h[0] - h[1]).abs() < 1e-3 {
+                // both at working height: two alike wires in parallel, 1/e ≈ 1/e_aa + 1/e_bb
+                both += 1;
+                let parallel = (eaa * ebb - eab * eab) / (eaa + ebb - 2.0 * eab);
+                let ratio = got / eaa.max(ebb);
+                assert!(
+                    (0.4..0.6).contains(&ratio) && (got - parallel).abs() < 0.05 * parallel,
+                    "{x} m: both wires at working height, e {got} against one wire's {eaa}, {ebb} (parallel {parallel})"
+                );
+            }
+        }
+        // where the head goes over from one wire to both (or back), no jump: over every
+        // centimetre between the two points e changes by less than 1 %
+        let touched = wires[1] != usize::MAX && {
+            let h0 = cat.static_contact_wire_on(wires[0], x);
+            let h1 = cat.static_contact_wire_on(wires[1], x);
+            (h0 - h1).abs() < got * p
+        };
+        if let Some((prev_x, prev_touched)) = previous
+            && prev_touched != touched
+        {
+            changes += 1;
+            let mut last = e.under_head(prev_x, p);
+            for i in 1..=200 {
+                let xi = prev_x + 0.01 * i as f64;
+                let ei = e.under_head(xi, p);
+                assert!(
+                    (ei - last).abs() < 0.01 * last,
+                    "{xi} m: e jumps from {last} to {ei} m/N over 1 cm"
+                );
+                last = ei;
+            }
+        }
+        previous = Some((x, touched));
+        x += 2.0;
+    }
+    assert!(both > 20, "both wires touched at {both} points");
+    assert!(
+        changes >= 2,
+        "the head goes over to both wires and back: {changes}"
+    );
 }

@@ -195,7 +195,7 @@ fn a_stitch_wire_is_a_tensioned_string_between_its_clamps() {
 fn stitch_wires_even_out_the_elasticity() {
     let summary = |name: &str| {
         let cat = Catenary::build(&common::builtin(name)).unwrap();
-        let p = elasticity::profile(&cat, Stretch::central(&cat), 0.5, "step").unwrap();
+        let p = elasticity::profile(&cat, Stretch::central(&cat), 0.5, "step", 120.0).unwrap();
         let support = p.summary.at_supports[0].elasticity_mm_per_n;
         (p.summary.uniformity, support)
     };
