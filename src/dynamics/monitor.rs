@@ -13,7 +13,8 @@ pub const RUNAWAY_M: f64 = 3.0;
 /// Extremes tracked over the run.
 #[derive(Clone, Debug, Default)]
 pub struct Extremes {
-    /// Largest contact-wire uplift at every support (m).
+    /// Largest contact-wire uplift at every support (m); at an overlap's support, of either
+    /// steady arm (each section's contact wire held there).
     pub support_uplift_max_m: Vec<f64>,
     /// Per pantograph, the largest contact-wire uplift at every support while that
     /// pantograph passes it (the support is the one nearest to its contact point; m).
@@ -87,6 +88,11 @@ pub struct Monitor {
     /// the run; every DOF, rotations included, so that a single run's update is one
     /// contiguous pass that vectorises); empty unless tracked.
     envelope: DofEnvelope,
+    /// At the supports of an overlap, (support, the free w of the contact wire the other
+    /// section's steady arm holds): its uplift counts in the support's.
+    second_arms: Vec<(usize, usize)>,
+    /// Per support, the index of its entry in `second_arms`, if it has one.
+    second_arm_of: Vec<Option<usize>>,
 }
 
 /// The largest and smallest value over the run of every entry of a state vector.
@@ -139,7 +145,18 @@ impl Monitor {
     /// Extremes at the static state (the run's initial state), for `pantographs` heads.
     pub fn new(case: &Case, cat: &Catenary, pantographs: usize) -> Self {
         let nd = cat.droppers.len();
+        let second_arms: Vec<(usize, usize)> = cat
+            .overlap_arms
+            .iter()
+            .filter_map(|a| a.cw_dof.map(|d| (a.index, d)))
+            .collect();
+        let mut second_arm_of = vec![None; cat.supports.len()];
+        for (i, &(s, _)) in second_arms.iter().enumerate() {
+            second_arm_of[s] = Some(i);
+        }
         Monitor {
+            second_arms,
+            second_arm_of,
             extremes: Extremes {
                 support_uplift_max_m: vec![0.0; cat.supports.len()],
                 passing_uplift_max_m: vec![vec![0.0; cat.supports.len()]; pantographs],
@@ -202,10 +219,17 @@ impl Monitor {
                 ex.support_uplift_max_m[s] = ex.support_uplift_max_m[s].max(u(d));
             }
         }
+        // an overlap's support: the other section's steady arm too
+        for &(s, d) in &self.second_arms {
+            ex.support_uplift_max_m[s] = ex.support_uplift_max_m[s].max(u(d));
+        }
         for (passing, x) in ex.passing_uplift_max_m.iter_mut().zip(heads_x_m) {
             let s = cat.nearest_support(x);
             if let Some(d) = cat.supports[s].cw_dof {
                 passing[s] = passing[s].max(u(d));
+            }
+            if let Some(i) = self.second_arm_of[s] {
+                passing[s] = passing[s].max(u(self.second_arms[i].1));
             }
         }
         self.envelope.take_entries(u);

@@ -283,3 +283,103 @@ fn lanes_through_an_overlap_equal_separate_runs() {
         assert!(a.iter().any(|&f| f > 0.0));
     }
 }
+
+/// Every step's snapshot: the largest displacement at each support node of the contact wire
+/// in running there and of the other section's (at an overlap's supports).
+struct SupportUplift {
+    geometry: pantocat::dynamics::output::LineGeometry,
+    /// Per support: its node and the section whose contact wire its first steady arm holds.
+    supports: Vec<(usize, usize)>,
+    running_max_m: Vec<f64>,
+    other_max_m: Vec<f64>,
+}
+
+impl Observer for SupportUplift {
+    fn snapshot_every(&self) -> Option<u64> {
+        Some(1)
+    }
+    fn snapshot(&mut self, s: &pantocat::dynamics::output::Snapshot) {
+        for (w, values) in self.geometry.section_wires.iter().zip(&s.section_wires_m) {
+            if !w.contact_wire {
+                continue;
+            }
+            let first = w.shape.first_node;
+            for (k, &(node, section)) in self.supports.iter().enumerate() {
+                if let Some(&v) = node.checked_sub(first).and_then(|i| values.get(i)) {
+                    let m = if w.section == section {
+                        &mut self.running_max_m[k]
+                    } else {
+                        &mut self.other_max_m[k]
+                    };
+                    *m = m.max(v);
+                }
+            }
+        }
+    }
+}
+
+/// At the supports of an overlap the support uplift is the larger of its two steady arms'
+/// (the wire of either section the head lifts there): equal, support by support, to the
+/// larger of the two contact wires' largest displacement at the support's node in every
+/// step's snapshot, on a run at 300 km/h through the first overlap, where at the two supports
+/// with both wires at working height the second arm's wire is lifted too.
+#[test]
+fn an_overlap_support_lifts_with_either_steady_arm() {
+    let mut case = three_sections();
+    case.run.speed_kmh = 300.0;
+    case.run.start_m = Some(150.0);
+    case.run.end_m = Some(480.0);
+    case.run.analysis_window_m = Some([240.0, 420.0]);
+    let model = Model::build(&case).unwrap();
+    let cat = &model.catenary;
+    let section_of = |w: usize| cat.wires[w].section;
+    let supports: Vec<(usize, usize)> = cat
+        .supports
+        .iter()
+        .map(|s| (s.node, section_of(s.contact_wire)))
+        .collect();
+    let n = supports.len();
+    let mut obs = SupportUplift {
+        geometry: model.geometry(),
+        supports,
+        running_max_m: vec![0.0; n],
+        other_max_m: vec![0.0; n],
+    };
+    let result = simulation::run(&model, &mut obs);
+    assert!(result.end.is_completed(), "{:?}", result.end);
+    let got = &result.extremes.support_uplift_max_m;
+    let mut two_arms = 0;
+    for (s, sup) in cat.supports.iter().enumerate() {
+        if sup.cw_dof.is_none() {
+            continue;
+        }
+        let second = cat
+            .overlap_arms
+            .iter()
+            .any(|a| a.index == s && a.cw_dof.is_some());
+        let want = if second {
+            obs.running_max_m[s].max(obs.other_max_m[s])
+        } else {
+            obs.running_max_m[s]
+        };
+        assert_eq!(got[s], want, "support {s} at {} m", sup.x_m);
+        if second && (240.0..=420.0).contains(&sup.x_m) {
+            two_arms += 1;
+            println!(
+                "support {s} ({} m): uplift {:.3} mm; first arm {:.3} mm, second {:.3} mm",
+                sup.x_m,
+                1e3 * got[s],
+                1e3 * obs.running_max_m[s],
+                1e3 * obs.other_max_m[s]
+            );
+            assert!(
+                obs.other_max_m[s] > 0.2 * obs.running_max_m[s],
+                "support {s}: the second arm's wire is lifted too"
+            );
+        }
+    }
+    assert_eq!(
+        two_arms, 2,
+        "the overlap's two supports with both wires at working height"
+    );
+}
