@@ -171,12 +171,8 @@ pub(crate) struct Stresses {
     /// Per wire, per node: the largest and smallest curvature so far.
     kappa_max: [Vec<f64>; 2],
     kappa_min: [Vec<f64>; 2],
-    /// The contact point's section, per span: largest and smallest curvature so far, and
-    /// where it was (m).
-    contact_max: Vec<f64>,
-    contact_min: Vec<f64>,
-    contact_max_at_m: Vec<f64>,
-    contact_min_at_m: Vec<f64>,
+    /// The contact point's section on the wire in running.
+    contact: ContactSection,
     /// Span(s) of each node: a support node is the end of one span and the start of the next.
     node_spans: Vec<(u16, u16)>,
     spans: usize,
@@ -252,10 +248,7 @@ impl Stresses {
             load_nodes,
             kappa_min: kappa_max.clone(),
             kappa_max,
-            contact_max: vec![f64::NEG_INFINITY; spans],
-            contact_min: vec![f64::INFINITY; spans],
-            contact_max_at_m: vec![f64::NAN; spans],
-            contact_min_at_m: vec![f64::NAN; spans],
+            contact: ContactSection::new(spans),
             wires,
             node_spans,
             spans,
@@ -273,15 +266,12 @@ impl Stresses {
     pub(crate) fn interleave(each: &[&Stresses]) -> Self {
         let k = each.len();
         let first = each[0];
-        let weave = |pick: &dyn Fn(&Stresses) -> &Vec<f64>| {
-            let n = pick(first).len();
-            let mut v = vec![0.0; n * k];
-            for (l, s) in each.iter().enumerate() {
-                for (i, &x) in pick(s).iter().enumerate() {
-                    v[i * k + l] = x;
-                }
-            }
-            v
+        let weave = |pick: &dyn Fn(&Stresses) -> &Vec<f64>| weave(each.iter().map(|s| pick(s)));
+        let weave_contact = |pick: &dyn Fn(&Stresses) -> &ContactSection| ContactSection {
+            max: weave(&|s| &pick(s).max),
+            min: weave(&|s| &pick(s).min),
+            max_at_m: weave(&|s| &pick(s).max_at_m),
+            min_at_m: weave(&|s| &pick(s).min_at_m),
         };
         Stresses {
             k,
@@ -291,10 +281,7 @@ impl Stresses {
             load_nodes: first.load_nodes.clone(),
             kappa_max: [weave(&|s| &s.kappa_max[0]), weave(&|s| &s.kappa_max[1])],
             kappa_min: [weave(&|s| &s.kappa_min[0]), weave(&|s| &s.kappa_min[1])],
-            contact_max: weave(&|s| &s.contact_max),
-            contact_min: weave(&|s| &s.contact_min),
-            contact_max_at_m: weave(&|s| &s.contact_max_at_m),
-            contact_min_at_m: weave(&|s| &s.contact_min_at_m),
+            contact: weave_contact(&|s| &s.contact),
             node_spans: first.node_spans.clone(),
             spans: first.spans,
             others: (0..first.others.len())
@@ -302,10 +289,7 @@ impl Stresses {
                     let mut w = first.others[o].clone();
                     w.kappa_max = weave(&|s| &s.others[o].kappa_max);
                     w.kappa_min = weave(&|s| &s.others[o].kappa_min);
-                    w.contact_max = weave(&|s| &s.others[o].contact_max);
-                    w.contact_min = weave(&|s| &s.others[o].contact_min);
-                    w.contact_max_at_m = weave(&|s| &s.others[o].contact_max_at_m);
-                    w.contact_min_at_m = weave(&|s| &s.others[o].contact_min_at_m);
+                    w.contact = weave_contact(&|s| &s.others[o].contact);
                     w
                 })
                 .collect(),
@@ -326,17 +310,17 @@ impl Stresses {
             take(&self.kappa_max[w], &mut one.kappa_max[w]);
             take(&self.kappa_min[w], &mut one.kappa_min[w]);
         }
-        take(&self.contact_max, &mut one.contact_max);
-        take(&self.contact_min, &mut one.contact_min);
-        take(&self.contact_max_at_m, &mut one.contact_max_at_m);
-        take(&self.contact_min_at_m, &mut one.contact_min_at_m);
+        let take_contact = |from: &ContactSection, to: &mut ContactSection| {
+            take(&from.max, &mut to.max);
+            take(&from.min, &mut to.min);
+            take(&from.max_at_m, &mut to.max_at_m);
+            take(&from.min_at_m, &mut to.min_at_m);
+        };
+        take_contact(&self.contact, &mut one.contact);
         for (from, to) in self.others.iter().zip(&mut one.others) {
             take(&from.kappa_max, &mut to.kappa_max);
             take(&from.kappa_min, &mut to.kappa_min);
-            take(&from.contact_max, &mut to.contact_max);
-            take(&from.contact_min, &mut to.contact_min);
-            take(&from.contact_max_at_m, &mut to.contact_max_at_m);
-            take(&from.contact_min_at_m, &mut to.contact_min_at_m);
+            take_contact(&from.contact, &mut to.contact);
         }
     }
 
@@ -566,46 +550,21 @@ impl Stresses {
         a: &[[f64; K]],
         forces: &[[[f64; K]; MAX_WIRES_AT_HEAD]],
     ) {
-        let hd = self.heads[h];
+        let hd = &self.heads[h];
         if !hd.on_line {
             return;
         }
-        let wire = &self.wires[0];
-        let c = hd.contact;
-        let (ue, ae) = wire.element_values::<K>(hd.element, u, a);
-        let mut kap = [c.cq * wire.weight_n_per_m; K];
-        for (k, uk) in ue.iter().enumerate() {
-            for (kl, ul) in kap.iter_mut().zip(uk) {
-                *kl += c.cu[k] * ul;
-            }
-        }
-        for (k, ak) in ae.iter().enumerate() {
-            for (kl, al) in kap.iter_mut().zip(ak) {
-                *kl += c.ca[k] * al;
-            }
-        }
         // every head's force on the wire in running under this head
-        let wire = hd.wires[0];
-        for ((g, other), p) in hd.at_contact.iter().zip(&self.heads).zip(forces) {
-            let Some(slot) = other.slot_of(wire) else {
-                continue;
-            };
-            for (kl, pl) in kap.iter_mut().zip(&p[slot]) {
-                *kl += g * pl;
-            }
-        }
-        let s = hd.span;
-        for (l, &kl) in kap.iter().enumerate() {
-            let i = s * K + l;
-            if kl > self.contact_max[i] {
-                self.contact_max[i] = kl;
-                self.contact_max_at_m[i] = hd.x_m;
-            }
-            if kl < self.contact_min[i] {
-                self.contact_min[i] = kl;
-                self.contact_min_at_m[i] = hd.x_m;
-            }
-        }
+        let kap = contact_kappa::<K>(
+            hd,
+            &self.wires[0],
+            hd.element,
+            hd.wires[0],
+            (u, a),
+            &self.heads,
+            forces,
+        );
+        self.contact.fold::<K>(hd.span, hd.x_m, &kap);
     }
 
     /// The per-span stresses of a one-lane tracker: contact wire, messenger, stitch wire
@@ -652,12 +611,15 @@ impl Stresses {
             }
         };
         // a contact point's extremes per span (no range: it does not stay at one place)
-        let fold_contact = |out: &mut SpanStresses, st: WireStress, c: [&[f64]; 4]| {
-            let [cmax, cmin, at_max, at_min] = c;
+        let fold_contact = |out: &mut SpanStresses, st: WireStress, c: &ContactSection| {
             for s in 0..n {
-                let (kmax, kmin) = (cmax[s], cmin[s]);
+                let (kmax, kmin) = (c.max[s], c.min[s]);
                 if kmax.is_finite() {
-                    let at = if kmax >= -kmin { at_max[s] } else { at_min[s] };
+                    let at = if kmax >= -kmin {
+                        c.max_at_m[s]
+                    } else {
+                        c.min_at_m[s]
+                    };
                     let peak = st.at(kmax.max(-kmin));
                     if peak > out.max_pa[s] {
                         out.max_pa[s] = peak;
@@ -678,14 +640,7 @@ impl Stresses {
                 fold_node(out_w, wire.stress, j, k);
             }
         }
-        let st = self.wires[0].stress;
-        let contact = [
-            &self.contact_max[..],
-            &self.contact_min,
-            &self.contact_max_at_m,
-            &self.contact_min_at_m,
-        ];
-        fold_contact(&mut out[0], st, contact);
+        fold_contact(&mut out[0], self.wires[0].stress, &self.contact);
         for o in &self.others {
             let f = match o.family {
                 Family::ContactWire => 0,
@@ -703,13 +658,7 @@ impl Stresses {
                 fold_node(&mut out[f], st, j as usize, k);
             }
             if o.family == Family::ContactWire {
-                let contact = [
-                    &o.contact_max[..],
-                    &o.contact_min,
-                    &o.contact_max_at_m,
-                    &o.contact_min_at_m,
-                ];
-                fold_contact(&mut out[0], st, contact);
+                fold_contact(&mut out[0], st, &o.contact);
             }
         }
         if !self.others.iter().any(|o| o.family == Family::Stitch) {
@@ -717,4 +666,94 @@ impl Stresses {
         }
         out
     }
+}
+
+/// Values per item of K one-lane vectors of equal length, lane-interleaved (`[i·K + l]`).
+fn weave<'a>(each: impl ExactSizeIterator<Item = &'a Vec<f64>> + Clone) -> Vec<f64> {
+    let k = each.len();
+    let n = each.clone().next().map_or(0, |v| v.len());
+    let mut v = vec![0.0; n * k];
+    for (l, s) in each.enumerate() {
+        for (i, &x) in s.iter().enumerate() {
+            v[i * k + l] = x;
+        }
+    }
+    v
+}
+
+/// The contact point's section on one contact wire, per span: its largest and smallest
+/// curvature so far and where the head was then (m), lane-interleaved (`[span·K + l]`).
+#[derive(Clone, Debug)]
+struct ContactSection {
+    max: Vec<f64>,
+    min: Vec<f64>,
+    max_at_m: Vec<f64>,
+    min_at_m: Vec<f64>,
+}
+
+impl ContactSection {
+    /// One lane over `spans` spans, before any step (empty for no spans).
+    fn new(spans: usize) -> Self {
+        ContactSection {
+            max: vec![f64::NEG_INFINITY; spans],
+            min: vec![f64::INFINITY; spans],
+            max_at_m: vec![f64::NAN; spans],
+            min_at_m: vec![f64::NAN; spans],
+        }
+    }
+
+    /// The K lanes' curvature `kap` with the head at `x_m` in span `span`.
+    #[inline(always)]
+    fn fold<const K: usize>(&mut self, span: usize, x_m: f64, kap: &[f64; K]) {
+        for (l, &kl) in kap.iter().enumerate() {
+            let i = span * K + l;
+            if kl > self.max[i] {
+                self.max[i] = kl;
+                self.max_at_m[i] = x_m;
+            }
+            if kl < self.min[i] {
+                self.min[i] = kl;
+                self.min_at_m[i] = x_m;
+            }
+        }
+    }
+}
+
+/// The curvature at head `hd`'s contact point for K lanes on contact wire `wire`, read by
+/// `sections` (whose element `e` is the head's): the element's recovery at the contact point
+/// (end values and accelerations `ua`) with the kinks of every head's force on that wire in
+/// reach (`forces[h][s]`: head h's on the wire of its slot s). The line's contact wires share
+/// one type, so `HeadTerms::at_contact` holds on each of them.
+#[inline(always)]
+fn contact_kappa<const K: usize>(
+    hd: &HeadTerms,
+    sections: &WireSections,
+    e: usize,
+    wire: usize,
+    (u, a): (&[[f64; K]], &[[f64; K]]),
+    heads: &[HeadTerms],
+    forces: &[[[f64; K]; MAX_WIRES_AT_HEAD]],
+) -> [f64; K] {
+    let c = hd.contact;
+    let (ue, ae) = sections.element_values::<K>(e, u, a);
+    let mut kap = [c.cq * sections.weight_n_per_m; K];
+    for (k, uk) in ue.iter().enumerate() {
+        for (kl, ul) in kap.iter_mut().zip(uk) {
+            *kl += c.cu[k] * ul;
+        }
+    }
+    for (k, ak) in ae.iter().enumerate() {
+        for (kl, al) in kap.iter_mut().zip(ak) {
+            *kl += c.ca[k] * al;
+        }
+    }
+    for ((g, other), p) in hd.at_contact.iter().zip(heads).zip(forces) {
+        let Some(slot) = other.slot_of(wire) else {
+            continue;
+        };
+        for (kl, pl) in kap.iter_mut().zip(&p[slot]) {
+            *kl += g * pl;
+        }
+    }
+    kap
 }

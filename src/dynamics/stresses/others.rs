@@ -7,7 +7,7 @@
 //! contact point, with the kink of the force this wire carries (its share of the head's).
 
 use super::sections::WireSections;
-use super::{HeadTerms, WINDOW};
+use super::{ContactSection, HeadTerms, WINDOW, contact_kappa};
 use crate::catenary::{Catenary, MAX_WIRES_AT_HEAD, WireRole};
 
 /// Which of the report's wires a mesh wire counts as.
@@ -35,11 +35,8 @@ pub(super) struct OtherWire {
     pub(super) every: Vec<u32>,
     pub(super) kappa_max: Vec<f64>,
     pub(super) kappa_min: Vec<f64>,
-    /// The contact point's section on this wire, per span (contact wires only; empty else).
-    pub(super) contact_max: Vec<f64>,
-    pub(super) contact_min: Vec<f64>,
-    pub(super) contact_max_at_m: Vec<f64>,
-    pub(super) contact_min_at_m: Vec<f64>,
+    /// The contact point's section on this wire (contact wires only; no spans else).
+    pub(super) contact: ContactSection,
 }
 
 impl OtherWire {
@@ -76,7 +73,6 @@ impl OtherWire {
             let contact = family == Family::ContactWire;
             let sections = WireSections::on_wire(cat, index, if contact { speed_mps } else { 0.0 });
             let kappa: Vec<f64> = sections.nodes.iter().map(|n| n.kappa_static).collect();
-            let per_span = |v: f64| if contact { vec![v; spans] } else { Vec::new() };
             out.push(OtherWire {
                 family,
                 index,
@@ -87,10 +83,7 @@ impl OtherWire {
                 every,
                 kappa_min: kappa.clone(),
                 kappa_max: kappa,
-                contact_max: per_span(f64::NEG_INFINITY),
-                contact_min: per_span(f64::INFINITY),
-                contact_max_at_m: per_span(f64::NAN),
-                contact_min_at_m: per_span(f64::NAN),
+                contact: ContactSection::new(if contact { spans } else { 0 }),
             });
         }
         out
@@ -179,9 +172,7 @@ impl OtherWire {
         }
     }
 
-    /// Head `h`'s contact point on this wire: the element's recovery there with the kinks of
-    /// the forces on this wire of every head in reach (the wires of a line share one
-    /// contact-wire type, so the running wire's terms of `HeadTerms::at_contact` hold here).
+    /// Head `h`'s contact point on this wire, into its span's extremes.
     #[inline(always)]
     fn fold_contact<const K: usize>(
         &mut self,
@@ -199,37 +190,7 @@ impl OtherWire {
         else {
             return;
         };
-        let c = hd.contact;
-        let (ue, ae) = self.sections.element_values::<K>(e, u, a);
-        let mut kap = [c.cq * self.sections.weight_n_per_m; K];
-        for (cu, uk) in c.cu.iter().zip(&ue) {
-            for (kl, ul) in kap.iter_mut().zip(uk) {
-                *kl += cu * ul;
-            }
-        }
-        for (ca, ak) in c.ca.iter().zip(&ae) {
-            for (kl, al) in kap.iter_mut().zip(ak) {
-                *kl += ca * al;
-            }
-        }
-        for (o, (other, p)) in heads.iter().zip(forces).enumerate() {
-            if let Some(s) = other.slot_of(self.index) {
-                for l in 0..K {
-                    kap[l] += hd.at_contact[o] * p[s][l];
-                }
-            }
-        }
-        let s = hd.span;
-        for (l, &kl) in kap.iter().enumerate() {
-            let i = s * K + l;
-            if kl > self.contact_max[i] {
-                self.contact_max[i] = kl;
-                self.contact_max_at_m[i] = hd.x_m;
-            }
-            if kl < self.contact_min[i] {
-                self.contact_min[i] = kl;
-                self.contact_min_at_m[i] = hd.x_m;
-            }
-        }
+        let kap = contact_kappa::<K>(hd, &self.sections, e, self.index, (u, a), heads, forces);
+        self.contact.fold::<K>(hd.span, hd.x_m, &kap);
     }
 }

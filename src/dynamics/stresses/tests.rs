@@ -196,13 +196,13 @@ fn lanes_are_each_lanes_own() {
                 );
             }
             assert_eq!(
-                bits(&s.contact_max),
-                bits(&given.contact_max),
+                bits(&s.contact.max),
+                bits(&given.contact.max),
                 "{name} lane {l}"
             );
             assert_eq!(
-                bits(&s.contact_min_at_m),
-                bits(&given.contact_min_at_m),
+                bits(&s.contact.min_at_m),
+                bits(&given.contact.min_at_m),
                 "{name} lane {l}"
             );
             assert_eq!(s.others.len(), given.others.len());
@@ -210,13 +210,13 @@ fn lanes_are_each_lanes_own() {
                 assert_eq!(bits(&o.kappa_max), bits(&g.kappa_max), "{name} lane {l}");
                 assert_eq!(bits(&o.kappa_min), bits(&g.kappa_min), "{name} lane {l}");
                 assert_eq!(
-                    bits(&o.contact_max),
-                    bits(&g.contact_max),
+                    bits(&o.contact.max),
+                    bits(&g.contact.max),
                     "{name} lane {l}"
                 );
                 assert_eq!(
-                    bits(&o.contact_min),
-                    bits(&g.contact_min),
+                    bits(&o.contact.min),
+                    bits(&g.contact.min),
                     "{name} lane {l}"
                 );
             }
@@ -247,7 +247,7 @@ fn lanes_are_each_lanes_own() {
                 assert!(
                     s.others
                         .iter()
-                        .any(|o| o.contact_max.iter().any(|c| c.is_finite())),
+                        .any(|o| o.contact.max.iter().any(|c| c.is_finite())),
                     "{name} lane {l}: no contact point on a wire out of running"
                 );
             }
@@ -285,8 +285,8 @@ fn each_wire_of_an_overlap_feels_its_own_share() {
                 .collect::<Vec<_>>()
         };
         (
-            [finite(&s.contact_max), finite(&s.contact_min)],
-            [finite(&second.contact_max), finite(&second.contact_min)],
+            [finite(&s.contact.max), finite(&s.contact.min)],
+            [finite(&second.contact.max), finite(&second.contact.min)],
         )
     };
     let none = contact([0.0, 0.0]);
