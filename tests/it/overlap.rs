@@ -321,15 +321,15 @@ impl Observer for SupportUplift {
 /// At the supports of an overlap the support uplift is the larger of its two steady arms'
 /// (the wire of either section the head lifts there): equal, support by support, to the
 /// larger of the two contact wires' largest displacement at the support's node in every
-/// step's snapshot, on a run at 300 km/h through the first overlap, where at the two supports
-/// with both wires at working height the second arm's wire is lifted too.
+/// step's snapshot, on en50318-overlaps at 300 km/h through its first overlap (1020–1200 m),
+/// where at the two supports with both wires at working height the second arm's wire is lifted
+/// too, and at one of them more than the first's.
 #[test]
 fn an_overlap_support_lifts_with_either_steady_arm() {
-    let mut case = three_sections();
+    let mut case = common::builtin("en50318-overlaps");
     case.run.speed_kmh = 300.0;
-    case.run.start_m = Some(150.0);
-    case.run.end_m = Some(480.0);
-    case.run.analysis_window_m = Some([240.0, 420.0]);
+    case.run.end_m = Some(1260.0);
+    case.run.analysis_window_m = Some([1020.0, 1200.0]);
     let model = Model::build(&case).unwrap();
     let cat = &model.catenary;
     let section_of = |w: usize| cat.wires[w].section;
@@ -348,7 +348,7 @@ fn an_overlap_support_lifts_with_either_steady_arm() {
     let result = simulation::run(&model, &mut obs);
     assert!(result.end.is_completed(), "{:?}", result.end);
     let got = &result.extremes.support_uplift_max_m;
-    let mut two_arms = 0;
+    let (mut two_arms, mut second_higher) = (0, 0);
     for (s, sup) in cat.supports.iter().enumerate() {
         if sup.cw_dof.is_none() {
             continue;
@@ -363,8 +363,9 @@ fn an_overlap_support_lifts_with_either_steady_arm() {
             obs.running_max_m[s]
         };
         assert_eq!(got[s], want, "support {s} at {} m", sup.x_m);
-        if second && (240.0..=420.0).contains(&sup.x_m) {
+        if second && (1020.0..=1200.0).contains(&sup.x_m) {
             two_arms += 1;
+            second_higher += usize::from(obs.other_max_m[s] > obs.running_max_m[s]);
             println!(
                 "support {s} ({} m): uplift {:.3} mm; first arm {:.3} mm, second {:.3} mm",
                 sup.x_m,
@@ -381,5 +382,9 @@ fn an_overlap_support_lifts_with_either_steady_arm() {
     assert_eq!(
         two_arms, 2,
         "the overlap's two supports with both wires at working height"
+    );
+    assert!(
+        second_higher > 0,
+        "no support where the second arm's wire is lifted more"
     );
 }
