@@ -3,7 +3,7 @@
 //! `stresses`) and the divergence check. Nothing here changes the state.
 
 use crate::case::Case;
-use crate::catenary::{CW_W, Catenary, Dropper, MAX_WIRES_AT_HEAD, MW_W};
+use crate::catenary::{CW_W, Catenary, Dropper, MAX_WIRES_AT_HEAD, MW_W, WireRole};
 use crate::dynamics::stresses::Stresses;
 pub use crate::dynamics::stresses::WireStress;
 
@@ -21,7 +21,8 @@ pub struct Extremes {
     pub passing_uplift_max_m: Vec<Vec<f64>>,
     /// The uplift envelope along the line: largest and smallest displacement from the static
     /// shape over the run at every node (m, upwards positive; 0 at fixed nodes), contact wire
-    /// and messenger, checked every step; empty unless asked for
+    /// and messenger (where two sections' wires run, the larger and the smaller of the two),
+    /// checked every step; empty unless asked for
     /// ([`Monitor::track_uplift_envelope`], `Observer::uplift_envelope`); a single run takes
     /// it as one contiguous max/min pass over the state vector per step.
     pub contact_wire_uplift_max_m: Vec<f64>,
@@ -174,12 +175,28 @@ impl Monitor {
     /// Tracks the uplift envelope from now on (from the static state, 0 everywhere).
     pub fn track_uplift_envelope(&mut self, cat: &Catenary) {
         let nodes = cat.n_nodes();
-        let vertical = |w: usize| {
-            (0..nodes)
+        // every node's vertical DOF on the wires in running, then (a line of several
+        // sections) on the other section's wires where two run: a node's envelope is the
+        // larger (smaller) of its wires'
+        let vertical = |w: usize, role: WireRole| {
+            let mut pairs: Vec<(usize, usize)> = (0..nodes)
                 .filter_map(|i| cat.dof(i, w).map(|d| (i, d)))
-                .collect::<Vec<_>>()
+                .collect();
+            for mw in cat.wires.iter().filter(|m| m.role == role) {
+                for i in mw.first_node..=mw.last_node {
+                    if let Some(d) = mw.dof(i, 0)
+                        && cat.dof(i, w) != Some(d)
+                    {
+                        pairs.push((i, d));
+                    }
+                }
+            }
+            pairs
         };
-        self.vertical_dofs = [vertical(CW_W), vertical(MW_W)];
+        self.vertical_dofs = [
+            vertical(CW_W, WireRole::ContactWire),
+            vertical(MW_W, WireRole::Messenger),
+        ];
         self.envelope = DofEnvelope {
             max: vec![0.0; cat.n_free],
             min: vec![0.0; cat.n_free],
@@ -283,8 +300,9 @@ impl Monitor {
             ),
         ] {
             for &(i, d) in dofs {
-                max[i] = env.max[d];
-                min[i] = env.min[d];
+                // from 0: the envelope holds the static state (0) too
+                max[i] = max[i].max(env.max[d]);
+                min[i] = min[i].min(env.min[d]);
             }
         }
         ex.contact_wire_stress_max_pa = c.max_pa;

@@ -292,11 +292,16 @@ struct SupportUplift {
     supports: Vec<(usize, usize)>,
     running_max_m: Vec<f64>,
     other_max_m: Vec<f64>,
+    /// Per node, the largest and smallest displacement of any contact wire there.
+    envelope_m: Vec<[f64; 2]>,
 }
 
 impl Observer for SupportUplift {
     fn snapshot_every(&self) -> Option<u64> {
         Some(1)
+    }
+    fn uplift_envelope(&self) -> bool {
+        true
     }
     fn snapshot(&mut self, s: &pantocat::dynamics::output::Snapshot) {
         for (w, values) in self.geometry.section_wires.iter().zip(&s.section_wires_m) {
@@ -304,6 +309,10 @@ impl Observer for SupportUplift {
                 continue;
             }
             let first = w.shape.first_node;
+            for (i, &v) in values.iter().enumerate() {
+                let e = &mut self.envelope_m[first + i];
+                *e = [e[0].max(v), e[1].min(v)];
+            }
             for (k, &(node, section)) in self.supports.iter().enumerate() {
                 if let Some(&v) = node.checked_sub(first).and_then(|i| values.get(i)) {
                     let m = if w.section == section {
@@ -323,7 +332,8 @@ impl Observer for SupportUplift {
 /// larger of the two contact wires' largest displacement at the support's node in every
 /// step's snapshot, on en50318-overlaps at 300 km/h through its first overlap (1020–1200 m),
 /// where at the two supports with both wires at working height the second arm's wire is lifted
-/// too, and at one of them more than the first's.
+/// too, and at one of them more than the first's; and the uplift envelope is, node by node,
+/// the larger and the smaller of the wires there.
 #[test]
 fn an_overlap_support_lifts_with_either_steady_arm() {
     let mut case = common::builtin("en50318-overlaps");
@@ -344,6 +354,7 @@ fn an_overlap_support_lifts_with_either_steady_arm() {
         supports,
         running_max_m: vec![0.0; n],
         other_max_m: vec![0.0; n],
+        envelope_m: vec![[0.0; 2]; cat.n_nodes()],
     };
     let result = simulation::run(&model, &mut obs);
     assert!(result.end.is_completed(), "{:?}", result.end);
@@ -387,4 +398,17 @@ fn an_overlap_support_lifts_with_either_steady_arm() {
         second_higher > 0,
         "no support where the second arm's wire is lifted more"
     );
+    // the uplift envelope: at every node, the larger and smaller of the wires there
+    let ex = &result.extremes;
+    for (i, e) in obs.envelope_m.iter().enumerate() {
+        assert_eq!(
+            [
+                ex.contact_wire_uplift_max_m[i],
+                ex.contact_wire_uplift_min_m[i]
+            ],
+            *e,
+            "node {i} at {} m",
+            cat.node_x_m[i]
+        );
+    }
 }
