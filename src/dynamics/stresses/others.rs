@@ -158,6 +158,9 @@ impl OtherWire {
                 let Some(s) = hd.slot_of(self.index) else {
                     continue;
                 };
+                // the window's terms are those of the wire in running: the line's contact
+                // wires are alike and share the mesh (they would differ only at this wire's
+                // own ends, its anchors, raised out of the head's reach: no force there)
                 let g = hd.at_node[j - hd.lo];
                 for l in 0..K {
                     kap[l] += g * p[s][l];
