@@ -280,7 +280,13 @@ fn a_line_of_two_sections_draws_every_section_wire_and_the_shares() {
     assert!((sum - raw_sum).abs() < 1e-6, "{sum} vs {raw_sum}");
     assert!(!all.contains_key("/plots/contact_force/p1/section3_n"));
 
-    let text = all["/events/contact_loss"]
+    let text = first_loss_text(&all);
+    assert!(text.ends_with(", in overlap 1 (20–40 m)"), "{text}");
+}
+
+/// The text of the first contact-loss event row of a recording.
+fn first_loss_text(all: &BTreeMap<String, Vec<rerun::log::Chunk>>) -> String {
+    all["/events/contact_loss"]
         .iter()
         .find_map(|c| {
             let l = component(c, "text")?;
@@ -290,8 +296,7 @@ fn a_line_of_two_sections_draws_every_section_wire_and_the_shares() {
                 .downcast_ref::<rerun::external::arrow::array::StringArray>()?;
             Some(s.value(0).to_owned())
         })
-        .expect("a loss event");
-    assert!(text.ends_with(", in overlap 1 (20–40 m)"), "{text}");
+        .expect("a loss event")
 }
 
 /// A line of one section records no section entity and one strip per wire, as before.
@@ -318,16 +323,6 @@ fn a_line_of_one_section_records_no_section_entity() {
             .iter()
             .all(|&n| n == 1)
     );
-    let text = all["/events/contact_loss"]
-        .iter()
-        .find_map(|c| {
-            let l = component(c, "text")?;
-            let v = l.value(0);
-            let s = v
-                .as_any()
-                .downcast_ref::<rerun::external::arrow::array::StringArray>()?;
-            Some(s.value(0).to_owned())
-        })
-        .expect("a loss event");
+    let text = first_loss_text(&all);
     assert!(!text.contains("overlap"), "{text}");
 }

@@ -6,7 +6,7 @@ use crate::common;
 
 use pantocat::case::{Case, GRAVITY, Wire};
 use pantocat::catenary::element::{beam_stiffness, uniform_load};
-use pantocat::catenary::{CW_T, CW_W, Catenary, MW_T, MW_W, WireRole};
+use pantocat::catenary::{CW_W, Catenary, MW_W, WireRole};
 use pantocat::dynamics::simulation::{self, Extremes, Model, Observer};
 
 /// Bending stress at the extreme fibre per unit curvature (Pa·m), from the case's data: a
@@ -20,33 +20,32 @@ fn bending_per_curvature(w: &Wire) -> f64 {
     w.bending_stiffness_nm2 * c / i
 }
 
-/// The point load on a wire at every node of the static state (N, upwards on the wire): what
-/// the two wire elements at the node need from outside to be in equilibrium, (K_e·u_e − f_e)
-/// summed over them (a support's reaction, a dropper's force less its clamp's weight).
-fn nodal_point_loads(cat: &Catenary, wire: &Wire, w: usize, t: usize) -> Vec<f64> {
-    let h = cat.element_length_m;
-    let k = beam_stiffness(wire.bending_stiffness_nm2, wire.tension_n, h);
-    let f = uniform_load(-wire.linear_density_kg_per_m * GRAVITY, h);
-    let n = cat.n_nodes();
-    let mut load = vec![0.0; n];
-    for e in 0..n - 1 {
-        let ue =
-            [(e, w), (e, t), (e + 1, w), (e + 1, t)].map(|(nd, l)| cat.value(&cat.static_u, nd, l));
-        for (row, node) in [(0, e), (2, e + 1)] {
-            let internal: f64 = (0..4).map(|c| k[row][c] * ue[c]).sum();
-            load[node] += internal - f[row];
-        }
-    }
-    load
+/// The point load on a wire of a one-section line at every node of the static state (N,
+/// upwards on the wire): `wire_point_loads` of the contact wire (`w = CW_W`) or the messenger.
+fn nodal_point_loads(cat: &Catenary, w: usize) -> Vec<f64> {
+    let index = cat
+        .wires
+        .iter()
+        .position(|m| {
+            m.role
+                == if w == CW_W {
+                    WireRole::ContactWire
+                } else {
+                    WireRole::Messenger
+                }
+        })
+        .expect("the wire");
+    assert_eq!(cat.wires[index].first_node, 0, "a wire over the whole line");
+    wire_point_loads(cat, index)
 }
 
 /// Per span, the static maximum stress of a wire by the closed form at its point loads:
 /// κ = −F/(2√(EI·T)) + ρg/T at a node with load F (a point load on a tensioned beam under its
 /// weight), σ = T/A + σ_b·|κ|; the supports count in both spans they end. Returns (bending
 /// part per span, the node of each).
-fn closed_form_static(model: &Model, wire: &Wire, w: usize, t: usize) -> Vec<(f64, usize)> {
+fn closed_form_static(model: &Model, wire: &Wire, w: usize) -> Vec<(f64, usize)> {
     let cat = &model.catenary;
-    let loads = nodal_point_loads(cat, wire, w, t);
+    let loads = nodal_point_loads(cat, w);
     let sb = bending_per_curvature(wire);
     let ei_t = (wire.bending_stiffness_nm2 * wire.tension_n).sqrt();
     let sag = wire.linear_density_kg_per_m * GRAVITY / wire.tension_n;
@@ -95,25 +94,23 @@ fn static_stress_is_the_point_load_closed_form() {
         let case = common::builtin_with("en50318", |c| c.line.element_length_m = h);
         let (model, ex) = static_extremes(&case);
         let mut per_wire = Vec::new();
-        for (name, wire, w, t, got) in [
+        for (name, wire, w, got) in [
             (
                 "contact wire",
                 &case.contact_wire,
                 CW_W,
-                CW_T,
                 &ex.contact_wire_stress_static_pa,
             ),
             (
                 "messenger",
                 &case.messenger_wire,
                 MW_W,
-                MW_T,
                 &ex.messenger_stress_static_pa,
             ),
         ] {
             let axial = wire.tension_n / wire.cross_section_m2;
-            let cf = closed_form_static(&model, wire, w, t);
-            let loads = nodal_point_loads(&model.catenary, wire, w, t);
+            let cf = closed_form_static(&model, wire, w);
+            let loads = nodal_point_loads(&model.catenary, w);
             let mut spans = Vec::new();
             for (s, ((want, node), got)) in cf.iter().zip(got).enumerate() {
                 let got_b = got - axial;
